@@ -1,0 +1,1 @@
+caslayout_layer(diffusion caslayout_nn caslayout_data)

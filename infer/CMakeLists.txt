@@ -1,0 +1,1 @@
+caslayout_layer(infer caslayout_diffusion caslayout_relation caslayout_data)

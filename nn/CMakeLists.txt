@@ -1,0 +1,1 @@
+caslayout_layer(nn caslayout_core)

@@ -1,0 +1,1 @@
+caslayout_layer(relation caslayout_nn caslayout_data)

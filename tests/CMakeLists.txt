@@ -1,0 +1,43 @@
+# One Catch2 binary per source folder (tests/<folder>/test_*.cpp), each registered
+# twice with ctest: "<folder>_fast" (everything but [slow] and [bench], label fast)
+# and "<folder>_slow" ([slow] only, label slow). The README test command runs -L fast.
+find_path(CATCH2_INCLUDE_DIR catch2/catch.hpp REQUIRED)
+add_library(caslayout_test_main OBJECT test_main.cpp)
+target_include_directories(caslayout_test_main PUBLIC ${CATCH2_INCLUDE_DIR} ${PROJECT_SOURCE_DIR})
+
+function(caslayout_tests folder)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(test_${folder} ${srcs} $<TARGET_OBJECTS:caslayout_test_main>)
+  target_include_directories(test_${folder} PRIVATE ${CATCH2_INCLUDE_DIR})
+  target_link_libraries(test_${folder} PRIVATE ${ARGN})
+  target_compile_definitions(test_${folder} PRIVATE
+      CASLAYOUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      CASLAYOUT_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  add_test(NAME ${folder}_fast COMMAND test_${folder} "~[slow]~[bench]")
+  set_tests_properties(${folder}_fast PROPERTIES LABELS fast)
+  add_test(NAME ${folder}_slow COMMAND test_${folder} "[slow]~[bench]")
+  set_tests_properties(${folder}_slow PROPERTIES LABELS slow)
+endfunction()
+
+caslayout_tests(core caslayout_core)
+caslayout_tests(data caslayout_data)
+caslayout_tests(nn caslayout_nn)
+caslayout_tests(diffusion caslayout_diffusion)
+caslayout_tests(relation caslayout_relation)
+caslayout_tests(train caslayout_train)
+caslayout_tests(infer caslayout_infer)
+
+# CLI-level tests: exit codes and messages of the real binary.
+file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+foreach(t ${cli_tests})
+  get_filename_component(n ${t} NAME_WE)
+  add_test(NAME cli_${n} COMMAND bash ${t} $<TARGET_FILE:caslayout> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(cli_${n} PROPERTIES LABELS fast)
+endforeach()
+
+# Layering: no folder includes a header of a higher layer (STYLE.md B2).
+add_test(NAME layering COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_layering.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(layering PROPERTIES LABELS fast)

@@ -1,0 +1,1 @@
+caslayout_layer(train caslayout_diffusion caslayout_relation caslayout_data)
