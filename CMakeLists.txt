@@ -14,7 +14,8 @@ option(CASLAYOUT_SANITIZE "Build with address + undefined sanitizers" OFF)
 option(CASLAYOUT_TESTS "Build the test binaries" ON)
 
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
-add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter)
+# -Wno-maybe-uninitialized: GCC 12 false positives inside AVX-512 intrinsics used by Eigen.
+add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter -Wno-maybe-uninitialized)
 if(CASLAYOUT_NATIVE)
   add_compile_options(-march=native)
 endif()

@@ -1,0 +1,28 @@
+#pragma once
+// Caching allocator for tensor storage. Freed blocks go back to a per-size-class
+// free list and are reused; nothing is returned to the OS. On this machine a
+// first touch of fresh memory costs ~10 µs per 4 KiB page (PERF.md §1), so a
+// training or sampling loop whose shapes repeat must map no fresh memory after
+// its first iteration; pool_stats() lets tests and benchmarks prove that.
+#include <cstddef>
+#include <cstdint>
+
+namespace caslayout {
+
+struct PoolStats {
+  uint64_t fresh_allocs = 0;   // blocks obtained from the system
+  uint64_t fresh_bytes = 0;    // bytes obtained from the system (never given back)
+  uint64_t reused_allocs = 0;  // blocks served from the free lists
+  uint64_t live_bytes = 0;     // bytes handed out and not yet freed
+  uint64_t peak_live_bytes = 0;
+};
+
+// Returns 64-byte aligned storage for at least n floats; *capacity receives the
+// size class (floats) to pass back to pool_free.
+float* pool_alloc(size_t n, size_t* capacity);
+void pool_free(float* p, size_t capacity);
+PoolStats pool_stats();
+// Releases every cached (free) block to the system; live blocks are untouched.
+void pool_trim();
+
+}  // namespace caslayout

@@ -1,0 +1,23 @@
+#pragma once
+// Matrix products on Eigen GEMM. Eigen's own threading is off
+// (EIGEN_DONT_PARALLELIZE); large products are split over threads by output rows
+// here, which measured faster than Eigen's OpenMP on this machine (PERF.md §2).
+#include "core/var.h"
+
+namespace caslayout {
+
+// a: (M, K) [or (K, M) if trans_a], b: (K, N) [or (N, K) if trans_b] -> (M, N)
+Var matmul(const Var& a, const Var& b, bool trans_a = false, bool trans_b = false);
+// Batched: a: (..., M, K), b: (..., K, N) with identical leading dims -> (..., M, N).
+Var bmm(const Var& a, const Var& b, bool trans_a = false, bool trans_b = false);
+// x: (..., in), w: (out, in), bias: (out) or undefined -> (..., out)
+Var linear(const Var& x, const Var& w, const Var& bias = Var());
+
+// Raw GEMM used by the ops above and by fused kernels:
+// C (M×N) = alpha·op(A)·op(B) + beta·C, all row-major with leading dims lda/ldb/ldc.
+// Splits over threads by rows of C when the product is large enough.
+void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
+          int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc,
+          bool allow_threads = true);
+
+}  // namespace caslayout
