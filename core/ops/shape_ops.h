@@ -12,7 +12,7 @@
 
 namespace caslayout {
 
-// x: any -> `shape` (same numel; at most one dim may be -1 and is inferred).
+// x: any -> `shape` with the same numel; the result shares x's storage.
 Var reshape(const Var& x, const Shape& shape);
 // x: (d0..dn-1), perm a permutation of 0..n-1 (n ≤ 4) -> (d_perm[0] .. d_perm[n-1]), a copy.
 Var permute(const Var& x, const std::vector<int>& perm);

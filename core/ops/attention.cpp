@@ -1,0 +1,217 @@
+#include "core/ops/attention.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "core/error.h"
+#include "core/parallel.h"
+
+namespace caslayout {
+
+namespace {
+
+// A (rows × cols) block of a row-major buffer with leading dim `ld`: one head's
+// slice of a (N, H·D) activation, or one (b, h) probability matrix.
+using Stride = Eigen::OuterStride<>;
+using Block = Eigen::Map<RowMatrix, 0, Stride>;
+using ConstBlock = Eigen::Map<const RowMatrix, 0, Stride>;
+using RowArray = Eigen::Map<Eigen::Array<float, 1, Eigen::Dynamic>>;
+constexpr float kNegInf = -std::numeric_limits<float>::infinity();
+
+struct Dims {
+  int64_t b, nq, nk, h, d, dv;
+  int64_t qc() const { return h * d; }   // channels of q and k
+  int64_t vc() const { return h * dv; }  // channels of v and the output
+};
+
+// Masks as raw pointers: key (B, Nk) or null; attn (Nq, Nk) or (B, Nq, Nk) or
+// null, with attn_bstride = 0 for the shared (Nq, Nk) form.
+struct Masks {
+  const float* key = nullptr;
+  const float* attn = nullptr;
+  int64_t attn_bstride = 0;
+  bool any() const { return key || attn; }
+};
+
+// Per-thread scratch that persists across calls (OpenMP keeps its threads), so
+// the per-(b, h) loops never allocate in steady state.
+float* scratch(size_t n) {
+  thread_local std::vector<float> buf;
+  if (buf.size() < n) buf.resize(n);
+  return buf.data();
+}
+
+// In place on s (Nq × Nk, ld = Nk): masked softmax over each row. Disallowed
+// keys end with probability exactly 0; a row with no allowed key becomes all 0.
+void masked_softmax_rows(float* s, const Dims& dm, const Masks& mk, int64_t b) {
+  const int64_t nk = dm.nk;
+  const float* km = mk.key ? mk.key + b * nk : nullptr;
+  const float* am = mk.attn ? mk.attn + b * mk.attn_bstride : nullptr;
+  for (int64_t i = 0; i < dm.nq; ++i) {
+    float* row = s + i * nk;
+    const float* ar = am ? am + i * nk : nullptr;
+    float mx = kNegInf;
+    bool masked = false;
+    if (mk.any()) {
+      for (int64_t j = 0; j < nk; ++j) {
+        const bool ok = (!km || km[j] != 0.f) && (!ar || ar[j] != 0.f);
+        if (!ok) {
+          row[j] = kNegInf;
+          masked = true;
+        }
+        mx = std::max(mx, row[j]);
+      }
+    } else {
+      for (int64_t j = 0; j < nk; ++j) mx = std::max(mx, row[j]);
+    }
+    RowArray r(row, nk);
+    if (mx == kNegInf) {
+      r.setZero();
+      continue;
+    }
+    r = (r - mx).exp();
+    if (masked)  // exp(-inf) is 0 in Eigen already; make it exact on any platform
+      for (int64_t j = 0; j < nk; ++j)
+        if (row[j] != 0.f && ((km && km[j] == 0.f) || (ar && ar[j] == 0.f))) row[j] = 0.f;
+    r *= 1.f / r.sum();
+  }
+}
+
+// Forward for one (b, h): P = softmax(Q·Kᵀ·scale) into p (Nq × Nk), O = P·V.
+void attention_forward_bh(float* out, float* p, const float* q, const float* k, const float* v,
+                          const Dims& dm, const Masks& mk, int64_t b, int64_t h, float scale) {
+  ConstBlock qb(q + b * dm.nq * dm.qc() + h * dm.d, dm.nq, dm.d, Stride(dm.qc()));
+  ConstBlock kb(k + b * dm.nk * dm.qc() + h * dm.d, dm.nk, dm.d, Stride(dm.qc()));
+  ConstBlock vb(v + b * dm.nk * dm.vc() + h * dm.dv, dm.nk, dm.dv, Stride(dm.vc()));
+  Block pb(p, dm.nq, dm.nk, Stride(dm.nk));
+  Block ob(out + b * dm.nq * dm.vc() + h * dm.dv, dm.nq, dm.dv, Stride(dm.vc()));
+  pb.noalias() = (qb * kb.transpose()) * scale;
+  masked_softmax_rows(p, dm, mk, b);
+  ob.noalias() = pb * vb;
+}
+
+// Backward for one (b, h), adding into whichever of dq, dk, dv is non-null:
+//   dV += Pᵀ·dO;  dP = dO·Vᵀ;  dS = P ⊙ (dP − rowsum(dP ⊙ P));
+//   dQ += scale·dS·K;  dK += scale·dSᵀ·Q.
+// Masked entries have P = 0, hence dS = 0: no gradient flows through them.
+void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, const float* p,
+                           const float* q, const float* k, const float* v, const Dims& dm, int64_t b,
+                           int64_t h, float scale) {
+  ConstBlock pb(p, dm.nq, dm.nk, Stride(dm.nk));
+  ConstBlock gb(dout + b * dm.nq * dm.vc() + h * dm.dv, dm.nq, dm.dv, Stride(dm.vc()));
+  if (dv) {
+    Block dvb(dv + b * dm.nk * dm.vc() + h * dm.dv, dm.nk, dm.dv, Stride(dm.vc()));
+    dvb.noalias() += pb.transpose() * gb;
+  }
+  if (!dq && !dk) return;
+  ConstBlock vb(v + b * dm.nk * dm.vc() + h * dm.dv, dm.nk, dm.dv, Stride(dm.vc()));
+  float* ds = scratch(static_cast<size_t>(dm.nq * dm.nk));
+  Block dsb(ds, dm.nq, dm.nk, Stride(dm.nk));
+  dsb.noalias() = gb * vb.transpose();  // dP
+  for (int64_t i = 0; i < dm.nq; ++i) {
+    const float* pr = p + i * dm.nk;
+    float* dr = ds + i * dm.nk;
+    float dot = 0.f;
+    for (int64_t j = 0; j < dm.nk; ++j) dot += pr[j] * dr[j];
+    for (int64_t j = 0; j < dm.nk; ++j) dr[j] = pr[j] * (dr[j] - dot) * scale;
+  }
+  if (dq) {
+    ConstBlock kb(k + b * dm.nk * dm.qc() + h * dm.d, dm.nk, dm.d, Stride(dm.qc()));
+    Block dqb(dq + b * dm.nq * dm.qc() + h * dm.d, dm.nq, dm.d, Stride(dm.qc()));
+    dqb.noalias() += dsb * kb;
+  }
+  if (dk) {
+    ConstBlock qb(q + b * dm.nq * dm.qc() + h * dm.d, dm.nq, dm.d, Stride(dm.qc()));
+    Block dkb(dk + b * dm.nk * dm.qc() + h * dm.d, dm.nk, dm.d, Stride(dm.qc()));
+    dkb.noalias() += dsb.transpose() * qb;
+  }
+}
+
+// (b, h) pairs per parallel chunk: keep a chunk above ~64k multiply-adds.
+int64_t bh_grain(const Dims& dm) {
+  const int64_t work = dm.nq * dm.nk * (dm.d + dm.dv);
+  return std::max<int64_t>(1, 65536 / std::max<int64_t>(work, 1));
+}
+
+}  // namespace
+
+Var attention(const Var& q, const Var& k, const Var& v, int heads, const Tensor& key_mask,
+              const Tensor& attn_mask) {
+  const Tensor& qv = q.value();
+  const Tensor& kv = k.value();
+  const Tensor& vv = v.value();
+  CL_CHECK(qv.ndim() == 3 && kv.ndim() == 3 && vv.ndim() == 3, "attention: q, k, v must be 3-D, got ",
+           qv.shape().str(), ", ", kv.shape().str(), ", ", vv.shape().str());
+  CL_CHECK(heads > 0, "attention: heads must be positive, got ", heads);
+  Dims dm{qv.size(0), qv.size(1), kv.size(1), heads, 0, 0};
+  CL_CHECK(kv.size(0) == dm.b && vv.size(0) == dm.b && vv.size(1) == dm.nk,
+           "attention: batch/key dims of q ", qv.shape().str(), ", k ", kv.shape().str(), ", v ",
+           vv.shape().str());
+  CL_CHECK(qv.size(2) == kv.size(2), "attention: q and k channels differ: ", qv.shape().str(), " vs ",
+           kv.shape().str());
+  CL_CHECK(qv.size(2) % heads == 0 && vv.size(2) % heads == 0, "attention: ", heads,
+           " heads do not divide channels of q ", qv.shape().str(), " / v ", vv.shape().str());
+  dm.d = qv.size(2) / heads;
+  dm.dv = vv.size(2) / heads;
+  CL_CHECK(dm.d > 0 && dm.dv > 0, "attention: empty head dim");
+  Masks mk;
+  if (key_mask.defined()) {
+    CL_CHECK(key_mask.shape() == (Shape{dm.b, dm.nk}), "attention: key_mask ", key_mask.shape().str(),
+             ", expected ", Shape{dm.b, dm.nk}.str());
+    mk.key = key_mask.data();
+  }
+  if (attn_mask.defined()) {
+    if (attn_mask.shape() == (Shape{dm.nq, dm.nk})) {
+      mk.attn_bstride = 0;
+    } else {
+      CL_CHECK(attn_mask.shape() == (Shape{dm.b, dm.nq, dm.nk}), "attention: attn_mask ",
+               attn_mask.shape().str(), ", expected ", Shape{dm.nq, dm.nk}.str(), " or ",
+               Shape{dm.b, dm.nq, dm.nk}.str());
+      mk.attn_bstride = dm.nq * dm.nk;
+    }
+    mk.attn = attn_mask.data();
+  }
+
+  const float scale = 1.f / std::sqrt(static_cast<float>(dm.d));
+  const int64_t pairs = dm.b * dm.h, pn = dm.nq * dm.nk;
+  Tensor out(Shape{dm.b, dm.nq, dm.vc()});
+  const bool keep_p = grad_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad());
+  // With grad, P for every (b, h) is kept for the backward; without, each
+  // thread reuses one Nq×Nk scratch block.
+  Tensor probs = keep_p ? Tensor(Shape{dm.b, dm.h, dm.nq, dm.nk}) : Tensor();
+  {
+    const float* qp = qv.data();
+    const float* kp = kv.data();
+    const float* vp = vv.data();
+    float* op = out.data();
+    float* pp = keep_p ? probs.data() : nullptr;
+    parallel_for(pairs, bh_grain(dm), [&](int64_t begin, int64_t end) {
+      float* local = pp ? nullptr : scratch(static_cast<size_t>(pn));
+      for (int64_t i = begin; i < end; ++i)
+        attention_forward_bh(op, pp ? pp + i * pn : local, qp, kp, vp, dm, mk, i / dm.h, i % dm.h,
+                             scale);
+    });
+  }
+  if (!keep_p) return make_result("attention", out, {q, k, v}, nullptr);
+
+  Tensor qs = qv, ks = kv, vs = vv;
+  return make_result("attention", out, {q, k, v},
+                     [qs, ks, vs, probs, dm, scale](const Tensor& dy, GradInputs& in) {
+                       float* dq = in.grad_or_null(0);
+                       float* dk = in.grad_or_null(1);
+                       float* dv = in.grad_or_null(2);
+                       const int64_t n = dm.b * dm.h, pn2 = dm.nq * dm.nk;
+                       const float* pp = probs.data();
+                       const float* g = dy.data();
+                       parallel_for(n, bh_grain(dm), [&](int64_t begin, int64_t end) {
+                         for (int64_t i = begin; i < end; ++i)
+                           attention_backward_bh(dq, dk, dv, g, pp + i * pn2, qs.data(), ks.data(),
+                                                 vs.data(), dm, i / dm.h, i % dm.h, scale);
+                       });
+                     });
+}
+
+}  // namespace caslayout
