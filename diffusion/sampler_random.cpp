@@ -1,0 +1,124 @@
+#include "diffusion/sampler_random.h"
+
+#include <cmath>
+
+#include "core/error.h"
+
+namespace caslayout::diffusion {
+
+namespace {
+
+uint64_t splitmix64(uint64_t& x) {
+  uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+inline uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+double gauss_pdf(double x) { return std::exp(-0.5 * x * x); }  // unnormalised
+
+// Ziggurat of 256 layers of equal area v under exp(-x²/2) (Marsaglia & Tsang).
+// x[0] = v/f(r) is the width of the base layer (rectangle plus tail), x[1] = r,
+// x[256] = 0; f[i] = exp(-x[i]²/2). Computed once from r, so no table is copied.
+struct ZigguratTables {
+  double x[257];
+  double f[257];
+  double r;
+  ZigguratTables() {
+    r = 3.6541528853610088;
+    const double tail = std::sqrt(std::acos(-1.0) / 2) * std::erfc(r / std::sqrt(2.0));
+    const double v = r * gauss_pdf(r) + tail;
+    x[0] = v / gauss_pdf(r);
+    x[1] = r;
+    for (int i = 1; i < 255; ++i) x[i + 1] = std::sqrt(-2 * std::log(gauss_pdf(x[i]) + v / x[i]));
+    x[256] = 0;
+    for (int i = 0; i < 257; ++i) f[i] = gauss_pdf(x[i]);
+  }
+};
+
+const ZigguratTables& zig() {
+  static const ZigguratTables tables;
+  return tables;
+}
+
+// (-1, 1) from the 52 high bits (the low 8 choose the layer).
+inline double signed_unit(uint64_t bits) { return (double(bits >> 12) + 0.5) * 0x1p-51 - 1.0; }
+
+}  // namespace
+
+SeededRandom::SeededRandom(uint64_t seed) {
+  uint64_t x = seed;
+  for (auto& w : s_) w = splitmix64(x);
+}
+
+uint64_t SeededRandom::next_u64() {
+  const uint64_t result = rotl(s_[0] + s_[3], 23) + s_[0];
+  const uint64_t t = s_[1] << 17;
+  s_[2] ^= s_[0];
+  s_[3] ^= s_[1];
+  s_[1] ^= s_[2];
+  s_[0] ^= s_[3];
+  s_[2] ^= t;
+  s_[3] = rotl(s_[3], 45);
+  return result;
+}
+
+double SeededRandom::uniform() { return double(next_u64() >> 11) * 0x1p-53; }
+
+uint64_t SeededRandom::uniform_index(uint64_t n) {
+  CL_CHECK(n > 0, "uniform_index(0)");
+  // Lemire's multiply-shift with rejection: exactly uniform.
+  unsigned __int128 m = (unsigned __int128)next_u64() * n;
+  uint64_t low = uint64_t(m);
+  if (low < n) {
+    const uint64_t threshold = (0 - n) % n;
+    while (low < threshold) {
+      m = (unsigned __int128)next_u64() * n;
+      low = uint64_t(m);
+    }
+  }
+  return uint64_t(m >> 64);
+}
+
+double SeededRandom::normal() {
+  const ZigguratTables& z = zig();
+  const uint64_t bits = next_u64();
+  const int i = int(bits & 0xff);
+  const double x = signed_unit(bits) * z.x[i];
+  if (std::fabs(x) < z.x[i + 1]) return x;  // inside the layer's inner rectangle (~99%)
+  return normal_slow(bits);
+}
+
+double SeededRandom::normal_slow(uint64_t bits) {
+  const ZigguratTables& z = zig();
+  for (;;) {
+    const int i = int(bits & 0xff);
+    const double u = signed_unit(bits);
+    const double x = u * z.x[i];
+    if (std::fabs(x) < z.x[i + 1]) return x;
+    if (i == 0) {
+      // Tail beyond r (Marsaglia's exponential rejection).
+      double t, y;
+      do {
+        t = std::log(1.0 - uniform()) / z.r;  // <= 0
+        y = std::log(1.0 - uniform());
+      } while (-2 * y < t * t);
+      return u < 0 ? t - z.r : z.r - t;
+    }
+    // Wedge: a uniform height in [f[i], f[i+1]] below the density?
+    if (z.f[i + 1] + (z.f[i] - z.f[i + 1]) * uniform() < gauss_pdf(x)) return x;
+    bits = next_u64();
+  }
+}
+
+void SeededRandom::fill_normal(double* out, size_t n) {
+  for (size_t k = 0; k < n; ++k) out[k] = normal();
+}
+
+void SeededRandom::fill_normal(float* out, size_t n) {
+  for (size_t k = 0; k < n; ++k) out[k] = float(normal());
+}
+
+}  // namespace caslayout::diffusion

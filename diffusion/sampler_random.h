@@ -1,0 +1,42 @@
+#pragma once
+// The random source the samplers and the training objective draw from. It is an
+// interface so that a caller can plug any seedable generator in (the product
+// adapts core's Rng; tests plug deterministic or basis-vector sources), and it is
+// always passed explicitly: there is no global generator.
+//
+// SeededRandom is the default implementation: xoshiro256++ seeded by splitmix64,
+// normals by a 256-layer ziggurat (no transcendental calls on ~99% of draws, so a
+// DDPM step over a batch-64 state stays cheap). Same seed => same stream, on any
+// platform (no std::normal_distribution, whose algorithm is implementation-defined).
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+namespace caslayout::diffusion {
+
+class RandomSource {
+ public:
+  virtual ~RandomSource() = default;
+  // Fills out[0..n) with independent N(0, 1) draws.
+  virtual void fill_normal(double* out, size_t n) = 0;
+  virtual void fill_normal(float* out, size_t n) = 0;
+  // Uniform integer in [0, n), n > 0.
+  virtual uint64_t uniform_index(uint64_t n) = 0;
+};
+
+class SeededRandom final : public RandomSource {
+ public:
+  explicit SeededRandom(uint64_t seed);
+  void fill_normal(double* out, size_t n) override;
+  void fill_normal(float* out, size_t n) override;
+  uint64_t uniform_index(uint64_t n) override;
+  uint64_t next_u64();
+  double uniform();  // [0, 1), 53 random bits
+  double normal();
+
+ private:
+  double normal_slow(uint64_t bits);
+  std::array<uint64_t, 4> s_{};
+};
+
+}  // namespace caslayout::diffusion
