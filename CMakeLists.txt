@@ -46,7 +46,7 @@ function(caslayout_layer name)
   endif()
 endfunction()
 
-# Layers: core <- nn <- diffusion, relation <- train, infer; data uses core only.
+# Layers: core <- nn <- diffusion, relation <- train, infer, eval; data uses core only.
 add_subdirectory(core)
 add_subdirectory(data)
 add_subdirectory(nn)
@@ -54,6 +54,7 @@ add_subdirectory(diffusion)
 add_subdirectory(relation)
 add_subdirectory(train)
 add_subdirectory(infer)
+add_subdirectory(eval)
 add_subdirectory(cli)
 
 if(CASLAYOUT_TESTS)

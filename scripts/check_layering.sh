@@ -10,6 +10,7 @@ declare -A allowed=(
   [relation]="core nn data relation"
   [train]="core nn data diffusion relation train"
   [infer]="core nn data diffusion relation infer"
+  [eval]="core nn data relation eval"
 )
 status=0
 for folder in "${!allowed[@]}"; do

@@ -1,0 +1,1 @@
+caslayout_layer(eval caslayout_nn caslayout_relation caslayout_data)
