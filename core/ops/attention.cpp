@@ -3,7 +3,6 @@
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <vector>
 
 #include "core/error.h"
@@ -19,7 +18,9 @@ using Stride = Eigen::OuterStride<>;
 using Block = Eigen::Map<RowMatrix, 0, Stride>;
 using ConstBlock = Eigen::Map<const RowMatrix, 0, Stride>;
 using RowArray = Eigen::Map<Eigen::Array<float, 1, Eigen::Dynamic>>;
-constexpr float kNegInf = -std::numeric_limits<float>::infinity();
+using ConstRowArray = Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>;
+// Subtracted from masked logits when taking the row max; far below any real logit.
+constexpr float kMaskedOffset = 1e30f;
 
 struct Dims {
   int64_t b, nq, nk, h, d, dv;
@@ -43,39 +44,44 @@ float* scratch(size_t n) {
   if (buf.size() < n) buf.resize(n);
   return buf.data();
 }
+// A second per-thread buffer: the combined key × attention mask of one row.
+float* scratch_keep(size_t n) {
+  thread_local std::vector<float> buf;
+  if (buf.size() < n) buf.resize(n);
+  return buf.data();
+}
 
 // In place on s (Nq × Nk, ld = Nk): masked softmax over each row. Disallowed
 // keys end with probability exactly 0; a row with no allowed key becomes all 0.
+// Masked logits are never sent through exp as -inf: Eigen's exp turns very
+// negative inputs into denormals, and denormal arithmetic made a 20%-masked
+// batch ~8x slower. Instead t = keep·(s − max) is 0 for masked keys, and
+// p = exp(t)·keep zeroes them exactly.
 void masked_softmax_rows(float* s, const Dims& dm, const Masks& mk, int64_t b) {
   const int64_t nk = dm.nk;
   const float* km = mk.key ? mk.key + b * nk : nullptr;
   const float* am = mk.attn ? mk.attn + b * mk.attn_bstride : nullptr;
+  float* both = (km && am) ? scratch_keep(static_cast<size_t>(nk)) : nullptr;
   for (int64_t i = 0; i < dm.nq; ++i) {
-    float* row = s + i * nk;
-    const float* ar = am ? am + i * nk : nullptr;
-    float mx = kNegInf;
-    bool masked = false;
-    if (mk.any()) {
-      for (int64_t j = 0; j < nk; ++j) {
-        const bool ok = (!km || km[j] != 0.f) && (!ar || ar[j] != 0.f);
-        if (!ok) {
-          row[j] = kNegInf;
-          masked = true;
-        }
-        mx = std::max(mx, row[j]);
-      }
-    } else {
-      for (int64_t j = 0; j < nk; ++j) mx = std::max(mx, row[j]);
+    RowArray r(s + i * nk, nk);
+    const float* keep = km;
+    if (am) keep = am + i * nk;
+    if (both) {
+      RowArray(both, nk) = ConstRowArray(km, nk) * ConstRowArray(am + i * nk, nk);
+      keep = both;
     }
-    RowArray r(row, nk);
-    if (mx == kNegInf) {
+    if (!keep) {
+      r = (r - r.maxCoeff()).exp();
+      r *= 1.f / r.sum();
+      continue;
+    }
+    ConstRowArray kp(keep, nk);
+    if (kp.sum() == 0.f) {
       r.setZero();
       continue;
     }
-    r = (r - mx).exp();
-    if (masked)  // exp(-inf) is 0 in Eigen already; make it exact on any platform
-      for (int64_t j = 0; j < nk; ++j)
-        if (row[j] != 0.f && ((km && km[j] == 0.f) || (ar && ar[j] == 0.f))) row[j] = 0.f;
+    const float mx = (r + (kp - 1.f) * kMaskedOffset).maxCoeff();
+    r = (kp * (r - mx)).exp() * kp;
     r *= 1.f / r.sum();
   }
 }
@@ -88,7 +94,7 @@ void attention_forward_bh(float* out, float* p, const float* q, const float* k, 
   ConstBlock vb(v + b * dm.nk * dm.vc() + h * dm.dv, dm.nk, dm.dv, Stride(dm.vc()));
   Block pb(p, dm.nq, dm.nk, Stride(dm.nk));
   Block ob(out + b * dm.nq * dm.vc() + h * dm.dv, dm.nq, dm.dv, Stride(dm.vc()));
-  pb.noalias() = (qb * kb.transpose()) * scale;
+  pb.noalias() = scale * (qb * kb.transpose());  // scalar on the left: folded into the GEMM, no temporary
   masked_softmax_rows(p, dm, mk, b);
   ob.noalias() = pb * vb;
 }

@@ -18,7 +18,8 @@ namespace caslayout {
 // key_mask:  undefined or (B, Nk), 1 = valid key, 0 = padding
 // attn_mask: undefined, (Nq, Nk) or (B, Nq, Nk), 1 = query may attend to key
 // -> (B, Nq, H·Dv)
-// Requires: heads divides the channel dims of q/k and v; q and k channels equal.
+// Requires: heads divides the channel dims of q/k and v; q and k channels equal;
+//   masks hold only 0 and 1 (they are used as multipliers).
 Var attention(const Var& q, const Var& k, const Var& v, int heads, const Tensor& key_mask = Tensor(),
               const Tensor& attn_mask = Tensor());
 
