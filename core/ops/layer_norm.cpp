@@ -14,7 +14,7 @@ namespace {
 int64_t row_grain(int64_t c) { return std::max<int64_t>(1, 16384 / std::max<int64_t>(c, 1)); }
 
 // x, y: (R, C); gamma, beta: (C) or null; mean, rstd: (R).
-// Two-pass mean/variance per row (stable for rows with a large offset).
+// Corrected two-pass mean/variance per row (stable for rows with a large offset).
 void layer_norm_forward(float* y, float* mean, float* rstd, const float* x, const float* gamma,
                         const float* beta, int64_t rows, int64_t c, float eps) {
   parallel_for(rows, row_grain(c), [&](int64_t b, int64_t e) {
@@ -23,13 +23,19 @@ void layer_norm_forward(float* y, float* mean, float* rstd, const float* x, cons
       float* yr = y + r * c;
       float s = 0.f;
       for (int64_t j = 0; j < c; ++j) s += xr[j];
-      const float mu = s / static_cast<float>(c);
-      float v = 0.f;
+      const float inv_c = 1.f / static_cast<float>(c);
+      const float mu0 = s * inv_c;
+      // Corrected two-pass: the second pass also sums x − mu0, which removes the
+      // rounding error of mu0 (large for rows with a big common offset).
+      float d1 = 0.f, d2 = 0.f;
       for (int64_t j = 0; j < c; ++j) {
-        const float d = xr[j] - mu;
-        v += d * d;
+        const float d = xr[j] - mu0;
+        d1 += d;
+        d2 += d * d;
       }
-      const float rs = 1.f / std::sqrt(v / static_cast<float>(c) + eps);
+      const float mu = mu0 + d1 * inv_c;
+      const float var = std::max(0.f, (d2 - d1 * d1 * inv_c) * inv_c);
+      const float rs = 1.f / std::sqrt(var + eps);
       mean[r] = mu;
       rstd[r] = rs;
       if (gamma && beta) {

@@ -1,0 +1,100 @@
+// softmax / log_softmax over the last dim with masks: FD gradients, rows sum to
+// 1, masked entries exactly 0, all-masked rows 0 (not NaN), stability.
+#include <catch2/catch.hpp>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/grad_check.h"
+#include "core/ops/softmax.h"
+
+using namespace caslayout;
+
+namespace {
+
+Var rv(const Shape& s, uint64_t seed, float lo = -2.f, float hi = 2.f) {
+  Rng r(seed);
+  return Var(random_tensor(s, r, lo, hi));
+}
+
+// A 0/1 mask from a string of '0'/'1' (spaces ignored); see test_attention.cpp
+// for why masks are not written as float brace lists.
+Tensor mask_of(const Shape& s, const char* bits) {
+  std::vector<float> v;
+  for (const char* c = bits; *c; ++c)
+    if (*c == '0' || *c == '1') v.push_back(*c == '1' ? 1.f : 0.f);
+  return Tensor::from(s, v);
+}
+
+void check(const std::string& name, const std::function<Var(std::vector<Var>&)>& fn,
+           std::vector<Var> in) {
+  auto rep = grad_check(name, fn, std::move(in));
+  INFO(rep.text);
+  REQUIRE(rep.ok);
+}
+
+}  // namespace
+
+TEST_CASE("softmax and log_softmax: finite-difference gradients, with and without mask", "[grad]") {
+  // Row 2 fully masked, row 0 keeps a single entry.
+  const Tensor mask = mask_of({2, 2, 5}, "00100 11011 00000 10101");
+  check("softmax", [](std::vector<Var>& v) { return softmax(v[0]); }, {rv({3, 7}, 1)});
+  check("softmax masked", [&](std::vector<Var>& v) { return softmax(v[0], mask); }, {rv({2, 2, 5}, 2)});
+  check("log_softmax", [](std::vector<Var>& v) { return log_softmax(v[0]); }, {rv({3, 7}, 3)});
+  check("log_softmax masked", [&](std::vector<Var>& v) { return log_softmax(v[0], mask); },
+        {rv({2, 2, 5}, 4)});
+  // Large rows take the threaded path.
+  check("softmax wide", [](std::vector<Var>& v) { return softmax(v[0]); }, {rv({64, 300}, 5)});
+}
+
+TEST_CASE("softmax rows sum to 1; masked entries are exactly 0; all-masked rows are 0", "[core]") {
+  const Tensor mask = mask_of({4, 6}, "111111 010010 000000 100000");
+  Var x = rv({4, 6}, 11, -5.f, 5.f);
+  x.value()[1 * 6 + 0] = 1e4f;  // a masked entry far above the rest must not matter
+  Tensor p = softmax(x, mask).value();
+  Tensor lp = log_softmax(x, mask).value();
+  for (int64_t r = 0; r < 4; ++r) {
+    double sum = 0;
+    for (int64_t j = 0; j < 6; ++j) {
+      const float m = mask[r * 6 + j], pv = p[r * 6 + j];
+      REQUIRE(std::isfinite(pv));
+      REQUIRE(std::isfinite(lp[r * 6 + j]));
+      if (m == 0.f) {
+        CHECK(pv == 0.f);
+        CHECK(lp[r * 6 + j] == 0.f);
+      } else {
+        CHECK(std::exp(lp[r * 6 + j]) == Approx(pv).epsilon(1e-5));
+      }
+      sum += pv;
+    }
+    CHECK(sum == Approx(r == 2 ? 0.0 : 1.0).margin(1e-6));
+  }
+  CHECK(p[3 * 6 + 0] == 1.f);  // a single kept entry takes all the mass
+
+  // Unmasked rows sum to 1 too, and huge logits do not overflow.
+  Var big = rv({3, 9}, 12, 500.f, 900.f);
+  Tensor pb = softmax(big).value();
+  for (int64_t r = 0; r < 3; ++r) {
+    double s = 0;
+    for (int64_t j = 0; j < 9; ++j) s += pb[r * 9 + j];
+    CHECK(s == Approx(1.0).margin(1e-5));
+  }
+}
+
+TEST_CASE("all-masked softmax rows give zero, finite gradients", "[core]") {
+  const Tensor mask = mask_of({2, 3}, "000 110");
+  Var x = rv({2, 3}, 21);
+  x.set_requires_grad(true);
+  Rng r(22);
+  softmax(x, mask).backward(random_tensor({2, 3}, r));
+  for (int64_t j = 0; j < 3; ++j) CHECK(x.grad()[j] == 0.f);
+  CHECK(x.grad()[5] == 0.f);
+  x.clear_grad();
+  log_softmax(x, mask).backward(random_tensor({2, 3}, r));
+  for (int64_t j = 0; j < 3; ++j) CHECK(x.grad()[j] == 0.f);
+  for (int64_t i = 0; i < 6; ++i) REQUIRE(std::isfinite(x.grad()[i]));
+}
+
+TEST_CASE("softmax rejects a mask of the wrong shape", "[core]") {
+  REQUIRE_THROWS_AS(softmax(rv({2, 3}, 31), Tensor::zeros({3, 2})), InternalError);
+  REQUIRE_THROWS_AS(log_softmax(rv({2, 3}, 32), Tensor::zeros({6})), InternalError);
+}
