@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/grad_check.h"
+#include "core/parallel.h"
 #include "core/ops/softmax.h"
 
 using namespace caslayout;
@@ -42,8 +43,32 @@ TEST_CASE("softmax and log_softmax: finite-difference gradients, with and withou
   check("log_softmax", [](std::vector<Var>& v) { return log_softmax(v[0]); }, {rv({3, 7}, 3)});
   check("log_softmax masked", [&](std::vector<Var>& v) { return log_softmax(v[0], mask); },
         {rv({2, 2, 5}, 4)});
-  // Large rows take the threaded path.
-  check("softmax wide", [](std::vector<Var>& v) { return softmax(v[0]); }, {rv({64, 300}, 5)});
+}
+
+// The threaded row loop is checked against one thread (bit-exact: rows are
+// independent), not by finite differences, whose thousands of threaded forwards
+// crawl on a loaded 2-core machine.
+TEST_CASE("softmax and log_softmax: threaded rows equal the serial result", "[core]") {
+  Rng r(5);
+  Tensor mask(Shape{64, 300});
+  for (int64_t i = 0; i < mask.numel(); ++i) mask[i] = r.bernoulli(0.8) ? 1.f : 0.f;
+  Tensor seed = random_tensor({64, 300}, r);
+  for (bool log_form : {false, true}) {
+    std::vector<std::vector<float>> out, grad;
+    const int threads = num_threads();
+    for (int t : {1, threads}) {
+      set_num_threads(t);
+      Var x = rv({64, 300}, 6);
+      x.set_requires_grad(true);
+      Var y = log_form ? log_softmax(x, mask) : softmax(x, mask);
+      y.backward(seed);
+      out.push_back(y.value().to_vector());
+      grad.push_back(x.grad().to_vector());
+    }
+    set_num_threads(threads);
+    CHECK(out[0] == out[1]);
+    CHECK(grad[0] == grad[1]);
+  }
 }
 
 TEST_CASE("softmax rows sum to 1; masked entries are exactly 0; all-masked rows are 0", "[core]") {
