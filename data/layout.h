@@ -50,6 +50,7 @@ struct Room {
   double ceiling = 2.8;                              // metres
   std::vector<Object> objects;
   std::vector<Element> elements;
+  std::string scene_type;  // raw 3D-FRONT room type, lower case ("masterbedroom"), "" if unknown
 };
 
 }  // namespace caslayout::data
