@@ -188,6 +188,11 @@ Var attention(const Var& q, const Var& k, const Var& v, int heads, const Tensor&
   // With grad, P for every (b, h) is kept for the backward; without, each
   // thread reuses one Nq×Nk scratch block.
   Tensor probs = keep_p ? Tensor(Shape{dm.b, dm.h, dm.nq, dm.nk}) : Tensor();
+  if (dm.nk == 0) {
+    // No keys at all: like a fully masked row, the output is 0 and so are the grads.
+    out.zero();
+    return make_result("attention", out, {q, k, v}, [](const Tensor&, GradInputs&) {});
+  }
   {
     const float* qp = qv.data();
     const float* kp = kv.data();

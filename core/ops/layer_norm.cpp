@@ -82,7 +82,8 @@ void layer_norm_backward(float* dx, float* dgamma, float* dbeta, const float* dy
     });
   }
   if (dgamma || dbeta) {
-    parallel_for(c, std::max<int64_t>(1, c * 4096 / std::max<int64_t>(rows * c, 1)),
+    // Parallel over columns once rows·C reaches ~16k elements.
+    parallel_for(c, std::max<int64_t>(1, 16384 / std::max<int64_t>(rows, 1)),
                  [&](int64_t cb, int64_t ce) {
                    for (int64_t r = 0; r < rows; ++r) {
                      const float* xr = x + r * c;

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace caslayout {
 
@@ -90,7 +91,6 @@ Var cross_entropy(const Var& logits, const IndexTensor& targets, const CrossEntr
   }
   // Per-row weight (0 = row dropped) and log-sum-exp, kept for the backward.
   std::vector<float> w(static_cast<size_t>(rows)), lse(static_cast<size_t>(rows));
-  double loss = 0, wsum = 0;
   for (int64_t r = 0; r < rows; ++r) {
     const int32_t t = targets[r];
     float wr = 0.f;
@@ -100,15 +100,28 @@ Var cross_entropy(const Var& logits, const IndexTensor& targets, const CrossEntr
       wr = cw ? cw[t] : 1.f;
     }
     w[static_cast<size_t>(r)] = wr;
-    if (wr == 0.f) continue;
-    const float* xr = x.data() + r * k;
-    const float mx = *std::max_element(xr, xr + k);
-    double s = 0;
-    for (int64_t j = 0; j < k; ++j) s += std::exp(double(xr[j]) - mx);
-    const double l = mx + std::log(s);
-    lse[static_cast<size_t>(r)] = static_cast<float>(l);
-    loss += double(wr) * (l - double(xr[t]));
-    wsum += wr;
+  }
+  // Rows in parallel (the relation VAE has one per edge), each row's loss kept
+  // apart and summed serially afterwards so the total is thread-count independent.
+  std::vector<double> row_loss(static_cast<size_t>(rows), 0.0);
+  const float* xp = x.data();
+  parallel_for(rows, std::max<int64_t>(1, 8192 / k), [&](int64_t b, int64_t e) {
+    for (int64_t r = b; r < e; ++r) {
+      const float wr = w[static_cast<size_t>(r)];
+      if (wr == 0.f) continue;
+      const float* xr = xp + r * k;
+      const float mx = *std::max_element(xr, xr + k);
+      float s = 0.f;
+      for (int64_t j = 0; j < k; ++j) s += std::exp(xr[j] - mx);
+      const float l = mx + std::log(s);
+      lse[static_cast<size_t>(r)] = l;
+      row_loss[static_cast<size_t>(r)] = double(wr) * (double(l) - double(xr[targets[r]]));
+    }
+  });
+  double loss = 0, wsum = 0;
+  for (int64_t r = 0; r < rows; ++r) {
+    loss += row_loss[static_cast<size_t>(r)];
+    wsum += w[static_cast<size_t>(r)];
   }
   const float inv_w = wsum > 0 ? static_cast<float>(1.0 / wsum) : 0.f;
   Tensor out = Tensor::full(Shape{1}, static_cast<float>(loss * inv_w));
@@ -118,15 +131,17 @@ Var cross_entropy(const Var& logits, const IndexTensor& targets, const CrossEntr
                        float* dx = in.grad_or_null(0);
                        if (!dx || inv_w == 0.f) return;
                        const float g = scalar_grad(dy) * inv_w;
-                       for (int64_t r = 0; r < rows; ++r) {
-                         const float wr = w[static_cast<size_t>(r)];
-                         if (wr == 0.f) continue;
-                         const float* xr = xs.data() + r * k;
-                         float* dr = dx + r * k;
-                         const float l = lse[static_cast<size_t>(r)], c = g * wr;
-                         for (int64_t j = 0; j < k; ++j) dr[j] += c * std::exp(xr[j] - l);
-                         dr[targets[r]] -= c;
-                       }
+                       parallel_for(rows, std::max<int64_t>(1, 8192 / k), [&](int64_t b, int64_t e) {
+                         for (int64_t r = b; r < e; ++r) {
+                           const float wr = w[static_cast<size_t>(r)];
+                           if (wr == 0.f) continue;
+                           const float* xr = xs.data() + r * k;
+                           float* dr = dx + r * k;
+                           const float l = lse[static_cast<size_t>(r)], c = g * wr;
+                           for (int64_t j = 0; j < k; ++j) dr[j] += c * std::exp(xr[j] - l);
+                           dr[targets[r]] -= c;
+                         }
+                       });
                      });
 }
 
