@@ -191,6 +191,14 @@ TEST_CASE("attention without grad gives the same output and builds no graph", "[
   REQUIRE(max_rel_diff(out.value(), with_grad) == 0.0);
 }
 
+TEST_CASE("attention over an empty key set outputs 0", "[core]") {
+  Var q = rv({2, 3, 4}, 46), k = rv({2, 0, 4}, 47), v = rv({2, 0, 4}, 48);
+  Var out = attention(q, k, v, 2);
+  REQUIRE(out.shape() == Shape({2, 3, 4}));
+  for (int64_t i = 0; i < out.numel(); ++i) CHECK(out.value()[i] == 0.f);
+  out.backward(Tensor::full(out.shape(), 1.f));  // nothing to add, and no crash
+}
+
 TEST_CASE("attention rejects mismatched shapes", "[core]") {
   Var q = rv({2, 3, 8}, 41), k = rv({2, 4, 8}, 42), v = rv({2, 4, 8}, 43);
   REQUIRE_THROWS_AS(attention(q, k, v, 3), InternalError);                           // 3 ∤ 8

@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/grad_check.h"
+#include "core/parallel.h"
 #include "core/ops/elementwise.h"
 #include "core/ops/loss.h"
 #include "core/ops/reduce.h"
@@ -168,4 +169,25 @@ TEST_CASE("kl_normal: value, mask, gradients", "[grad]") {
         {rv({2, 3, 4}, 43), rv({2, 3, 4}, 44, -1.5f, 1.f)});
   check("kl_normal unmasked", [](std::vector<Var>& v) { return kl_normal(v[0], v[1], Tensor(), 10.f); },
         {rv({5, 2}, 45), rv({5, 2}, 46, -1.5f, 1.f)});
+}
+
+TEST_CASE("cross_entropy over many rows is the same on one thread and on all", "[core]") {
+  const int64_t rows = 4096, k = 6;
+  Rng r(51);
+  IndexTensor tg = IndexTensor::full({rows}, 0);
+  for (int64_t i = 0; i < rows; ++i) tg[i] = r.bernoulli(0.1) ? -100 : static_cast<int32_t>(r.randint(k));
+  std::vector<std::vector<float>> loss, grad;
+  const int threads = num_threads();
+  for (int t : {1, threads}) {
+    set_num_threads(t);
+    Var x = rv({rows, k}, 52, -3.f, 3.f);
+    x.set_requires_grad(true);
+    Var l = cross_entropy(x, tg);
+    l.backward();
+    loss.push_back(l.value().to_vector());
+    grad.push_back(x.grad().to_vector());
+  }
+  set_num_threads(threads);
+  CHECK(loss[0] == loss[1]);
+  CHECK(grad[0] == grad[1]);
 }
