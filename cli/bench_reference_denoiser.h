@@ -1,0 +1,54 @@
+#pragma once
+// The PyTorch reference denoiser of ../shared/reference/ref_denoiser.py, rebuilt
+// from caslayout's own layers with the same shapes and FLOPs, for
+// `caslayout bench denoiser` (a side-by-side speed anchor, not a CasLayout stage):
+//   x_t (B, N, F) -> Linear(F, d) + temb(t) -> blocks × [x += SelfAttn(LN x) (fused QKV);
+//   x += CrossAttn(LN x, LN ctx) (fused KV); x += FFN(LN x) (GELU, ffn·d)] -> LN -> Linear(d, F)
+//   temb(t) = Linear(d, d) -> SiLU -> Linear(d, d) over sinusoid_d(1000 t), added to every token.
+#include <memory>
+#include <vector>
+
+#include "core/rng.h"
+#include "nn/attention.h"
+#include "nn/feed_forward.h"
+#include "nn/layer_norm.h"
+#include "nn/linear.h"
+#include "nn/module.h"
+
+namespace caslayout::cli {
+
+struct RefDenoiserConfig {
+  int64_t feat = 32, d = 256, blocks = 5, ffn_mult = 4;
+  int heads = 8;
+};
+
+class RefBlock : public nn::Module {
+ public:
+  RefBlock(const RefDenoiserConfig& c, Rng& rng);
+  nn::KvCache context_kv(const Var& ctx) const;
+  Var forward(const Var& x, const Var& ctx, const nn::KvCache* kv) const;
+  std::string type_name() const override { return "RefBlock"; }
+
+ private:
+  nn::LayerNorm ln1_, ln2_, ln_ctx_, ln3_;
+  nn::MultiHeadAttention sa_, ca_;
+  nn::GeluFfn ffn_;
+};
+
+class RefDenoiser : public nn::Module {
+ public:
+  RefDenoiser(const RefDenoiserConfig& c, Rng& rng);
+  std::vector<nn::KvCache> context_kv(const Var& ctx) const;
+  // x: (B, N, F), t: (B) in [0, 1], ctx: (B, M, d) -> (B, N, F)
+  Var forward(const Var& x, const Tensor& t, const Var& ctx, const std::vector<nn::KvCache>* kvs = nullptr) const;
+  std::string type_name() const override { return "RefDenoiser"; }
+
+ private:
+  RefDenoiserConfig cfg_;
+  nn::Linear inp_, temb1_, temb2_;
+  nn::ModuleList<RefBlock> blocks_;
+  nn::LayerNorm ln_f_;
+  nn::Linear outp_;
+};
+
+}  // namespace caslayout::cli

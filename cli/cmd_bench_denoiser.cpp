@@ -1,0 +1,191 @@
+// `caslayout bench denoiser`: the PyTorch reference denoiser's workload
+// (../shared/reference/ref_denoiser.py) on caslayout's own layers, with the same
+// flags and JSON keys, so ../shared/reference/compare_denoiser.py can run both
+// side by side: forward (infer.<B>), training step (train.<B>: forward + MSE +
+// backward + AdamW) and a 15-step DDIM loop (sample.<B>_cache<0|1>).
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/args.h"
+#include "cli/bench_reference_denoiser.h"
+#include "cli/command.h"
+#include "cli/json_out.h"
+#include "core/allocator.h"
+#include "core/grad_check.h"
+#include "core/ops/elementwise.h"
+#include "core/ops/loss.h"
+#include "core/parallel.h"
+#include "core/timer.h"
+#include "nn/adamw.h"
+#include "nn/param_buffer.h"
+
+namespace caslayout::cli {
+namespace {
+
+std::vector<int64_t> parse_batches(const std::string& s, const std::string& flag) {
+  std::vector<int64_t> out;
+  std::stringstream ss(s);
+  for (std::string item; std::getline(ss, item, ',');) {
+    if (item.empty()) continue;
+    char* end = nullptr;
+    long v = std::strtol(item.c_str(), &end, 10);
+    if (*end != '\0' || v <= 0) throw UsageError("caslayout bench denoiser: " + flag + " expects positive integers separated by commas, got \"" + s + "\"");
+    out.push_back(v);
+  }
+  return out;
+}
+
+// ᾱ(t) of the cosine schedule used by the reference (t in [0, 1]).
+float cosine_alpha_bar(float t) {
+  float c = std::cos((t + 0.008f) / 1.008f * 3.14159265358979f / 2.f);
+  return c * c;
+}
+
+Tensor normal(const Shape& s, Rng& rng) {
+  Tensor t(s);
+  for (int64_t i = 0; i < t.numel(); ++i) t[i] = rng.normal();
+  return t;
+}
+
+// The reference's deterministic 15-step DDIM loop (ε prediction).
+Tensor ddim_sample(const RefDenoiser& model, const Var& ctx, int steps, int64_t feat, int64_t n, bool cache,
+                   Rng& rng) {
+  NoGradGuard ng;
+  const int64_t B = ctx.size(0);
+  Tensor x = normal({B, n, feat}, rng);
+  std::vector<nn::KvCache> kvs;
+  if (cache) kvs = model.context_kv(ctx);
+  Tensor t({B});
+  for (int i = 0; i < steps; ++i) {
+    const float tc = 1.f - float(i) / steps, tn = 1.f - float(i + 1) / steps;
+    const float a = cosine_alpha_bar(tc), an = cosine_alpha_bar(tn);
+    t.fill(tc);
+    Tensor eps = model.forward(Var(x), t, ctx, cache ? &kvs : nullptr).value();
+    const float sa = std::sqrt(a), s1a = std::sqrt(1 - a), san = std::sqrt(an), s1an = std::sqrt(1 - an);
+    float* px = x.data();
+    const float* pe = eps.data();
+    for (int64_t k = 0; k < x.numel(); ++k) {
+      const float x0 = (px[k] - s1a * pe[k]) / sa;
+      px[k] = san * x0 + s1an * pe[k];
+    }
+  }
+  return x;
+}
+
+int run_bench_denoiser(const std::vector<std::string>& args) {
+  RefDenoiserConfig cfg;
+  int n = 32, ctx_tokens = 64, steps = 15, threads = 2, heads = 8, d = 256, blocks = 5, feat = 32, ffn = 4;
+  bool quick = false;
+  std::string json_path, infer_b = "1,64", train_b = "64,256", sample_b = "1,64";
+  ArgParser p("bench denoiser",
+              "Times the PyTorch reference denoiser's architecture (../shared/reference/ref_denoiser.py)\n"
+              "built from caslayout's own layers: forward, training step (forward + MSE + backward + AdamW)\n"
+              "and a DDIM sampling loop with and without cached context K/V. Same flags and JSON keys as the\n"
+              "reference, for ../shared/reference/compare_denoiser.py --ours \"build/caslayout bench denoiser\".");
+  p.option("--d", &d, "D", "model width");
+  p.option("--heads", &heads, "H", "attention heads");
+  p.option("--blocks", &blocks, "K", "transformer blocks");
+  p.option("--n", &n, "N", "scene tokens");
+  p.option("--ctx", &ctx_tokens, "M", "floor-plan context tokens");
+  p.option("--feat", &feat, "F", "per-token input/output features");
+  p.option("--ffn", &ffn, "X", "feed-forward width multiplier");
+  p.option("--steps", &steps, "S", "sampling steps");
+  p.option("--threads", &threads, "T", "threads");
+  p.option("--infer-batches", &infer_b, "LIST", "batch sizes of the forward measurement");
+  p.option("--train-batches", &train_b, "LIST", "batch sizes of the training-step measurement");
+  p.option("--sample-batches", &sample_b, "LIST", "batch sizes of the sampling measurement");
+  p.flag("--quick", &quick, "fewer repetitions");
+  p.option("--json", &json_path, "FILE", "write the results as JSON (keys as ref_denoiser.py)");
+  if (!p.parse(args)) return 0;
+  for (auto [name, v] : {std::pair<const char*, int>{"--d", d}, {"--heads", heads}, {"--blocks", blocks},
+                         {"--n", n}, {"--ctx", ctx_tokens}, {"--feat", feat}, {"--ffn", ffn},
+                         {"--steps", steps}, {"--threads", threads}})
+    if (v <= 0) throw UsageError(std::string("caslayout bench denoiser: ") + name + " must be positive");
+  if (d % heads != 0) throw UsageError("caslayout bench denoiser: --heads must divide --d");
+  auto ib = parse_batches(infer_b, "--infer-batches"), tb = parse_batches(train_b, "--train-batches"),
+       sb = parse_batches(sample_b, "--sample-batches");
+  set_num_threads(threads);
+  cfg.d = d, cfg.heads = heads, cfg.blocks = blocks, cfg.feat = feat, cfg.ffn_mult = ffn;
+
+  Rng rng(0);
+  RefDenoiser model(cfg, rng);
+  const int64_t nparam = model.num_parameters();
+  std::printf("caslayout reference denoiser: %lld parameters (%.3f M), d=%d heads=%d blocks=%d n=%d ctx=%d "
+              "feat=%d ffn=%d, %d threads\n",
+              static_cast<long long>(nparam), nparam / 1e6, d, heads, blocks, n, ctx_tokens, feat, ffn, threads);
+  nlohmann::json res;
+  res["params"] = nparam;
+  res["threads"] = threads;
+  res["config"] = {{"d", d}, {"heads", heads}, {"blocks", blocks}, {"n", n}, {"ctx", ctx_tokens},
+                   {"feat", feat}, {"ffn", ffn}, {"steps", steps}};
+
+  // (i) forward latency
+  model.eval();
+  for (int64_t B : ib) {
+    Var x(normal({B, n, feat}, rng)), ctx(normal({B, ctx_tokens, d}, rng));
+    Tensor t(Shape{B});
+    for (int64_t i = 0; i < B; ++i) t[i] = rng.uniform();
+    auto r = time_median([&] { NoGradGuard ng; model.forward(x, t, ctx); }, 5, quick ? 20 : 50, quick ? 0.5 : 2.0);
+    std::printf("[infer] batch %4lld: median %8.3f ms (min %.3f, n=%d)\n", static_cast<long long>(B),
+                r.median_s * 1e3, r.min_s * 1e3, r.repeats);
+    std::fflush(stdout);
+    res["infer"][std::to_string(B)] = {{"median_s", r.median_s}, {"min_s", r.min_s}, {"n", r.repeats}};
+  }
+
+  // (ii) training step
+  model.train();
+  nn::ParamBuffer params(model.named_parameters());
+  nn::AdamWConfig ocfg;
+  ocfg.lr = 1e-4;
+  ocfg.weight_decay = 0.01;  // as the reference
+  nn::AdamW opt(params, ocfg);
+  for (int64_t B : tb) {
+    Tensor x0 = normal({B, n, feat}, rng);
+    Var ctx(normal({B, ctx_tokens, d}, rng));
+    auto step = [&] {
+      Tensor t({B}), noise = normal({B, n, feat}, rng), xt({B, n, feat});
+      const int64_t per = n * feat;
+      for (int64_t b = 0; b < B; ++b) {
+        t[b] = rng.uniform();
+        const float ab = cosine_alpha_bar(t[b]), s = std::sqrt(ab), s1 = std::sqrt(1 - ab);
+        for (int64_t k = 0; k < per; ++k) xt[b * per + k] = s * x0[b * per + k] + s1 * noise[b * per + k];
+      }
+      Var loss = masked_mse(model.forward(Var(xt), t, ctx), Var(noise), Tensor(), float(B * per));
+      params.zero_grad();
+      loss.backward();
+      opt.step();
+    };
+    const int iters = (B >= 256) ? (quick ? 5 : 10) : (quick ? 10 : 30);
+    auto r = time_median(step, 2, iters, 0.0);
+    std::printf("[train] batch %4lld: median %8.1f ms/step (min %.1f, n=%d)\n", static_cast<long long>(B),
+                r.median_s * 1e3, r.min_s * 1e3, r.repeats);
+    std::fflush(stdout);
+    res["train"][std::to_string(B)] = {{"median_s", r.median_s}, {"min_s", r.min_s}, {"n", r.repeats}};
+  }
+
+  // (iii) sampling loop
+  model.eval();
+  for (int64_t B : sb) {
+    Var ctx(normal({B, ctx_tokens, d}, rng));
+    for (bool cache : {false, true}) {
+      auto r = time_median([&] { ddim_sample(model, ctx, steps, feat, n, cache, rng); }, 2,
+                           quick ? 5 : (B >= 32 ? 9 : 15), quick ? 0.5 : 2.0);
+      std::printf("[sample] batch %4lld %d steps ctx-KV-cache=%s: median %8.2f ms/loop (%.3f ms/scene)\n",
+                  static_cast<long long>(B), steps, cache ? "on " : "off", r.median_s * 1e3, r.median_s / B * 1e3);
+      std::fflush(stdout);
+      res["sample"][std::to_string(B) + "_cache" + (cache ? "1" : "0")] = {
+          {"median_s", r.median_s}, {"min_s", r.min_s}, {"n", r.repeats}, {"per_scene_s", r.median_s / B}};
+    }
+  }
+  PoolStats ps = pool_stats();
+  res["pool"] = {{"fresh_bytes", ps.fresh_bytes}, {"peak_live_bytes", ps.peak_live_bytes}};
+  if (!json_path.empty()) write_json_atomic(json_path, res);
+  return 0;
+}
+
+}  // namespace
+CL_COMMAND("bench denoiser", "the PyTorch reference denoiser's workload on caslayout's layers (compare_denoiser.py)",
+           run_bench_denoiser);
+}  // namespace caslayout::cli
