@@ -75,9 +75,10 @@ void AdamW::step(double lr) {
   float* m = m_.data();
   float* v = v_.data();
   const int64_t n = params_.numel(), nd = params_.decay_numel();
-  // Chunks of whole blocks; the decay boundary splits at most one chunk.
+  // Chunks of whole blocks; the decay boundary splits at most one chunk. Below
+  // 64 blocks (~130k parameters, ~30 µs) a fork/join costs more than it saves.
   const int64_t blocks = (n + kBlock - 1) / kBlock;
-  parallel_for(blocks, 16, [&](int64_t b, int64_t e) {
+  parallel_for(blocks, 64, [&](int64_t b, int64_t e) {
     const int64_t lo = b * kBlock, hi = std::min(n, e * kBlock);
     const int64_t mid = std::clamp(nd, lo, hi);
     if (lo < mid) update_range(p, g, m, v, lo, mid, k, true);

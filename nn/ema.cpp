@@ -11,7 +11,7 @@
 namespace caslayout::nn {
 
 namespace {
-constexpr int64_t kBlock = 4096;
+constexpr int64_t kBlock = 4096;  // with a grain of 32 blocks: serial below ~130k parameters
 }
 
 Ema::Ema(ParamBuffer& params, const EmaConfig& cfg) : params_(params), cfg_(cfg), shadow_(params.values().clone()) {
@@ -24,14 +24,16 @@ double Ema::decay(int64_t k) const {
 }
 
 void Ema::update() {
-  const float a = static_cast<float>(1.0 - decay(updates_));  // weight of the new parameters
+  const double d = decay(updates_);
+  const float keep = static_cast<float>(d), take = static_cast<float>(1.0 - d);
   float* s = shadow_.data();
   const float* p = params_.values().data();
   const int64_t n = shadow_.numel(), blocks = (n + kBlock - 1) / kBlock;
-  parallel_for(blocks, 16, [&](int64_t b, int64_t e) {
+  parallel_for(blocks, 32, [&](int64_t b, int64_t e) {
     const int64_t lo = b * kBlock, hi = std::min(n, e * kBlock);
     Eigen::Map<Eigen::ArrayXf> sm(s + lo, hi - lo);
-    sm += a * (Eigen::Map<const Eigen::ArrayXf>(p + lo, hi - lo) - sm);
+    // keep·s + take·p (not s + take·(p − s)): decay_0 = 0 copies p exactly.
+    sm = keep * sm + take * Eigen::Map<const Eigen::ArrayXf>(p + lo, hi - lo);
   });
   ++updates_;
 }
@@ -40,7 +42,7 @@ void Ema::swap() {
   float* s = shadow_.data();
   float* p = params_.values().data();
   const int64_t n = shadow_.numel(), blocks = (n + kBlock - 1) / kBlock;
-  parallel_for(blocks, 16, [&](int64_t b, int64_t e) {
+  parallel_for(blocks, 32, [&](int64_t b, int64_t e) {
     const int64_t lo = b * kBlock, hi = std::min(n, e * kBlock);
     std::swap_ranges(s + lo, s + hi, p + lo);
   });

@@ -7,12 +7,14 @@
 //
 // Requires: register_param / register_buffer / register_module are called while
 //   the module is built (its constructor, or ModuleList::add), with names free of
-//   '.' and each at most once; the registered
-//   members outlive the module (they are its own members).
-// Ensures: named_parameters() lists every parameter once, depth first in
-//   registration order, with its dotted path; save_state / load_state write and
-//   read exactly that set (plus buffers), and load_state validates the whole set
-//   before changing anything.
+//   '.' and each at most once; the registered members are the module's own
+//   members (so they live exactly as long as it does).
+// Ensures: named_parameters() lists every parameter once with its dotted path
+//   (a module's own parameters first, then each child's, in registration
+//   order); save_state / load_state write and read exactly that set (plus
+//   buffers), and load_state validates names and shapes of the whole set before
+//   changing anything (a checksum error found while reading may leave the
+//   module partly loaded; the error still names the file and tensor).
 // Modules are neither copyable nor movable: registration stores member addresses.
 #include <cstdint>
 #include <memory>
@@ -49,7 +51,7 @@ class Module {
   // Short description for summaries, e.g. "Linear(64 -> 128)".
   virtual std::string type_name() const = 0;
 
-  // Parameters with dotted paths under `prefix`, depth first, registration order.
+  // Parameters with dotted paths under `prefix` (own first, then children's).
   std::vector<NamedParam> named_parameters(const std::string& prefix = "") const;
   std::vector<Var> parameters() const;
   // Non-trainable state saved with the parameters (none of the built-in layers has any).
