@@ -29,16 +29,16 @@ void validate(const AdamWConfig& c) {
 }
 
 // [lo, hi) of the flat buffers with one set of coefficients.
+// decay: the weight-decay factor 1 − lr·wd, or 1 outside the decay segment.
 void update_range(float* p, const float* g, float* m, float* v, int64_t lo, int64_t hi, const Coeffs& k,
-                  bool decay) {
+                  float decay) {
   for (int64_t b = lo; b < hi; b += kBlock) {
     const int64_t n = std::min(kBlock, hi - b);
     Arr pm(p + b, n), mm(m + b, n), vm(v + b, n);
     CArr gm(g + b, n);
     mm = k.b1 * mm + k.one_minus_b1 * gm;
     vm = k.b2 * vm + k.one_minus_b2 * gm.square();
-    if (decay) pm *= k.decay;
-    pm -= k.step_size * mm / (vm.sqrt() * k.inv_sqrt_bc2 + k.eps);
+    pm = pm * decay - k.step_size * mm / (vm.sqrt() * k.inv_sqrt_bc2 + k.eps);
   }
 }
 
@@ -81,8 +81,8 @@ void AdamW::step(double lr) {
   parallel_for(blocks, 64, [&](int64_t b, int64_t e) {
     const int64_t lo = b * kBlock, hi = std::min(n, e * kBlock);
     const int64_t mid = std::clamp(nd, lo, hi);
-    if (lo < mid) update_range(p, g, m, v, lo, mid, k, true);
-    if (mid < hi) update_range(p, g, m, v, mid, hi, k, false);
+    if (lo < mid) update_range(p, g, m, v, lo, mid, k, k.decay);
+    if (mid < hi) update_range(p, g, m, v, mid, hi, k, 1.f);
   });
 }
 

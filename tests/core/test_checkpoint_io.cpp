@@ -198,15 +198,13 @@ TEST_CASE("hostile tensor sizes in a well-formed header allocate nothing", "[che
   // Hand-written archive whose index claims a [2^40, 2^40, 2^40, 2^40] tensor
   // (and a second that overlaps the first): refused from the header alone.
   auto make = [](const std::string& json_text, uint64_t data_bytes) {
-    std::vector<char> f(4 + 4 + 8);
-    std::memcpy(f.data(), "CLCK", 4);
-    f[4] = 1;
+    std::string f("CLCK\x01\x00\x00\x00", 8);
     const uint64_t len = json_text.size();
-    for (int i = 0; i < 8; ++i) f[8 + static_cast<size_t>(i)] = static_cast<char>((len >> (8 * i)) & 0xff);
-    f.insert(f.end(), json_text.begin(), json_text.end());
-    while (f.size() % 64) f.push_back(0);
-    f.resize(f.size() + data_bytes, 0);
-    return f;
+    for (int i = 0; i < 8; ++i) f.push_back(static_cast<char>((len >> (8 * i)) & 0xff));
+    f += json_text;
+    while (f.size() % 64) f.push_back('\0');
+    f.append(static_cast<size_t>(data_bytes), '\0');
+    return std::vector<char>(f.begin(), f.end());
   };
   const std::string bad = tmp_path("hostile.clck");
   const uint64_t before = pool_stats().fresh_bytes;
