@@ -14,8 +14,9 @@ namespace caslayout::relation::test {
 
 constexpr double kPi = 3.14159265358979323846;
 
-inline data::Object obj(const std::string& label, double cx, double cy, double hx, double hy, double theta = 0,
-                        double z_bot = 0, double hz = 0.4, const std::string& jid = "") {
+inline data::Object obj(const std::string& label, double cx, double cy, double hx, double hy,
+                        double theta = 0, double z_bot = 0, double hz = 0.4,
+                        const std::string& jid = "") {
   data::Object o;
   o.label = label;
   o.obb.cx = cx;
@@ -30,8 +31,8 @@ inline data::Object obj(const std::string& label, double cx, double cy, double h
 }
 
 // A wall, door or window segment centred at (cx, cy), `half` long, +y (inward) at yaw theta.
-inline data::Element element(data::ElementKind kind, double cx, double cy, double half, double theta,
-                             double z0 = 0, double z1 = 2.1) {
+inline data::Element element(data::ElementKind kind, double cx, double cy, double half,
+                             double theta, double z0 = 0, double z1 = 2.1) {
   data::Element e;
   e.kind = kind;
   e.obb.cx = cx;
@@ -49,7 +50,8 @@ inline std::vector<std::array<double, 2>> rect_polygon(double w, double h) {
   return {{-w, -h}, {w, -h}, {w, h}, {-w, h}};
 }
 
-inline data::Room room(const std::string& type, std::vector<data::Object> objects, double w = 4, double h = 4) {
+inline data::Room room(const std::string& type, std::vector<data::Object> objects, double w = 4,
+                       double h = 4) {
   data::Room r;
   r.uid = "test_" + type;
   r.room_type = type;
@@ -60,7 +62,8 @@ inline data::Room room(const std::string& type, std::vector<data::Object> object
 }
 
 inline RelationConfig config(const std::string& type) {
-  return load_relation_config(std::string(CASLAYOUT_SOURCE_DIR) + "/configs/relations/" + type + ".json");
+  return load_relation_config(std::string(CASLAYOUT_SOURCE_DIR) + "/configs/relations/" + type +
+                              ".json");
 }
 
 // Turns the whole room by `angle` about the origin, then shifts it by (tx, ty).

@@ -15,11 +15,16 @@ const RelationConfig& cfg() {
   static const RelationConfig c = config("livingroom");
   return c;
 }
-Direction dir(const data::Object& a, const data::Object& b) { return direction_of(box(a), box(b), cfg()); }
-Alignment align(const data::Object& a, const data::Object& b) { return alignment_of(box(a), box(b), cfg()); }
+Direction dir(const data::Object& a, const data::Object& b) {
+  return direction_of(box(a), box(b), cfg());
+}
+Alignment align(const data::Object& a, const data::Object& b) {
+  return alignment_of(box(a), box(b), cfg());
+}
 }  // namespace
 
-TEST_CASE("direction: a chair in front of and behind a table, lamps above, stools under", "[relation]") {
+TEST_CASE("direction: a chair in front of and behind a table, lamps above, stools under",
+          "[relation]") {
   const auto table = obj("dining_table", 0, 0, 0.8, 0.45, 0, 0, 0.375);
   CHECK(dir(obj("dining_chair", 0, 0.9, 0.25, 0.25, kPi), table) == Direction::Front);
   CHECK(dir(obj("dining_chair", 0.3, -0.9, 0.25, 0.25), table) == Direction::Behind);
@@ -63,11 +68,16 @@ TEST_CASE("direction: every grid point gets exactly one label, mirrored by p -> 
           const Direction m = dir(obj("stool", -x, -y, 0.1, 0.1, 0, 0, 0.4), ref);
           auto opposite = [](Direction v) {
             switch (v) {
-              case Direction::Left: return Direction::Right;
-              case Direction::Right: return Direction::Left;
-              case Direction::Front: return Direction::Behind;
-              case Direction::Behind: return Direction::Front;
-              default: return v;
+              case Direction::Left:
+                return Direction::Right;
+              case Direction::Right:
+                return Direction::Left;
+              case Direction::Front:
+                return Direction::Behind;
+              case Direction::Behind:
+                return Direction::Front;
+              default:
+                return v;
             }
           };
           // Points on a boundary line (x = 0 or y = 0) fall to one side by the sign test.
@@ -79,7 +89,8 @@ TEST_CASE("direction: every grid point gets exactly one label, mirrored by p -> 
           if (ex > 0 && ey < k * ex) REQUIRE((d == Direction::Left || d == Direction::Right));
           if (ex <= 0 && ey <= 0) REQUIRE(d == Direction::Above);  // equal heights: above
         }
-      for (Direction v : {Direction::Left, Direction::Right, Direction::Front, Direction::Behind, Direction::Above})
+      for (Direction v : {Direction::Left, Direction::Right, Direction::Front, Direction::Behind,
+                          Direction::Above})
         CHECK(counts[int(v)] > 0);
       CHECK(counts[int(Direction::Under)] == 0);  // same heights: never under
     }
@@ -101,10 +112,12 @@ TEST_CASE("distance: known gaps side by side, stacked and crossing", "[relation]
   // Corner to corner: gap (0.3, 0.4) -> 0.5.
   CHECK(box_distance(box(obj("cabinet", 1.3, 1.0, 0.5, 0.3)), a) == Approx(0.5));
   // Turned 45 degrees: the nearest corner of B is at x = 2 - 0.5*sqrt(2).
-  CHECK(box_distance(box(obj("stool", 2.0, 0, 0.5, 0.5, kPi / 4)), a) == Approx(2.0 - 0.5 * std::sqrt(2.0) - 0.5));
+  CHECK(box_distance(box(obj("stool", 2.0, 0, 0.5, 0.5, kPi / 4)), a) ==
+        Approx(2.0 - 0.5 * std::sqrt(2.0) - 0.5));
   // Crossing footprints -> 0; stacked -> the vertical gap.
   CHECK(box_distance(box(obj("cabinet", 0.6, 0.2, 0.5, 0.3, 0.7)), a) == 0.0);
-  CHECK(box_distance(box(obj("pendant_lamp", 0.2, 0, 0.2, 0.2, 0, 2.0, 0.2)), a) == Approx(2.0 - 0.8));
+  CHECK(box_distance(box(obj("pendant_lamp", 0.2, 0, 0.2, 0.2, 0, 2.0, 0.2)), a) ==
+        Approx(2.0 - 0.8));
   CHECK(distance_label(0.1, 0.2, 1.5) == Distance::Attach);
   CHECK(distance_label(0.2, 0.2, 1.5) == Distance::Adjacent);
   CHECK(distance_label(1.49, 0.2, 1.5) == Distance::Adjacent);
@@ -121,8 +134,10 @@ TEST_CASE("alignment: x-center, y-center, edge, and their priority", "[relation]
   CHECK(align(obj("cabinet", 0.7, 1.5, 0.2, 0.3, kPi / 2 + 0.02), b) == Alignment::Edge);
   // A's back face 2 cm from the line of B's front face, 3 degrees off: still edge-aligned;
   // 10 cm off: not.
-  CHECK(align(obj("cabinet", 2.0, 0.25 + 0.2 + 0.02, 0.3, 0.2, 3 * kPi / 180), b) == Alignment::Edge);
-  CHECK(align(obj("cabinet", 2.0, 0.25 + 0.2 + 0.10, 0.3, 0.2, 3 * kPi / 180), b) == Alignment::None);
+  CHECK(align(obj("cabinet", 2.0, 0.25 + 0.2 + 0.02, 0.3, 0.2, 3 * kPi / 180), b) ==
+        Alignment::Edge);
+  CHECK(align(obj("cabinet", 2.0, 0.25 + 0.2 + 0.10, 0.3, 0.2, 3 * kPi / 180), b) ==
+        Alignment::None);
   // Edges 6 cm off, or yaw 8 degrees off: none.
   CHECK(align(obj("cabinet", 0.76, 1.5, 0.3, 0.2), b) == Alignment::None);
   CHECK(align(obj("cabinet", 0.7, 1.5, 0.3, 0.2, 8 * kPi / 180), b) == Alignment::None);
@@ -130,9 +145,12 @@ TEST_CASE("alignment: x-center, y-center, edge, and their priority", "[relation]
   CHECK(align(obj("tv_stand", 0.0, 1.0, 1.0, 0.25), b) == Alignment::XCenter);
 }
 
-TEST_CASE("symmetry: nightstands flanking a bed, chairs across a table, and a 15-degree turn", "[relation]") {
+TEST_CASE("symmetry: nightstands flanking a bed, chairs across a table, and a 15-degree turn",
+          "[relation]") {
   const RelationConfig c = config("bedroom");
-  auto sym = [&](const data::Object& a, const data::Object& b) { return symmetric_objects(a, box(a), b, box(b), c); };
+  auto sym = [&](const data::Object& a, const data::Object& b) {
+    return symmetric_objects(a, box(a), b, box(b), c);
+  };
   const auto left = obj("nightstand", 1.3, 0.8, 0.25, 0.2, 0, 0, 0.3, "ns-A");
   const auto right = obj("nightstand", -1.3, 0.8, 0.25, 0.2, 0, 0, 0.3, "ns-A");
   CHECK(sym(left, right));
@@ -141,8 +159,10 @@ TEST_CASE("symmetry: nightstands flanking a bed, chairs across a table, and a 15
   turned.obb.theta = 15 * kPi / 180;
   CHECK_FALSE(sym(left, turned));
   // Facing each other across a table is mirror symmetric too; one behind the other is not.
-  CHECK(sym(obj("dining_chair", 0, -0.9, 0.25, 0.25, 0), obj("dining_chair", 0, 0.9, 0.25, 0.25, kPi)));
-  CHECK_FALSE(sym(obj("dining_chair", 0, -0.9, 0.25, 0.25, 0), obj("dining_chair", 0, 0.9, 0.25, 0.25, 0)));
+  CHECK(sym(obj("dining_chair", 0, -0.9, 0.25, 0.25, 0),
+            obj("dining_chair", 0, 0.9, 0.25, 0.25, kPi)));
+  CHECK_FALSE(
+      sym(obj("dining_chair", 0, -0.9, 0.25, 0.25, 0), obj("dining_chair", 0, 0.9, 0.25, 0.25, 0)));
   // Different model, size, class or floor level: not symmetric.
   CHECK_FALSE(sym(left, obj("nightstand", -1.3, 0.8, 0.25, 0.2, 0, 0, 0.3, "ns-B")));
   CHECK_FALSE(sym(left, obj("nightstand", -1.3, 0.8, 0.29, 0.2, 0, 0, 0.3, "ns-A")));
@@ -159,7 +179,8 @@ TEST_CASE("symmetry: nightstands flanking a bed, chairs across a table, and a 15
 
 TEST_CASE("element distances: segments as zero-thickness boxes", "[relation]") {
   const Box wall = element_box(element(data::ElementKind::Wall, 0, 2, 2, kPi));  // y = 2, facing -Y
-  CHECK(footprint_distance(box(obj("wardrobe", 0, 2 - 0.3 - 0.05, 1.0, 0.3, kPi)), wall) == Approx(0.05));
+  CHECK(footprint_distance(box(obj("wardrobe", 0, 2 - 0.3 - 0.05, 1.0, 0.3, kPi)), wall) ==
+        Approx(0.05));
   // A footprint sticking through the wall: 0.
   CHECK(footprint_distance(box(obj("wardrobe", 0, 1.9, 1.0, 0.3, kPi)), wall) == 0.0);
   // Beyond the segment's end: the distance to its end point.
