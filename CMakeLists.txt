@@ -4,6 +4,12 @@ project(caslayout VERSION 0.1.0 LANGUAGES CXX)
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Optional: ccache, when installed, shares object files between build trees
+# (several build dirs of one checkout compile the same sources).
+find_program(CASLAYOUT_CCACHE ccache)
+if(CASLAYOUT_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CASLAYOUT_CCACHE})
+endif()
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
