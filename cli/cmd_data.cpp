@@ -47,6 +47,23 @@ void print_skipped(const LoadReport& rep, std::ostream& os, size_t max_each = 5)
   }
 }
 
+// Rooms removed on purpose (filter rules, split selection), counted per rule.
+void print_filtered(const LoadReport& rep, std::ostream& os) {
+  if (rep.filtered.empty()) return;
+  std::map<std::string, size_t> rules;
+  for (const auto& f : rep.filtered) {
+    std::string r = f.reason;
+    if (r.rfind("atiss filter: ", 0) == 0) {
+      std::stringstream ss(r.substr(14));
+      for (std::string w; std::getline(ss, w, ';');) rules["atiss filter: " + w]++;
+    } else {
+      rules[r]++;
+    }
+  }
+  os << rep.filtered.size() << " rooms removed by the filter / selection (a room can break several rules):\n";
+  for (const auto& [k, n] : rules) os << "  " << n << " x " << k << "\n";
+}
+
 void print_warnings(const LoadReport& rep, std::ostream& os, size_t max_n = 10) {
   for (size_t i = 0; i < rep.warnings.size() && i < max_n; ++i) os << "warning: " << rep.warnings[i] << "\n";
   if (rep.warnings.size() > max_n) os << "warning: ... " << rep.warnings.size() - max_n << " more warnings\n";
@@ -114,7 +131,7 @@ int run_import(const std::vector<std::string>& args) {
   double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   print_warnings(rep, std::cerr);
   print_skipped(rep, std::cout);
-  if (!rep.filtered.empty()) std::cout << rep.filtered.size() << " rooms removed by the filter / split selection\n";
+  print_filtered(rep, std::cout);
   // One output file per (room type, split).
   std::map<std::pair<std::string, std::string>, std::vector<Room>> groups;
   for (auto& r : rooms) groups[{r.room_type, r.split.empty() ? "nosplit" : r.split}].push_back(std::move(r));
@@ -183,6 +200,7 @@ int run_inspect(const std::vector<std::string>& args) {
   std::cout << "format: " << rep.format << "\nroom type: " << (rep.room_type.empty() ? "mixed" : rep.room_type)
             << "\ncandidates: " << rep.candidates << ", skipped: " << rep.skipped.size()
             << ", filtered: " << rep.filtered.size() << "\n";
+  print_filtered(rep, std::cout);
   if (!rooms.empty()) print_counts(compute_stats(rooms, vocab_for(rep, cf)), std::cout);
   if (!rep.mask_agreement.empty()) {
     double lo = 1, sum = 0;

@@ -162,9 +162,40 @@ MeshLoops boundary_loops(const std::vector<Vec2>& vertices, const std::vector<st
       directed.push_back({a, b});
     }
   }
-  std::unordered_multimap<int64_t, int64_t> next;
+  std::vector<std::pair<int64_t, int64_t>> boundary;
   for (const auto& [a, b] : directed)
-    if (undirected[{std::min(a, b), std::max(a, b)}] == 1) next.emplace(a, b);
+    if (undirected[{std::min(a, b), std::max(a, b)}] == 1) boundary.push_back({a, b});
+  // T-junctions: floors made of several meshes meet along edges split at
+  // different points. Split every boundary edge at the boundary vertices lying
+  // on it; the shared pieces then cancel (they appear once in each direction).
+  std::vector<int64_t> bverts;
+  for (const auto& [a, b] : boundary) bverts.push_back(a), bverts.push_back(b);
+  std::sort(bverts.begin(), bverts.end());
+  bverts.erase(std::unique(bverts.begin(), bverts.end()), bverts.end());
+  std::vector<std::pair<int64_t, int64_t>> pieces;
+  for (const auto& [a, b] : boundary) {
+    const Vec2& pa = welded[a];
+    const Vec2& pb = welded[b];
+    double dx = pb[0] - pa[0], dy = pb[1] - pa[1], len2 = dx * dx + dy * dy;
+    std::vector<std::pair<double, int64_t>> on;
+    for (int64_t c : bverts) {
+      if (c == a || c == b) continue;
+      const Vec2& pc = welded[c];
+      double t = ((pc[0] - pa[0]) * dx + (pc[1] - pa[1]) * dy) / len2;
+      if (t <= 1e-9 || t >= 1 - 1e-9) continue;
+      double ex = pa[0] + t * dx - pc[0], ey = pa[1] + t * dy - pc[1];
+      if (ex * ex + ey * ey <= weld_tol * weld_tol) on.push_back({t, c});
+    }
+    std::sort(on.begin(), on.end());
+    int64_t prev = a;
+    for (const auto& [t, c] : on) pieces.push_back({prev, c}), prev = c;
+    pieces.push_back({prev, b});
+  }
+  std::map<std::pair<int64_t, int64_t>, int> piece_count;
+  for (const auto& [a, b] : pieces) piece_count[{std::min(a, b), std::max(a, b)}]++;
+  std::unordered_multimap<int64_t, int64_t> next;
+  for (const auto& [a, b] : pieces)
+    if (piece_count[{std::min(a, b), std::max(a, b)}] == 1) next.emplace(a, b);
   while (!next.empty()) {
     auto it = next.begin();
     int64_t start = it->first;
@@ -192,6 +223,222 @@ MeshLoops boundary_loops(const std::vector<Vec2>& vertices, const std::vector<st
   std::sort(out.loops.begin(), out.loops.end(),
             [](const Polygon& a, const Polygon& b) { return std::fabs(signed_area(a)) > std::fabs(signed_area(b)); });
   return out;
+}
+
+Polygon convex_hull(std::vector<Vec2> pts) {
+  std::sort(pts.begin(), pts.end());
+  pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+  if (pts.size() < 3) return pts;
+  Polygon h(2 * pts.size());
+  size_t k = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (size_t i = pts.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(h[k - 2], h[k - 1], pts[i - 1]) <= 0) --k;
+    h[k++] = pts[i - 1];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+OrientedRect min_area_rect(const std::vector<Vec2>& points) {
+  OrientedRect best;
+  if (points.empty()) return best;
+  Polygon h = convex_hull(points);
+  if (h.size() == 1) {
+    best.centre = h[0];
+    return best;
+  }
+  double best_area = 1e300;
+  for (size_t i = 0; i < h.size(); ++i) {
+    const Vec2& a = h[i];
+    const Vec2& b = h[(i + 1) % h.size()];
+    double len = std::hypot(b[0] - a[0], b[1] - a[1]);
+    if (len <= 1e-12) continue;
+    Vec2 u = {(b[0] - a[0]) / len, (b[1] - a[1]) / len}, v = {-u[1], u[0]};
+    double lo_u = 1e300, hi_u = -1e300, lo_v = 1e300, hi_v = -1e300;
+    for (const auto& p : h) {
+      double pu = p[0] * u[0] + p[1] * u[1], pv = p[0] * v[0] + p[1] * v[1];
+      lo_u = std::min(lo_u, pu), hi_u = std::max(hi_u, pu), lo_v = std::min(lo_v, pv), hi_v = std::max(hi_v, pv);
+    }
+    double area = (hi_u - lo_u) * (hi_v - lo_v);
+    if (area < best_area - 1e-12) {
+      best_area = area;
+      double cu = 0.5 * (lo_u + hi_u), cv = 0.5 * (lo_v + hi_v);
+      best.centre = {cu * u[0] + cv * v[0], cu * u[1] + cv * v[1]};
+      if (hi_u - lo_u >= hi_v - lo_v) {
+        best.axis = u, best.half_length = 0.5 * (hi_u - lo_u), best.half_depth = 0.5 * (hi_v - lo_v);
+      } else {
+        best.axis = v, best.half_length = 0.5 * (hi_v - lo_v), best.half_depth = 0.5 * (hi_u - lo_u);
+      }
+    }
+  }
+  return best;
+}
+
+double triangles_area(const std::vector<Vec2>& v, const std::vector<std::array<int64_t, 3>>& faces) {
+  double a = 0;
+  for (const auto& f : faces) a += 0.5 * std::fabs(cross(v[f[0]], v[f[1]], v[f[2]]));
+  return a;
+}
+
+namespace {
+void douglas_peucker(const Polygon& p, size_t i0, size_t i1, double tol, std::vector<bool>& keep) {
+  if (i1 <= i0 + 1) return;
+  const Vec2& a = p[i0];
+  const Vec2& b = p[i1];
+  double dx = b[0] - a[0], dy = b[1] - a[1], len = std::hypot(dx, dy);
+  double best = -1;
+  size_t arg = i0;
+  for (size_t k = i0 + 1; k < i1; ++k) {
+    double d = len > 0 ? std::fabs((p[k][0] - a[0]) * dy - (p[k][1] - a[1]) * dx) / len
+                       : std::hypot(p[k][0] - a[0], p[k][1] - a[1]);
+    if (d > best) best = d, arg = k;
+  }
+  if (best > tol) {
+    keep[arg] = true;
+    douglas_peucker(p, i0, arg, tol, keep);
+    douglas_peucker(p, arg, i1, tol, keep);
+  }
+}
+}  // namespace
+
+Polygon union_outline(const std::vector<Vec2>& v, const std::vector<std::array<int64_t, 3>>& faces, double cell) {
+  if (v.empty() || faces.empty()) return {};
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const auto& f : faces)
+    for (int k = 0; k < 3; ++k) {
+      const Vec2& p = v[f[k]];
+      x0 = std::min(x0, p[0]), y0 = std::min(y0, p[1]), x1 = std::max(x1, p[0]), y1 = std::max(y1, p[1]);
+    }
+  // One empty cell of margin on every side so the region never touches the border.
+  x0 -= 2 * cell, y0 -= 2 * cell;
+  int W = static_cast<int>(std::ceil((x1 - x0) / cell)) + 3, H = static_cast<int>(std::ceil((y1 - y0) / cell)) + 3;
+  if (W <= 0 || H <= 0 || static_cast<double>(W) * H > 64e6) return {};  // > 80 m floors are not rooms
+  std::vector<uint8_t> in(static_cast<size_t>(W) * H, 0);
+  for (const auto& f : faces) {
+    const Vec2& a = v[f[0]];
+    const Vec2& b = v[f[1]];
+    const Vec2& c = v[f[2]];
+    double area = cross(a, b, c);
+    if (std::fabs(area) < 1e-14) continue;
+    int cx0 = std::max(0, static_cast<int>((std::min({a[0], b[0], c[0]}) - x0) / cell) - 1);
+    int cx1 = std::min(W - 1, static_cast<int>((std::max({a[0], b[0], c[0]}) - x0) / cell) + 1);
+    int cy0 = std::max(0, static_cast<int>((std::min({a[1], b[1], c[1]}) - y0) / cell) - 1);
+    int cy1 = std::min(H - 1, static_cast<int>((std::max({a[1], b[1], c[1]}) - y0) / cell) + 1);
+    for (int r = cy0; r <= cy1; ++r)
+      for (int q = cx0; q <= cx1; ++q) {
+        Vec2 p = {x0 + (q + 0.5) * cell, y0 + (r + 0.5) * cell};
+        double w0 = cross(a, b, p), w1 = cross(b, c, p), w2 = cross(c, a, p);
+        // Inclusive test with a small slack so abutting triangles leave no gaps.
+        double e = 1e-9;
+        bool inside = area > 0 ? (w0 >= -e && w1 >= -e && w2 >= -e) : (w0 <= e && w1 <= e && w2 <= e);
+        if (inside) in[static_cast<size_t>(r) * W + q] = 1;
+      }
+  }
+  // Largest 4-connected component.
+  std::vector<int> comp(in.size(), -1);
+  int best = -1;
+  size_t best_size = 0;
+  std::vector<size_t> stack;
+  int ncomp = 0;
+  for (size_t s = 0; s < in.size(); ++s) {
+    if (!in[s] || comp[s] >= 0) continue;
+    size_t size = 0;
+    stack.push_back(s);
+    comp[s] = ncomp;
+    while (!stack.empty()) {
+      size_t i = stack.back();
+      stack.pop_back();
+      ++size;
+      int r = static_cast<int>(i / W), q = static_cast<int>(i % W);
+      const int dr[4] = {1, -1, 0, 0}, dq[4] = {0, 0, 1, -1};
+      for (int k = 0; k < 4; ++k) {
+        int rr = r + dr[k], qq = q + dq[k];
+        if (rr < 0 || rr >= H || qq < 0 || qq >= W) continue;
+        size_t j = static_cast<size_t>(rr) * W + qq;
+        if (in[j] && comp[j] < 0) comp[j] = ncomp, stack.push_back(j);
+      }
+    }
+    if (size > best_size) best_size = size, best = ncomp;
+    ++ncomp;
+  }
+  if (best < 0) return {};
+  auto inside = [&](int r, int q) {
+    return r >= 0 && r < H && q >= 0 && q < W && comp[static_cast<size_t>(r) * W + q] == best;
+  };
+  // Directed boundary edges between grid corners (corner (r, q) = point (x0 + q cell, y0 + r cell)),
+  // interior on the left (counter-clockwise in X-right / Y-up coordinates).
+  auto corner = [&](int r, int q) { return static_cast<int64_t>(r) * (W + 1) + q; };
+  std::unordered_multimap<int64_t, int64_t> next;
+  for (int r = 0; r < H; ++r)
+    for (int q = 0; q < W; ++q) {
+      if (!inside(r, q)) continue;
+      if (!inside(r - 1, q)) next.emplace(corner(r, q), corner(r, q + 1));          // bottom side, +X
+      if (!inside(r, q + 1)) next.emplace(corner(r, q + 1), corner(r + 1, q + 1));  // right side, +Y
+      if (!inside(r + 1, q)) next.emplace(corner(r + 1, q + 1), corner(r + 1, q));  // top side, -X
+      if (!inside(r, q - 1)) next.emplace(corner(r + 1, q), corner(r, q));          // left side, -Y
+    }
+  std::vector<Polygon> loops;
+  while (!next.empty()) {
+    int64_t start = next.begin()->first, cur = start, prev = -1;
+    Polygon loop;
+    while (true) {
+      auto range = next.equal_range(cur);
+      if (range.first == range.second) break;
+      auto pick = range.first;
+      if (std::next(range.first) != range.second && prev >= 0) {
+        // Pinch point: take the right-most turn so touching regions stay separate loops.
+        int64_t pr = prev / (W + 1), pq = prev % (W + 1), cr = cur / (W + 1), cq = cur % (W + 1);
+        double best_turn = 1e9;
+        for (auto it = range.first; it != range.second; ++it) {
+          int64_t nr = it->second / (W + 1), nq = it->second % (W + 1);
+          double t = static_cast<double>((cq - pq) * (nr - cr) - (cr - pr) * (nq - cq));
+          if (t < best_turn) best_turn = t, pick = it;
+        }
+      }
+      int64_t to = pick->second;
+      next.erase(pick);
+      loop.push_back({x0 + (cur % (W + 1)) * cell, y0 + (cur / (W + 1)) * cell});
+      prev = cur;
+      cur = to;
+      if (cur == start) break;
+    }
+    if (loop.size() >= 4) loops.push_back(std::move(loop));
+  }
+  if (loops.empty()) return {};
+  std::sort(loops.begin(), loops.end(),
+            [](const Polygon& a, const Polygon& b) { return signed_area(a) > signed_area(b); });
+  Polygon p = loops[0];
+  // Douglas-Peucker on the closed loop, split at vertex 0 and its farthest vertex.
+  size_t far = 0;
+  double far_d = -1;
+  for (size_t k = 0; k < p.size(); ++k) {
+    double d = std::hypot(p[k][0] - p[0][0], p[k][1] - p[0][1]);
+    if (d > far_d) far_d = d, far = k;
+  }
+  Polygon closed = p;
+  closed.push_back(p[0]);
+  std::vector<bool> keep(closed.size(), false);
+  keep[0] = keep[far] = keep[closed.size() - 1] = true;
+  douglas_peucker(closed, 0, far, 1.5 * cell, keep);
+  douglas_peucker(closed, far, closed.size() - 1, 1.5 * cell, keep);
+  Polygon simple;
+  for (size_t k = 0; k + 1 < closed.size(); ++k)
+    if (keep[k]) simple.push_back(closed[k]);
+  // Snap corners back onto the exact mesh vertices.
+  for (auto& c : simple) {
+    double bd = 2 * cell;
+    Vec2 snapped = c;
+    for (const auto& mv : v) {
+      double d = std::hypot(mv[0] - c[0], mv[1] - c[1]);
+      if (d < bd) bd = d, snapped = mv;
+    }
+    c = snapped;
+  }
+  return simple;
 }
 
 double yaw_from_front(double nx, double ny) { return std::atan2(nx, ny); }

@@ -40,9 +40,30 @@ struct MeshLoops {
 MeshLoops boundary_loops(const std::vector<Vec2>& vertices, const std::vector<std::array<int64_t, 3>>& faces,
                          double weld_tol = 1e-6);
 
+// The outline of the union of a triangle soup, for floors made of overlapping
+// meshes (3D-FRONT lays decorative floor pieces over the main floor): the
+// triangles are rasterised on a `cell`-metre grid, the largest 4-connected
+// region is traced, simplified (Douglas-Peucker, tolerance 1.5 cells), and its
+// corners snapped to the nearest mesh vertex within 2 cells. Counter-clockwise.
+Polygon union_outline(const std::vector<Vec2>& vertices, const std::vector<std::array<int64_t, 3>>& faces,
+                      double cell = 0.01);
+
+// Sum of |area| of the triangles (for checking an exact outline against it).
+double triangles_area(const std::vector<Vec2>& vertices, const std::vector<std::array<int64_t, 3>>& faces);
+
 // One wall per polygon edge (p must be counter-clockwise): centre = edge
 // midpoint, hx = half length, hy = 0, z from 0 to height, local +y = inward.
 std::vector<Element> walls_from_polygon(const Polygon& p, double height);
+
+// Minimum-area enclosing rectangle of a point set (convex hull + rotating
+// edges): centre, unit long axis, half extents along it and across it.
+struct OrientedRect {
+  Vec2 centre{};
+  Vec2 axis{1, 0};  // long axis
+  double half_length = 0, half_depth = 0;
+};
+OrientedRect min_area_rect(const std::vector<Vec2>& points);
+Polygon convex_hull(std::vector<Vec2> points);
 
 // The yaw theta whose local +y axis v = (sin θ, cos θ) points along (nx, ny).
 double yaw_from_front(double nx, double ny);

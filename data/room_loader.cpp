@@ -10,6 +10,7 @@
 #include "data/atiss_filter.h"
 #include "data/csv_table.h"
 #include "data/file_util.h"
+#include "data/front_io.h"
 #include "data/npz_io.h"
 #include "data/room_json.h"
 #include "data/validate.h"
@@ -327,8 +328,13 @@ std::vector<Room> load_rooms(const std::string& path_in, const LoadOptions& opt,
     for (const auto& name : list_directory(path))
       if (is_canonical_name(name) && !is_directory(join_path(path, name))) files.push_back(join_path(path, name));
     load_canonical_files(files, opt, col);
-  } else {
-    throw InputError(SourceLoc{path, 0, 0, ""}, "raw 3D-FRONT house JSONs are not readable by this build yet");
+  } else if (fmt == "3dfront") {
+    load_front_rooms(
+        path, opt, rep,
+        [&](Room r, RoomFacts facts, const std::string& source, const DataConfig& cfg) {
+          col.offer(std::move(r), std::move(facts), source, cfg, false);
+        },
+        [&](const std::string& source, const std::string& why) { col.skip(source, why); });
   }
   return std::move(col.rooms);
 }
