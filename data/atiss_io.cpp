@@ -102,15 +102,14 @@ Polygon floor_from_mesh(const std::vector<double>& xyz, const std::vector<int64_
   return merge_collinear(p, merge_turn_deg);
 }
 
-AtissRoomResult read_atiss_room(const std::string& dir, const AtissRoomOptions& opt) {
+AtissRoomResult atiss_room_from_npz(const NpzFile& z, const std::string& uid_default, const AtissRoomOptions& opt) {
   const Vocab& vocab = opt.vocab ? *opt.vocab : builtin_vocab(opt.room_type);
-  std::string npz_path = join_path(dir, "boxes.npz");
-  NpzFile z = read_npz(npz_path);
+  const std::string& npz_path = z.path;
   AtissRoomResult res;
   Room& r = res.room;
   r.room_type = opt.room_type;
   r.ceiling = opt.ceiling;
-  r.uid = z.has("scene_uid") ? scalar_string(z, "scene_uid") : base_name(dir);
+  r.uid = z.has("scene_uid") ? scalar_string(z, "scene_uid") : uid_default;
   if (z.has("scene_type")) r.scene_type = scalar_string(z, "scene_type");
   if (z.has("scene_id")) res.facts.room_id = scalar_string(z, "scene_id");
 
@@ -185,7 +184,12 @@ AtissRoomResult read_atiss_room(const std::string& dir, const AtissRoomOptions& 
   std::string pp = polygon_problem(r.floor_polygon);
   if (!pp.empty()) bad(npz_path, "floor_plan_faces", "floor outline: " + pp);
   r.elements = walls_from_polygon(r.floor_polygon, r.ceiling);
+  return res;
+}
 
+AtissRoomResult read_atiss_room(const std::string& dir, const AtissRoomOptions& opt) {
+  AtissRoomResult res = atiss_room_from_npz(read_npz(join_path(dir, "boxes.npz")), base_name(dir), opt);
+  Room& r = res.room;
   if (opt.verify_mask) {
     std::string png = join_path(dir, "room_mask.png");
     Image img = read_mask_png(png);

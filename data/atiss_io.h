@@ -12,6 +12,7 @@
 namespace caslayout::data {
 
 struct Vocab;
+struct NpzFile;
 
 // What a reader knows about a room beyond the Room itself; the ATISS filter
 // needs it. -1 / empty = unknown.
@@ -46,6 +47,9 @@ struct AtissRoomResult {
 // Reads dir/boxes.npz (and dir/room_mask.png when verify_mask). Throws
 // InputError naming the file and key on any problem.
 AtissRoomResult read_atiss_room(const std::string& dir, const AtissRoomOptions& opt);
+// The same from an already parsed archive (verify_mask is ignored); `uid_default`
+// names the room when the archive has no scene_uid.
+AtissRoomResult atiss_room_from_npz(const NpzFile& z, const std::string& uid_default, const AtissRoomOptions& opt);
 
 // The floor outline (merged, counter-clockwise, centred on the floor-plan
 // centroid) from floor_plan_vertices / floor_plan_faces; `warning` notes
