@@ -47,37 +47,44 @@ void GaussianModel::predict(const S* x_t, const Level& lv, S* out, size_t numel)
   const double a = level.alpha, s = level.sigma;
   const int nu = int(unknown_.size()), nk = int(known_.size());
   const size_t batch = numel / d;
-  // ε_U = σ (α² C + σ² I)^{-1} (x_U - α μ_c),  x0_U = μ_c + α C (α² C + σ² I)^{-1} (x_U - α μ_c)
+  // ε_U = σ (α² C + σ² I)^{-1} (x_U - α μ_c),  x0_U = μ_c + α C (α² C + σ² I)^{-1} (x_U - α μ_c),
+  // with μ_c = μ_U + G (x_K - μ_K). Gains once per call, then plain loops per sample.
   const Eigen::MatrixXd inv = (a * a * cond_cov_ + s * s * Eigen::MatrixXd::Identity(nu, nu)).inverse();
   const Eigen::MatrixXd eps_gain = s * inv;
   const Eigen::MatrixXd x0_gain = a * cond_cov_ * inv;
-  Eigen::VectorXd mu_c(nu), r(nu), xk(nk);
+  // Output = wx * r + wm * μ_c per unknown row: ε (wm = 0), x0 or v = α ε - σ x0.
+  Eigen::MatrixXd wx(nu, nu);
+  double wm = 0;
+  switch (output_) {
+    case PredictionType::Epsilon: wx = eps_gain; break;
+    case PredictionType::X0: wx = x0_gain, wm = 1; break;
+    case PredictionType::V: wx = a * eps_gain - s * x0_gain, wm = -s; break;
+  }
+  if (diagonal_) wx = Eigen::MatrixXd(wx.diagonal().asDiagonal());
+  // Row-major flat copies: the loops below run once per sample and level.
+  std::vector<double> w(size_t(nu) * nu), g(size_t(nu) * nk), mu_c(nu), r(nu), xk(nk);
+  for (int j = 0; j < nu; ++j) {
+    for (int k = 0; k < nu; ++k) w[j * nu + k] = wx(j, k);
+    for (int k = 0; k < nk; ++k) g[j * nk + k] = cond_gain_(j, k);
+  }
+  const int* ui = unknown_.data();
+  const int* ki = known_.data();
+  const double* mu = mu_.data();
   for (size_t b = 0; b < batch; ++b) {
     const S* xb = x_t + b * d;
     S* ob = out + b * d;
-    for (int j = 0; j < nu; ++j) mu_c[j] = mu_[unknown_[j]];
-    if (nk > 0) {
-      for (int j = 0; j < nk; ++j) xk[j] = double(xb[known_[j]]) - mu_[known_[j]];
-      mu_c.noalias() += cond_gain_ * xk;
-    }
-    for (int j = 0; j < nu; ++j) r[j] = double(xb[unknown_[j]]) - a * mu_c[j];
-    for (int j = 0; j < nk; ++j) ob[known_[j]] = S(0);
+    for (int k = 0; k < nk; ++k) xk[k] = double(xb[ki[k]]) - mu[ki[k]];
     for (int j = 0; j < nu; ++j) {
-      double e, x0;
-      if (diagonal_) {
-        e = eps_gain(j, j) * r[j];
-        x0 = mu_c[j] + x0_gain(j, j) * r[j];
-      } else {
-        e = eps_gain.row(j).dot(r);
-        x0 = mu_c[j] + x0_gain.row(j).dot(r);
-      }
-      double v;
-      switch (output_) {
-        case PredictionType::Epsilon: v = e; break;
-        case PredictionType::X0: v = x0; break;
-        default: v = a * e - s * x0; break;  // v = α ε - σ x0
-      }
-      ob[unknown_[j]] = S(v);
+      double m = mu[ui[j]];
+      for (int k = 0; k < nk; ++k) m += g[j * nk + k] * xk[k];
+      mu_c[j] = m;
+      r[j] = double(xb[ui[j]]) - a * m;
+    }
+    for (int k = 0; k < nk; ++k) ob[ki[k]] = S(0);
+    for (int j = 0; j < nu; ++j) {
+      double v = wm * mu_c[j];
+      for (int k = 0; k < nu; ++k) v += w[j * nu + k] * r[k];
+      ob[ui[j]] = S(v);
     }
   }
 }
@@ -175,11 +182,12 @@ double grid_floor_rel_var(const Level& last, double s) {
 }
 
 GaussianPipeline sampler_pipeline(const Schedule& schedule, const SamplerConfig& config, const GaussianModel& model,
-                                  std::function<SamplerHooks<double>(int batch)> hooks) {
+                                  HookFactory hooks) {
   return [&schedule, config, &model, hooks](int batch, double* x, RandomSource* rng) {
     const size_t numel = size_t(batch) * model.dims();
     Sampler<double> sampler(schedule, config, numel);
-    sampler.run(x, model.fn<double>(numel), rng, hooks ? hooks(batch) : SamplerHooks<double>{});
+    const OwnedHooks h = hooks ? hooks(batch, rng) : OwnedHooks{};
+    sampler.run(x, model.fn<double>(numel), rng, h.hooks);
   };
 }
 

@@ -13,6 +13,7 @@
 #include <Eigen/Dense>
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <vector>
 
 #include "diffusion/sampler.h"
@@ -82,8 +83,16 @@ double gaussian_posterior_var(const Level& level, double s);      // P = Var(x0 
 // Relative variance error of the "grid floor": exact ODE to `last`, then the x0 jump (§4.5).
 double grid_floor_rel_var(const Level& last, double s);
 
-// Sampler + model + hooks for scalar or vector Gaussian data, as a pipeline.
+// Hooks for one pipeline run together with the objects they refer to.
+struct OwnedHooks {
+  SamplerHooks<double> hooks;
+  std::shared_ptr<void> owner;
+};
+using HookFactory = std::function<OwnedHooks(int batch, RandomSource* rng)>;
+
+// Sampler + model (+ hooks made per run for the batch size and random source) as a
+// pipeline. schedule and model are referenced and must outlive the pipeline.
 GaussianPipeline sampler_pipeline(const Schedule& schedule, const SamplerConfig& config, const GaussianModel& model,
-                                  std::function<SamplerHooks<double>(int batch)> hooks = {});
+                                  HookFactory hooks = {});
 
 }  // namespace caslayout::diffusion

@@ -1,6 +1,8 @@
 #include "diffusion/sampler_random.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "core/error.h"
 
@@ -51,6 +53,55 @@ inline double signed_unit(uint64_t bits) { return (double(bits >> 12) + 0.5) * 0
 SeededRandom::SeededRandom(uint64_t seed) {
   uint64_t x = seed;
   for (auto& w : s_) w = splitmix64(x);
+  for (int l = 0; l < kLanes; ++l)
+    for (int w = 0; w < 4; ++w) lanes_[w][l] = splitmix64(x);
+}
+
+void SeededRandom::next_block(uint64_t* out) {
+  // GCC/Clang vector extension: 8 xoshiro256++ lanes per operation (one AVX-512
+  // register, or split by the compiler for narrower ISAs); same values either way.
+  typedef uint64_t Lanes __attribute__((vector_size(8 * kLanes)));
+  Lanes a, b, c, d;
+  std::memcpy(&a, lanes_[0], sizeof a);
+  std::memcpy(&b, lanes_[1], sizeof b);
+  std::memcpy(&c, lanes_[2], sizeof c);
+  std::memcpy(&d, lanes_[3], sizeof d);
+  for (int j = 0; j < kBlock / kLanes; ++j) {
+    const Lanes sum = a + d;
+    const Lanes result = ((sum << 23) | (sum >> 41)) + a;
+    std::memcpy(out + j * kLanes, &result, sizeof result);
+    const Lanes t = b << 17;
+    c ^= a;
+    d ^= b;
+    b ^= c;
+    a ^= d;
+    c ^= t;
+    d = (d << 45) | (d >> 19);
+  }
+  std::memcpy(lanes_[0], &a, sizeof a);
+  std::memcpy(lanes_[1], &b, sizeof b);
+  std::memcpy(lanes_[2], &c, sizeof c);
+  std::memcpy(lanes_[3], &d, sizeof d);
+}
+
+template <typename T>
+void SeededRandom::fill_bulk(T* out, size_t n) {
+  const ZigguratTables& z = zig();
+  alignas(64) uint64_t bits[kBlock];
+  alignas(64) double xs[kBlock];
+  alignas(64) uint8_t ok[kBlock];
+  for (size_t done = 0; done < n; done += kBlock) {
+    const int m = int(std::min<size_t>(kBlock, n - done));
+    next_block(bits);
+    // Branch-free fast path (vectorisable): the inner rectangle of each layer.
+    for (int k = 0; k < m; ++k) {
+      const int i = int(bits[k] & 0xff);
+      const double x = signed_unit(bits[k]) * z.x[i];
+      xs[k] = x;
+      ok[k] = std::fabs(x) < z.x[i + 1];
+    }
+    for (int k = 0; k < m; ++k) out[done + k] = T(ok[k] ? xs[k] : normal_slow(bits[k]));
+  }
 }
 
 uint64_t SeededRandom::next_u64() {
@@ -114,10 +165,12 @@ double SeededRandom::normal_slow(uint64_t bits) {
 }
 
 void SeededRandom::fill_normal(double* out, size_t n) {
+  if (n >= kBulkMin) return fill_bulk(out, n);
   for (size_t k = 0; k < n; ++k) out[k] = normal();
 }
 
 void SeededRandom::fill_normal(float* out, size_t n) {
+  if (n >= kBulkMin) return fill_bulk(out, n);
   for (size_t k = 0; k < n; ++k) out[k] = float(normal());
 }
 

@@ -5,9 +5,12 @@
 // always passed explicitly: there is no global generator.
 //
 // SeededRandom is the default implementation: xoshiro256++ seeded by splitmix64,
-// normals by a 256-layer ziggurat (no transcendental calls on ~99% of draws, so a
-// DDPM step over a batch-64 state stays cheap). Same seed => same stream, on any
-// platform (no std::normal_distribution, whose algorithm is implementation-defined).
+// normals by a 256-layer ziggurat (no transcendental calls on ~99% of draws).
+// Bulk fills (>= kBulkMin values) run 8 interleaved xoshiro lanes and a branch-free
+// ziggurat fast path that the compiler vectorises, with the rare rejections redone
+// from the scalar stream, so a DDPM step over a batch-64 state stays cheap. Same
+// seed and same sequence of calls => same values, on any platform (no
+// std::normal_distribution, whose algorithm is implementation-defined).
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -34,9 +37,17 @@ class SeededRandom final : public RandomSource {
   double uniform();  // [0, 1), 53 random bits
   double normal();
 
+  static constexpr size_t kBulkMin = 64;
+  static constexpr int kLanes = 8;
+  static constexpr int kBlock = 256;  // values per bulk block
+
  private:
   double normal_slow(uint64_t bits);
-  std::array<uint64_t, 4> s_{};
+  void next_block(uint64_t* out);  // kBlock values from the lanes
+  template <typename T>
+  void fill_bulk(T* out, size_t n);
+  std::array<uint64_t, 4> s_{};          // scalar stream
+  alignas(64) uint64_t lanes_[4][kLanes];  // state word w of lane l: lanes_[w][l]
 };
 
 }  // namespace caslayout::diffusion

@@ -85,50 +85,57 @@ void Sampler<S>::run_unipc(S* x, const ModelFn<S>& model, const SamplerHooks<S>&
   int lower_order_nums = 0;
   int prev_order = 0;
   bool have_last = false;
+  // With the corrector the state ping-pongs between x and last_x_: the predictor
+  // writes into the other buffer, so the pre-predictor state the next corrector
+  // starts from is kept without a copy.
+  S* cur = x;
+  S* last = config_.corrector ? last_x_.data() : nullptr;
   for (int i = 0; i < N; ++i) {
     const Level& s = grid_.from[i];
     S* m_new = spare_history();
-    evaluate(x, model, s, i, m_new, nullptr, hooks);  // the one NFE of this step
+    evaluate(cur, model, s, i, m_new, nullptr, hooks);  // the one NFE of this step
 
     const bool skip = std::find(config_.disable_corrector.begin(), config_.disable_corrector.end(), i - 1) !=
                       config_.disable_corrector.end();
     if (i > 0 && config_.corrector && have_last && !skip) {
-      // UniC-p on the interval from[i-1] -> from[i], from last_x, with m_new as m_t.
+      // UniC-p on the interval from[i-1] -> from[i], from the pre-predictor state, with m_new as m_t.
       double prev_lambda[2];
       for (int j = 1; j < prev_order; ++j) prev_lambda[j - 1] = grid_.from[i - 1 - j].lambda;
       const UniCoefficients c =
           unipc_coefficients(grid_.from[i - 1], s, prev_lambda, prev_order, true, config_.unipc_variant);
       kernels::Combination<S> corr;
-      corr.add(c.ratio, last_x_.data());
+      corr.add(c.ratio, last);
       for (int k = 0; k < prev_order; ++k) corr.add(c.cm[k], hist_[k]);
       corr.add(c.cm[prev_order], m_new);
-      corr.write(x, n);
-      project(x, hooks, s, i, XtEvent::AfterCorrector, false);
+      corr.write(cur, n);
+      project(cur, hooks, s, i, XtEvent::AfterCorrector, false);
     }
     push_history();
 
     int order = config_.lower_order_final ? std::min(solver_order, N - i) : solver_order;
     order = std::min(order, lower_order_nums + 1);  // warm-up
     prev_order = order;
-    if (config_.corrector) {
-      std::copy(x, x + n, last_x_.data());
-      have_last = true;
-    }
+    S* dst = config_.corrector ? last : cur;
     const Level& t = grid_.to[i];
     if (t.clean()) {
-      std::copy(hist_[0], hist_[0] + n, x);  // σ_t = 0: the limit of both variants (§6.6)
+      std::copy(hist_[0], hist_[0] + n, dst);  // σ_t = 0: the limit of both variants (§6.6)
     } else {
       double prev_lambda[2];
       for (int j = 1; j < order; ++j) prev_lambda[j - 1] = grid_.from[i - j].lambda;
       const UniCoefficients c = unipc_coefficients(s, t, prev_lambda, order, false, config_.unipc_variant);
       kernels::Combination<S> pred;
-      pred.add(c.ratio, x);
+      pred.add(c.ratio, cur);
       for (int k = 0; k < order; ++k) pred.add(c.cm[k], hist_[k]);
-      pred.write(x, n);
+      pred.write(dst, n);
     }
-    project(x, hooks, t, i + 1, XtEvent::AfterStep, i == N - 1);
+    if (config_.corrector) {
+      std::swap(cur, last);  // cur = x_pred, last = the state it was predicted from
+      have_last = true;
+    }
+    project(cur, hooks, t, i + 1, XtEvent::AfterStep, i == N - 1);
     if (lower_order_nums < solver_order) ++lower_order_nums;
   }
+  if (cur != x) std::copy(cur, cur + n, x);
 }
 
 template void Sampler<float>::run_unipc(float*, const ModelFn<float>&, const SamplerHooks<float>&);

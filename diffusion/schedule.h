@@ -6,6 +6,7 @@
 // so that continuous grids (λ-uniform, Karras) and the clean end (σ = 0) need no
 // special types. Also: q_sample and the DDPM posterior coefficients.
 #include <cstddef>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,7 @@ struct Level {
   double timestep = -1;      // training index n given to the network (fractional on continuous grids); -1 = clean
   double alpha = 1;          // sqrt(ᾱ)
   double sigma = 0;          // sqrt(1 - ᾱ)
-  double lambda = 0;         // log(alpha) - log(sigma); +inf at the clean level
+  double lambda = std::numeric_limits<double>::infinity();  // log(alpha) - log(sigma); +inf when clean
   double log_alpha_bar = 0;  // log ᾱ = 2 log alpha, kept separately for exact level ratios
   bool clean() const { return sigma == 0; }
 };
