@@ -24,6 +24,13 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter -Wno-maybe-uninitialized)
 if(CASLAYOUT_NATIVE)
   add_compile_options(-march=native)
+  # GCC 12 with -march=native on this Zen 5 machine (znver3 + AVX-512) miscompiles
+  # constant initializer lists in the SLP vectorizer: {1,0,1,0,0,0,0,0} became
+  # 1 0 1 0 1 0 1 0 (a vpbroadcastq of the first 8 bytes). Eigen's kernels use
+  # explicit intrinsics and are unaffected by turning that pass off.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-fno-tree-slp-vectorize)
+  endif()
 endif()
 if(CASLAYOUT_WERROR)
   add_compile_options(-Werror)
