@@ -152,4 +152,17 @@ std::string Module::summary_table(int max_depth) const {
   return os.str();
 }
 
+void save_module(const Module& m, const std::string& path, const nlohmann::json& config) {
+  CheckpointWriter w;
+  w.meta()["config"] = config;
+  m.save_state(w);
+  w.write(path);
+}
+
+nlohmann::json load_module(Module& m, const std::string& path) {
+  CheckpointReader r(path);
+  m.load_state(r);
+  return r.meta();
+}
+
 }  // namespace caslayout::nn

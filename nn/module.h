@@ -103,6 +103,12 @@ class Module {
   bool training_ = true;
 };
 
+// Whole-file conveniences for a module alone: its state as bare paths plus
+// meta["config"] = config. load_module returns the file's meta (to check the
+// config the caller rebuilt the module from).
+void save_module(const Module& m, const std::string& path, const nlohmann::json& config = nlohmann::json::object());
+nlohmann::json load_module(Module& m, const std::string& path);
+
 // An indexed list of child modules named "0", "1", ... (so a block's path is
 // "blocks.2"). Items are owned here and never move.
 template <typename T>

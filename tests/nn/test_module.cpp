@@ -188,3 +188,14 @@ TEST_CASE("copy_state_from copies values between identical layouts", "[nn]") {
     CHECK(same_bits(a.parameters()[i].value(), b.parameters()[i].value()));
   CHECK_THROWS_AS(c.copy_state_from(a), InternalError);
 }
+
+TEST_CASE("save_module / load_module round-trip a module with its config", "[nn][checkpoint]") {
+  Rng r1(11), r2(12);
+  Toy a(4, r1), b(4, r2);
+  const std::string path = nn_test::tmp_path("toy_file.clck");
+  save_module(a, path, {{"dim", 4}});
+  const auto meta = load_module(b, path);
+  CHECK(meta["config"]["dim"] == 4);
+  for (size_t i = 0; i < a.parameters().size(); ++i)
+    CHECK(same_bits(a.parameters()[i].value(), b.parameters()[i].value()));
+}
