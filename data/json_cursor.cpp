@@ -59,6 +59,12 @@ JsonCursor JsonCursor::parse(const std::string& text, const std::string& file, i
     if (colon != std::string::npos) msg = msg.substr(colon + 2);
     throw InputError(SourceLoc{file, line_base > 0 ? line_base : line, line_base > 0 ? 0 : col, ""},
                      "malformed JSON: " + msg);
+  } catch (const nlohmann::json::exception& e) {
+    // e.g. out_of_range 406 "number overflow parsing '1e999'".
+    std::string msg = e.what();
+    size_t close = msg.find("] ");
+    if (close != std::string::npos) msg = msg.substr(close + 2);
+    throw InputError(SourceLoc{file, line_base, 0, ""}, "bad JSON value: " + msg);
   }
   const nlohmann::json* root = &ctx->root;
   return JsonCursor(std::move(ctx), root, "");

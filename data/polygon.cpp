@@ -69,8 +69,6 @@ std::string polygon_problem(const Polygon& p) {
     if (!std::isfinite(p[i][0]) || !std::isfinite(p[i][1])) return detail::cat("vertex ", i, " is not finite");
   auto b = bounds(p);
   double scale = std::max({b[2] - b[0], b[3] - b[1], 1e-12});
-  double area = signed_area(p);
-  if (std::fabs(area) <= 1e-9 * scale * scale) return "zero area (all vertices on one line or repeated)";
   size_t n = p.size();
   for (size_t i = 0; i < n; ++i) {
     const Vec2& a = p[i];
@@ -87,6 +85,7 @@ std::string polygon_problem(const Polygon& p) {
         return detail::cat("self-intersecting: edge ", i, " crosses or touches edge ", j);
     }
   }
+  if (std::fabs(signed_area(p)) <= 1e-9 * scale * scale) return "zero area (all vertices on one line or repeated)";
   // Adjacent edges folding back onto each other (a spike) also self-overlap.
   for (size_t i = 0; i < n; ++i) {
     const Vec2& prev = p[(i + n - 1) % n];

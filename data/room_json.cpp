@@ -183,7 +183,10 @@ void validate_into(const Room& r, const std::string& file, int line, const std::
 }  // namespace
 
 std::vector<Room> read_rooms_file(const std::string& path, const Vocab* vocab) {
-  std::string text = read_text_file(path);
+  return parse_rooms_text(read_text_file(path), path, vocab);
+}
+
+std::vector<Room> parse_rooms_text(const std::string& text, const std::string& path, const Vocab* vocab) {
   std::vector<Room> rooms;
   ErrorList errs;
   std::set<std::string> uids;

@@ -37,5 +37,7 @@ std::string rooms_to_jsonl(const std::vector<Room>& rooms);
 // "N errors, first 20 shown". vocab == nullptr uses the built-in vocabulary of
 // each room's type.
 std::vector<Room> read_rooms_file(const std::string& path, const Vocab* vocab = nullptr);
+// The same for text already in memory; `path` names it in messages.
+std::vector<Room> parse_rooms_text(const std::string& text, const std::string& path, const Vocab* vocab = nullptr);
 
 }  // namespace caslayout::data
