@@ -1,0 +1,178 @@
+// `caslayout eval`: the paper's metrics (METRICS.md) of a generated room set
+// against a real one, printed as a table and written as metrics.json.
+#include <unistd.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+
+#include "cli/args.h"
+#include "cli/command.h"
+#include "cli/json_out.h"
+#include "data/vocab.h"
+#include "eval/evaluate.h"
+#include "eval/metric_diversity.h"
+#include "eval/report_table.h"
+#include "eval/room_sets.h"
+#include "relation/graph_records.h"
+#include "relation/relation_config.h"
+
+namespace caslayout::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Where configs/relations/<type>.json may live: the working directory, then the
+// binary's folder and its parent (build trees sit inside the source tree).
+std::vector<std::string> config_search_dirs() {
+  std::vector<std::string> dirs = {"."};
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    dirs.push_back(exe.parent_path().string());
+    dirs.push_back(exe.parent_path().parent_path().string());
+  }
+  return dirs;
+}
+
+int run_eval(const std::vector<std::string>& args) {
+  std::string real_text, gen_text, metrics_text = "all", json_path, room_type, graphs, rel_config;
+  std::string sep = "#", models_csv, categories_csv;
+  int seed = 1, sca_seeds = 10, sca_epochs = 20, kid_subsets = 100, fd_dims = 64;
+  bool no_reference = false, quiet = false;
+  ArgParser p("eval", "Metrics of generated rooms against real rooms (METRICS.md), as a table and metrics.json.");
+  p.option("--real", &real_text, "PATH[:SPLITS]",
+           "real rooms: an ATISS tree, room folder or canonical JSON; splits joined by '+', e.g. DIR:train+test");
+  p.option("--gen", &gen_text, "PATH[:SPLITS]", "generated rooms (same forms); a real split gives the real-vs-real floor");
+  p.option("--metrics", &metrics_text, "LIST",
+           "comma-separated: tkl, iou, out, walk, openings, relations, diversity, fd, kid, sca, or all");
+  p.option("--json", &json_path, "FILE", "write every number and its configuration here (atomically)");
+  p.option("--room-type", &room_type, "TYPE", "bedroom, livingroom or diningroom (default: detected)");
+  p.option("--graphs", &graphs, "FILE|self",
+           "input relation graphs of the generated rooms (a caslayout-relations file, matched by uid or by the "
+           "source uid before --sample-sep), or \"self\" to score rooms against their own extraction");
+  p.option("--relations-config", &rel_config, "FILE", "relation extractor config (default: configs/relations/<type>.json)");
+  p.option("--models-csv", &models_csv, "FILE", "raw 3D-FRONT houses: the 3D-FUTURE Models.csv");
+  p.option("--categories-csv", &categories_csv, "FILE", "raw 3D-FRONT houses: ModelCategoryMapping.csv");
+  p.option("--sample-sep", &sep, "TEXT", "generated uids \"<source uid><TEXT><k>\" are samples of one room");
+  p.option("--seed", &seed, "N", "seed of KID's subsets");
+  p.option("--sca-seeds", &sca_seeds, "N", "classifier seeds for SCA (each re-initialised)");
+  p.option("--sca-epochs", &sca_epochs, "N", "SCA training epochs (evaluated every 5)");
+  p.option("--kid-subsets", &kid_subsets, "N", "KID subsets");
+  p.option("--fd-dims", &fd_dims, "N", "PCA dimensions for FD_occ, fitted on the real features");
+  p.flag("--no-reference", &no_reference, "skip the per-layout metrics of the real set (the reference column)");
+  p.flag("--quiet", &quiet, "no progress lines on stderr");
+  p.epilog(
+      "Examples:\n"
+      "  caslayout eval --real data/bedroom:train --gen data/bedroom:test --graphs self   # real-vs-real floor\n"
+      "  caslayout eval --real data/bedroom:train+test --gen out/samples --json metrics.json\n"
+      "Metrics marked * are substitutes without pretrained weights (FD/KID on occupancy features, SCA with a\n"
+      "small classifier trained here); compare them only with numbers from this tool. docs/eval.md has details.");
+  if (!p.parse(args)) return 0;
+  if (real_text.empty()) throw UsageError("eval: --real is required");
+  if (gen_text.empty()) throw UsageError("eval: --gen is required");
+  auto positive = [](int v, const char* flag) {
+    if (v < 1) throw UsageError(std::string("eval: ") + flag + " expects a positive number, found " + std::to_string(v));
+  };
+  positive(sca_seeds, "--sca-seeds");
+  positive(sca_epochs, "--sca-epochs");
+  positive(kid_subsets, "--kid-subsets");
+  positive(fd_dims, "--fd-dims");
+  if (seed < 0) throw UsageError("eval: --seed expects a number >= 0, found " + std::to_string(seed));
+
+  eval::EvalConfig cfg;
+  cfg.metrics = eval::parse_metric_list(metrics_text);
+  if (!room_type.empty()) room_type = data::canonical_room_type(room_type);
+  auto progress = [&](const std::string& s) {
+    if (!quiet) std::cerr << s << std::endl;
+  };
+
+  eval::RoomSetSpec real_spec = eval::parse_room_set(real_text, "--real");
+  eval::RoomSetSpec gen_spec = eval::parse_room_set(gen_text, "--gen");
+  progress("eval: loading real rooms from " + real_spec.text());
+  data::LoadOptions load;
+  load.room_type = room_type;
+  load.progress = !quiet;
+  load.models_csv = models_csv;
+  load.categories_csv = categories_csv;
+  eval::RoomSet real = eval::load_room_set(real_spec, load, "--real");
+  if (room_type.empty()) room_type = real.room_type;
+  if (room_type.empty()) throw UsageError("eval: cannot tell the room type of " + real_spec.text() + "; give --room-type");
+  progress("eval: loading generated rooms from " + gen_spec.text());
+  load.room_type = room_type;
+  eval::RoomSet gen = eval::load_room_set(gen_spec, load, "--gen");
+  progress("eval: " + std::to_string(real.rooms.size()) + " real and " + std::to_string(gen.rooms.size()) + " generated " +
+           room_type + " rooms");
+
+  const data::Vocab& vocab = data::builtin_vocab(room_type);
+  eval::EvalInputs in;
+  in.real = &real.rooms;
+  in.gen = &gen.rooms;
+  in.vocab = &vocab;
+  in.real_source = real_spec.text();
+  in.gen_source = gen_spec.text();
+
+  // The relation extractor, only when compliance is asked for.
+  std::unique_ptr<relation::RelationExtractor> extractor;
+  relation::RelationRecordsFile records;
+  std::map<std::string, const relation::RelationGraph*> by_uid;
+  bool want_rel = std::find(cfg.metrics.begin(), cfg.metrics.end(), "relations") != cfg.metrics.end();
+  if (want_rel) {
+    std::string path;
+    try {
+      path = relation::find_relation_config(room_type, rel_config, config_search_dirs());
+    } catch (const InputError& e) {
+      // Asked for explicitly: fatal. Part of "all": the table says why it is missing.
+      if (!rel_config.empty() || metrics_text != "all") throw;
+      progress(std::string("eval: warning: no relation config, compliance skipped: ") + e.what());
+    }
+    if (!path.empty()) extractor = std::make_unique<relation::RelationExtractor>(relation::load_relation_config(path));
+    in.extractor = extractor.get();
+    if (graphs == "self") {
+      in.gen_graphs_self = true;
+    } else if (!graphs.empty() && extractor) {
+      records = relation::read_relation_records(graphs, extractor->rules());
+      for (const auto& r : records.records) by_uid[r.graph.room_uid] = &r.graph;
+      long matched = 0;
+      for (const auto& r : gen.rooms) {
+        auto it = by_uid.find(r.uid);
+        if (it == by_uid.end()) it = by_uid.find(eval::source_uid(r.uid, sep));
+        in.gen_graphs.push_back(it == by_uid.end() ? nullptr : it->second);
+        matched += it != by_uid.end();
+      }
+      if (!matched)
+        throw InputError(SourceLoc{graphs, 0, 0, "--graphs"},
+                         "expected graphs for the generated rooms (by uid or source uid), found none of their uids");
+      in.graphs_source = graphs;
+    }
+  } else if (!graphs.empty()) {
+    progress("eval: warning: --graphs ignored, relations not in --metrics");
+  }
+
+  cfg.seed = uint64_t(seed);
+  cfg.sca.seeds = sca_seeds;
+  cfg.sca.epochs = sca_epochs;
+  cfg.kid_subsets = kid_subsets;
+  cfg.fd_dims = fd_dims;
+  cfg.sample_separator = sep;
+  cfg.reference_column = !no_reference;
+  cfg.log = progress;
+
+  eval::EvalReport rep = eval::evaluate(in, cfg);
+  std::cout << "generated: " << gen_spec.text() << " (" << gen.rooms.size() << " rooms)\n"
+            << "real:      " << real_spec.text() << " (" << real.rooms.size() << " rooms)\n\n"
+            << eval::format_report(rep, "generated", no_reference ? "-" : "real");
+  if (!json_path.empty()) {
+    rep.json["command"] = args;
+    write_json_atomic(json_path, rep.json);
+    progress("eval: wrote " + json_path);
+  }
+  return 0;
+}
+
+}  // namespace
+CL_COMMAND("eval", "metrics of generated rooms against real rooms (TKL, IoU, R_out, R_walk, FD/KID/SCA substitutes ...)",
+           run_eval);
+}  // namespace caslayout::cli
