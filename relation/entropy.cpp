@@ -77,14 +77,15 @@ void RelationStats::add(const RelationGraph& g) {
     }
 }
 
-EntropyResult RelationStats::entropy(ReportRow row, bool include_none) const {
+EntropyResult RelationStats::entropy(ReportRow row, bool include_none, long min_count) const {
   EntropyResult r;
   const size_t first = include_none ? 0 : 1;
   double sum = 0, wsum = 0;
   for (const auto& kv : counts_[size_t(row)]) {
     long total = 0;
     for (size_t k = first; k < kv.second.size(); ++k) total += kv.second[k];
-    if (total == 0) continue;  // a pair seen only with None has no value distribution
+    // A pair seen only with None has no value distribution.
+    if (total == 0 || total < min_count) continue;
     const double h = histogram_entropy_bits(kv.second, first);
     ++r.class_pairs;
     r.samples += total;

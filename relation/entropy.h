@@ -32,7 +32,9 @@ class RelationStats {
 
   // include_none: count None as one more value (alignment and symmetry only: kept
   // pairs always have a direction and a distance).
-  EntropyResult entropy(ReportRow row, bool include_none) const;
+  // min_count: leave out class pairs seen fewer times (rare pairs have a near-zero
+  // entropy that says little; the paper does not say whether it drops them).
+  EntropyResult entropy(ReportRow row, bool include_none, long min_count = 1) const;
   // Total count of each value of the row's category; index 0 is None.
   std::vector<long> value_counts(ReportRow row) const;
   long graphs() const { return graphs_; }

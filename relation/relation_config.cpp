@@ -227,6 +227,11 @@ std::string find_relation_config(const std::string& room_type, const std::string
                    "\"; pass --config FILE (looked in:" + looked + ")");
 }
 
+RelationConfig resolve_relation_config(const std::string& room_type, const std::string& explicit_path,
+                                       const std::vector<std::string>& search_dirs) {
+  return load_relation_config(find_relation_config(room_type, explicit_path, search_dirs));
+}
+
 std::string relation_config_to_json(const RelationConfig& cfg, int indent) {
   json j;
   j["format"] = kFormat;

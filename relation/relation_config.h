@@ -81,6 +81,11 @@ RelationConfig parse_relation_config(const std::string& text, const std::string&
 std::string find_relation_config(const std::string& room_type, const std::string& explicit_path,
                                  const std::vector<std::string>& search_dirs);
 
+// find_relation_config, then load_relation_config.
+RelationConfig resolve_relation_config(const std::string& room_type,
+                                       const std::string& explicit_path,
+                                       const std::vector<std::string>& search_dirs);
+
 // The config as JSON text in the file format (all keys written), for echoing the
 // settings used into output files.
 std::string relation_config_to_json(const RelationConfig& cfg, int indent = 2);

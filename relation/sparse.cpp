@@ -50,6 +50,9 @@ uint8_t ZoneRules::allowed_categories(int ca, int cb) const {
 
 namespace {
 
+// Distances closer than this are ties (rounding from turning the room is ~1e-15).
+constexpr double kTie = 1e-9;
+
 int find_root(std::vector<int>& parent, int x) {
   while (parent[size_t(x)] != x) {
     parent[size_t(x)] = parent[size_t(parent[size_t(x)])];
@@ -112,12 +115,22 @@ std::vector<ZoneInstance> find_zone_instances(const ZoneRules& rules,
         out.back().members.push_back(i);
         continue;
       }
+      // Nearest by box distance; boxes touching two anchors (distance 0 to both)
+      // are common, so ties go to the nearer centre, which, unlike the instance
+      // order, does not change when the room is turned.
       size_t best = first;
-      double best_d = INFINITY;
+      double best_d = INFINITY, best_c = INFINITY;
       for (size_t k = first; k < out.size(); ++k)
         for (int a : out[k].anchors) {
-          const double d = box_distance(boxes[size_t(i)], boxes[size_t(a)]);
-          if (d < best_d) best_d = d, best = k;
+          const Box& bi = boxes[size_t(i)];
+          const Box& ba = boxes[size_t(a)];
+          const double d = box_distance(bi, ba);
+          const double dc = std::hypot(bi.cx - ba.cx, bi.cy - ba.cy);
+          if (d < best_d - kTie || (d <= best_d + kTie && dc < best_c - kTie)) {
+            best_d = std::min(d, best_d);
+            best_c = dc;
+            best = k;
+          }
         }
       out[best].members.push_back(i);
     }
