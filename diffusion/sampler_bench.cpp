@@ -321,12 +321,16 @@ class TimedRandom final : public RandomSource {
   uint64_t uniform_index(uint64_t n) override { return rng_.uniform_index(n); }
   double seconds = 0;
 
+  std::vector<double> fill_us;  // one entry per fill
+
  private:
   template <typename F>
   void timed(F&& f) {
     const auto t0 = std::chrono::steady_clock::now();
     f();
-    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+    seconds += us * 1e-6;
+    fill_us.push_back(us);
   }
   SeededRandom rng_;
 };
@@ -335,6 +339,7 @@ class TimedRandom final : public RandomSource {
 
 std::vector<StepCost> sampler_step_costs(int batch, int slots, int dims, int repeats) {
   CL_CHECK(batch > 0 && slots > 0 && dims > 0 && repeats > 0, "bad cost shape");
+  using Clock = std::chrono::steady_clock;
   const size_t numel = size_t(batch) * slots * dims;
   const Schedule sch = linear_schedule();
   std::vector<StepCost> costs;
@@ -344,33 +349,44 @@ std::vector<StepCost> sampler_step_costs(int batch, int slots, int dims, int rep
   for (const std::string name : {"ddpm", "ddim", "dpm++2m", "dpm++3m", "unip-2", "unipc", "unipc-3-bh2"}) {
     const SamplerConfig config = sampler_preset(name);
     Sampler<float> sampler(sch, config, numel);
-    double model_seconds = 0;
+    // The sampler's own time of a step runs from the end of one model call to the start of
+    // the next (conversion to x0, corrector, predictor, noise); the last step ends with run().
+    std::vector<double> step_us;
+    Clock::time_point prev_exit;
+    bool have_prev = false;
     // A stand-in model: a contraction of x, so the state stays finite over 1000 steps.
     ModelFn<float> model = [&](const float* xt, const Level& level, float* out) {
-      const auto t0 = std::chrono::steady_clock::now();
+      const Clock::time_point enter = Clock::now();
+      if (have_prev) step_us.push_back(std::chrono::duration<double, std::micro>(enter - prev_exit).count());
       const float c = float(level.sigma);
       for (size_t i = 0; i < numel; ++i) out[i] = c * xt[i];
-      model_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      have_prev = true;
+      prev_exit = Clock::now();
     };
-    StepCost best;
-    best.sampler = name;
-    best.steps = sampler.evaluations_per_run();
-    best.numel = numel;
-    best.us_per_step = 1e300;
-    for (int r = 0; r < repeats + 1; ++r) {  // the first run warms caches and pages, not counted
+    StepCost cost;
+    cost.sampler = name;
+    cost.steps = sampler.evaluations_per_run();
+    cost.numel = numel;
+    // Enough runs for >= 200 timed steps; the first run (page faults, cold caches) is not counted.
+    const int runs = std::max(repeats, (200 + cost.steps - 1) / cost.steps);
+    std::vector<double> fill_us;
+    for (int r = 0; r <= runs; ++r) {
       std::copy(x_init.begin(), x_init.end(), x.begin());
       TimedRandom rng(11 + r);
-      model_seconds = 0;
-      const auto t0 = std::chrono::steady_clock::now();
+      if (r == 1) step_us.clear();
+      have_prev = false;
       sampler.run(x.data(), model, &rng);
-      const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const double own_us = (total - model_seconds) / best.steps * 1e6;
-      if (r > 0 && own_us < best.us_per_step) {
-        best.us_per_step = own_us;
-        best.noise_us_per_step = rng.seconds / best.steps * 1e6;
-      }
+      step_us.push_back(std::chrono::duration<double, std::micro>(Clock::now() - prev_exit).count());
+      if (r > 0) fill_us.insert(fill_us.end(), rng.fill_us.begin(), rng.fill_us.end());
     }
-    costs.push_back(best);
+    // Median: robust to the preemptions of a shared machine.
+    std::nth_element(step_us.begin(), step_us.begin() + step_us.size() / 2, step_us.end());
+    cost.us_per_step = step_us[step_us.size() / 2];
+    if (!fill_us.empty()) {
+      std::nth_element(fill_us.begin(), fill_us.begin() + fill_us.size() / 2, fill_us.end());
+      cost.noise_us_per_step = fill_us[fill_us.size() / 2] * double(fill_us.size()) / (double(runs) * cost.steps);
+    }
+    costs.push_back(cost);
   }
   return costs;
 }

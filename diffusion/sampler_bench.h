@@ -42,12 +42,12 @@ struct StepCost {
   std::string sampler;
   int steps = 0;
   size_t numel = 0;
-  double us_per_step = 0;      // sampler's own time per model evaluation, model excluded (best run)
-  double noise_us_per_step = 0;  // part of it spent drawing normals (stochastic samplers)
+  double us_per_step = 0;        // sampler's own time per model evaluation (median step), model excluded
+  double noise_us_per_step = 0;  // median normal-drawing time per step (stochastic samplers)
 };
 
 // Times each preset on a float state of batch x slots x dims values with a trivial
-// model, `repeats` runs each, and reports the best run.
+// model over at least `repeats` runs (and >= 200 steps); reports the median step.
 std::vector<StepCost> sampler_step_costs(int batch, int slots, int dims, int repeats);
 
 }  // namespace caslayout::diffusion

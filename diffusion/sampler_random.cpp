@@ -27,6 +27,7 @@ double gauss_pdf(double x) { return std::exp(-0.5 * x * x); }  // unnormalised
 struct ZigguratTables {
   double x[257];
   double f[257];
+  float xf[257];  // x rounded to float, for the float fast path
   double r;
   ZigguratTables() {
     r = 3.6541528853610088;
@@ -36,7 +37,7 @@ struct ZigguratTables {
     x[1] = r;
     for (int i = 1; i < 255; ++i) x[i + 1] = std::sqrt(-2 * std::log(gauss_pdf(x[i]) + v / x[i]));
     x[256] = 0;
-    for (int i = 0; i < 257; ++i) f[i] = gauss_pdf(x[i]);
+    for (int i = 0; i < 257; ++i) f[i] = gauss_pdf(x[i]), xf[i] = float(x[i]);
   }
 };
 
@@ -100,7 +101,45 @@ void SeededRandom::fill_bulk(T* out, size_t n) {
       xs[k] = x;
       ok[k] = std::fabs(x) < z.x[i + 1];
     }
-    for (int k = 0; k < m; ++k) out[done + k] = T(ok[k] ? xs[k] : normal_slow(bits[k]));
+    for (int k = 0; k < m; ++k)
+      out[done + k] = T(ok[k] ? xs[k] : normal_slow(int(bits[k] & 0xff), signed_unit(bits[k])));
+  }
+}
+
+void SeededRandom::fill_bulk_float(float* out, size_t n) {
+  const ZigguratTables& z = zig();
+  alignas(64) uint64_t bits[kBlock];
+  alignas(64) uint32_t half[2 * kBlock];
+  alignas(64) float xs[2 * kBlock];
+  alignas(64) uint8_t ok[2 * kBlock];
+  for (size_t done = 0; done < n; done += 2 * kBlock) {
+    const int m = int(std::min<size_t>(2 * kBlock, n - done));
+    next_block(bits);
+    std::memcpy(half, bits, sizeof bits);
+    // Two normals per 64-bit draw: per 32-bit half, 8 bits choose the layer and 23 bits
+    // give u = (2k + 1) 2^-23 - 1 in (-1, 1), exact in float.
+    // Into local arrays first: GCC vectorises this loop only when it can see that the
+    // stores cannot alias (the caller's pointer could alias the flag bytes).
+    for (int k = 0; k < 2 * kBlock; ++k) {
+      const int i = int(half[k] & 0xff);
+      const float u = float(int32_t(half[k] >> 9) * 2 + 1) * 0x1p-23f - 1.0f;
+      const float x = u * z.xf[i];
+      xs[k] = x;
+      ok[k] = std::fabs(x) < z.xf[i + 1];
+    }
+    float* o = out + done;
+    std::memcpy(o, xs, sizeof(float) * m);
+    // Redo the ~1% rejected draws; scan the flags 8 at a time.
+    for (int k0 = 0; k0 < m; k0 += 8) {
+      uint64_t word = 0;
+      std::memcpy(&word, ok + k0, 8);
+      if (word == 0x0101010101010101ULL && k0 + 8 <= m) continue;
+      for (int k = k0; k < std::min(m, k0 + 8); ++k)
+        if (!ok[k]) {
+          const float u = float(int32_t(half[k] >> 9) * 2 + 1) * 0x1p-23f - 1.0f;
+          o[k] = float(normal_slow(int(half[k] & 0xff), u));
+        }
+    }
   }
 }
 
@@ -137,16 +176,15 @@ double SeededRandom::normal() {
   const ZigguratTables& z = zig();
   const uint64_t bits = next_u64();
   const int i = int(bits & 0xff);
-  const double x = signed_unit(bits) * z.x[i];
+  const double u = signed_unit(bits);
+  const double x = u * z.x[i];
   if (std::fabs(x) < z.x[i + 1]) return x;  // inside the layer's inner rectangle (~99%)
-  return normal_slow(bits);
+  return normal_slow(i, u);
 }
 
-double SeededRandom::normal_slow(uint64_t bits) {
+double SeededRandom::normal_slow(int i, double u) {
   const ZigguratTables& z = zig();
   for (;;) {
-    const int i = int(bits & 0xff);
-    const double u = signed_unit(bits);
     const double x = u * z.x[i];
     if (std::fabs(x) < z.x[i + 1]) return x;
     if (i == 0) {
@@ -160,7 +198,9 @@ double SeededRandom::normal_slow(uint64_t bits) {
     }
     // Wedge: a uniform height in [f[i], f[i+1]] below the density?
     if (z.f[i + 1] + (z.f[i] - z.f[i + 1]) * uniform() < gauss_pdf(x)) return x;
-    bits = next_u64();
+    const uint64_t bits = next_u64();
+    i = int(bits & 0xff);
+    u = signed_unit(bits);
   }
 }
 
@@ -170,7 +210,7 @@ void SeededRandom::fill_normal(double* out, size_t n) {
 }
 
 void SeededRandom::fill_normal(float* out, size_t n) {
-  if (n >= kBulkMin) return fill_bulk(out, n);
+  if (n >= kBulkMin) return fill_bulk_float(out, n);
   for (size_t k = 0; k < n; ++k) out[k] = float(normal());
 }
 

@@ -8,7 +8,8 @@
 // normals by a 256-layer ziggurat (no transcendental calls on ~99% of draws).
 // Bulk fills (>= kBulkMin values) run 8 interleaved xoshiro lanes and a branch-free
 // ziggurat fast path that the compiler vectorises, with the rare rejections redone
-// from the scalar stream, so a DDPM step over a batch-64 state stays cheap. Same
+// from the scalar stream, so a DDPM step over a batch-64 state stays cheap; float
+// fills take two normals (23-bit uniforms) from each 64-bit draw. Same
 // seed and same sequence of calls => same values, on any platform (no
 // std::normal_distribution, whose algorithm is implementation-defined).
 #include <array>
@@ -42,10 +43,12 @@ class SeededRandom final : public RandomSource {
   static constexpr int kBlock = 256;  // values per bulk block
 
  private:
-  double normal_slow(uint64_t bits);
+  // Rejected fast path of layer i at the signed uniform u: tail, wedge or a fresh draw.
+  double normal_slow(int i, double u);
   void next_block(uint64_t* out);  // kBlock values from the lanes
   template <typename T>
   void fill_bulk(T* out, size_t n);
+  void fill_bulk_float(float* out, size_t n);  // two float normals per 64-bit draw
   std::array<uint64_t, 4> s_{};          // scalar stream
   alignas(64) uint64_t lanes_[4][kLanes];  // state word w of lane l: lanes_[w][l]
 };

@@ -44,7 +44,7 @@ TEST_CASE("SeededRandom normals: moments, tails and KS distance", "[sampler][ran
   CHECK(d < 1.95 / std::sqrt(double(y.size())));  // 0.1 % level
 }
 
-TEST_CASE("SeededRandom: same seed and calls => same values; float equals rounded double", "[sampler][random]") {
+TEST_CASE("SeededRandom: same seed and calls => same values", "[sampler][random]") {
   SeededRandom a(7), b(7), c(8);
   std::vector<double> da(1000), db(1000), dc(1000);
   a.fill_normal(da.data(), 1000);
@@ -52,10 +52,11 @@ TEST_CASE("SeededRandom: same seed and calls => same values; float equals rounde
   c.fill_normal(dc.data(), 1000);
   CHECK(da == db);
   CHECK(da != dc);
-  SeededRandom f(7);
-  std::vector<float> fa(1000);
+  SeededRandom f(7), g(7);
+  std::vector<float> fa(1000), fb(1000);
   f.fill_normal(fa.data(), 1000);
-  for (size_t i = 0; i < 1000; ++i) CHECK(fa[i] == float(da[i]));
+  g.fill_normal(fb.data(), 1000);
+  CHECK(fa == fb);
   // Small fills use the scalar stream; the stream stays deterministic.
   SeededRandom s1(9), s2(9);
   double u[3], v[3];
@@ -78,4 +79,30 @@ TEST_CASE("SeededRandom uniform_index is uniform and in range", "[sampler][rando
   for (int c : counts) chi2 += std::pow(c - n / double(k), 2) / (n / double(k));
   CHECK(chi2 < 22.5);  // chi-square, 6 dof, p = 0.001
   for (int i = 0; i < 100; ++i) CHECK(rng.uniform_index(1) == 0);
+}
+
+TEST_CASE("SeededRandom float fills (two normals per draw): moments and tails", "[sampler][random]") {
+  SeededRandom rng(321);
+  const size_t n = 2000000;
+  std::vector<float> x(n);
+  rng.fill_normal(x.data(), n);
+  double m1 = 0, m2 = 0, m4 = 0;
+  size_t beyond2 = 0, beyond_r = 0;
+  for (float f : x) {
+    const double v = f;
+    m1 += v, m2 += v * v, m4 += v * v * v * v;
+    beyond2 += std::fabs(v) > 2;
+    beyond_r += std::fabs(v) > 3.7;
+  }
+  m1 /= n, m2 /= n, m4 /= n;
+  CHECK(std::fabs(m1) < 5 / std::sqrt(double(n)));
+  CHECK(std::fabs(m2 - 1) < 5 * std::sqrt(2.0 / n));
+  CHECK(std::fabs(m4 - 3) < 5 * std::sqrt(96.0 / n));
+  const double p2 = 2 * normal_cdf(-2), pr = 2 * normal_cdf(-3.7);
+  CHECK(std::fabs(double(beyond2) - n * p2) < 5 * std::sqrt(n * p2));
+  CHECK(std::fabs(double(beyond_r) - n * pr) < 5 * std::sqrt(n * pr));
+  // Neighbouring values come from the two halves of one draw: they must be uncorrelated.
+  double c = 0;
+  for (size_t i = 0; i + 1 < n; i += 2) c += double(x[i]) * double(x[i + 1]);
+  CHECK(std::fabs(c / (n / 2)) < 5 / std::sqrt(n / 2.0));
 }
