@@ -1,0 +1,47 @@
+#pragma once
+// Settings of the bidirectional relation VAE (MODEL.md §5). Sizes default to the
+// CPU size (d = 128); the paper size is d = 512, 8 heads. Everything the network
+// shape depends on is here, so a checkpoint stores this block and the model is
+// rebuilt from the file alone.
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace caslayout::relation {
+
+struct VaeConfig {
+  int vocab_size = 0;   // V: node types (furniture classes + wall, door, window + None)
+  int n_max = 0;        // period of the slot code (MODEL.md §2: fixed, never the batch length)
+  int d_model = 128;    // paper: 512
+  int heads = 4;        // paper: 8
+  int enc_blocks = 4;   // in-out blocks [P]
+  int dec_blocks = 4;   // decoder self-attention blocks [PROP]
+  int ffn_hidden = 0;   // GEGLU hidden width; 0 means 4 * d_model
+  int head_hidden = 0;  // hidden width of each per-category pair MLP; 0 means d_model
+  int latent_dim = 32;  // per node [P]
+  int slot_code_dim = 32;
+  bool use_slot_code = true;  // off: nodes are told apart only by type (permutation tests)
+  double kl_weight = 1e-3;    // [P]
+  // Class weight of the None target in the relation cross-entropy (1 = plain CE,
+  // the paper's loss; lower values counter the dominance of absent edges).
+  double none_weight = 1.0;
+
+  // Widths derived from the above.
+  int ffn() const { return ffn_hidden > 0 ? ffn_hidden : 4 * d_model; }
+  int pair_hidden() const { return head_hidden > 0 ? head_hidden : d_model; }
+  // Node input: type one-hot, slot code, element OBB (s3, t3, cos, sin).
+  int node_feat_dim() const { return vocab_size + slot_code_dim + 8; }
+  // Edge token: slot codes of both ends, category multi-hot (5), subcategory multi-hot (16).
+  int edge_feat_dim() const;
+};
+
+// Throws InputError (naming `source` and the field) for non-positive sizes, heads
+// that do not divide d_model, an odd slot-code width or a negative weight.
+void validate(const VaeConfig& c, const std::string& source);
+
+nlohmann::json vae_config_to_json(const VaeConfig& c);
+// Missing keys keep their defaults; unknown keys and wrong types are InputErrors.
+VaeConfig vae_config_from_json(const nlohmann::json& j, const std::string& source);
+
+}  // namespace caslayout::relation
