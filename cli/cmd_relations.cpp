@@ -371,7 +371,7 @@ int run_check(const std::vector<std::string>& args) {
   const data::Room& r = pick_room(lr.rooms, uid, src);
   const RelationExtractor ex = make_extractor(r.room_type, rf.config);
   GraphJsonOptions opt;
-  opt.swap_left_right = swap;
+  opt.swap_left_right = swap || ex.config().frame.swap_left_right;
   const GraphJsonResult gr = read_graph_json(graph_path, ex.rules(), opt);
   for (const auto& w : gr.warnings) std::cerr << "warning: " << w << "\n";
   const ComplianceReport rep = score_compliance(gr.graph, r, ex);
