@@ -82,6 +82,13 @@ int run_eval(const std::vector<std::string>& args) {
   positive(fd_dims, "--fd-dims");
   if (seed < 0) throw UsageError("eval: --seed expects a number >= 0, found " + std::to_string(seed));
 
+  if (!json_path.empty()) {
+    // Fail before the work, not after it, when the report cannot be written.
+    fs::path dir = fs::path(json_path).parent_path();
+    std::error_code ec;
+    if (!dir.empty() && !fs::is_directory(dir, ec))
+      throw UsageError("eval: --json " + json_path + ": folder " + dir.string() + " does not exist");
+  }
   eval::EvalConfig cfg;
   cfg.metrics = eval::parse_metric_list(metrics_text);
   if (!room_type.empty()) room_type = data::canonical_room_type(room_type);

@@ -61,9 +61,13 @@ RoomSet load_room_set(const RoomSetSpec& spec, const data::LoadOptions& base, co
   if (set.rooms.empty()) {
     std::string have;
     for (const auto& [k, n] : found) have += (have.empty() ? "" : ", ") + k + " " + std::to_string(n);
-    throw InputError(SourceLoc{spec.path, 0, 0, flag},
-                     "expected rooms" + (spec.splits.empty() ? std::string() : " of split " + spec.text().substr(spec.path.size() + 1)) +
-                         ", found " + (have.empty() ? std::string("none") : have));
+    std::string what = "expected " + (room_type.empty() ? std::string() : room_type + " ") + "rooms" +
+                       (spec.splits.empty() ? std::string() : " of split " + spec.text().substr(spec.path.size() + 1)) +
+                       ", found " + (have.empty() ? std::string("none") : have);
+    if (!rep.skipped.empty())
+      what += detail::cat(" (", rep.skipped.size(), " skipped, first: ", rep.skipped.front().source, ": ",
+                          rep.skipped.front().reason, ")");
+    throw InputError(SourceLoc{spec.path, 0, 0, flag}, what);
   }
   std::sort(set.rooms.begin(), set.rooms.end(), [](const data::Room& a, const data::Room& b) { return a.uid < b.uid; });
   set.room_type = rep.room_type.empty() ? room_type : rep.room_type;

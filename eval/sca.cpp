@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/index_tensor.h"
+#include "core/parallel.h"
 #include "core/ops/loss.h"
 #include "core/rng.h"
 #include "core/var.h"
@@ -48,6 +49,19 @@ Tensor batch_tensor(const Split& s, const std::vector<size_t>& idx, const std::v
   return t;
 }
 
+// The classifier's GEMMs are tiny: forking threads for them costs more than it
+// saves (4x slower on a busy 2-core machine), so training runs on one thread.
+class SingleThread {
+ public:
+  SingleThread() : prev_(num_threads()) { set_num_threads(1); }
+  ~SingleThread() { set_num_threads(prev_); }
+  SingleThread(const SingleThread&) = delete;
+  SingleThread& operator=(const SingleThread&) = delete;
+
+ private:
+  int prev_;
+};
+
 double accuracy(const nn::Mlp& model, const Split& s, const std::vector<double>& mean,
                 const std::vector<double>& inv_std) {
   NoGradGuard ng;
@@ -83,6 +97,7 @@ ScaResult scene_classification_accuracy(const FeatureMatrix& real, const Feature
     inv_std[j] = sd > 1e-9 ? 1.0 / sd : 1.0;
   }
 
+  SingleThread one_thread;
   ScaResult res;
   res.train_per_class = long(train.x.size() / 2);
   res.test_per_class = long(test.x.size() / 2);

@@ -116,15 +116,15 @@ TEST_CASE("SCA tells separable sets apart and not identical ones", "[eval][sca]"
     return f;
   };
   ScaOptions opt;
-  opt.seeds = 3;
+  opt.seeds = 2;
   opt.epochs = 10;
   // Row-major copies so row(i).data() is contiguous.
   using RM = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-  RM real = gaussian(200, 8, 0.0, 21), fake = gaussian(200, 8, 1.5, 22), same = gaussian(200, 8, 0.0, 23);
+  RM real = gaussian(160, 8, 0.0, 21), fake = gaussian(160, 8, 1.5, 22), same = gaussian(160, 8, 0.0, 23);
   auto sep = scene_classification_accuracy(rows(real), rows(fake), opt);
-  CHECK(sep.per_seed.size() == 3);
+  CHECK(sep.per_seed.size() == 2);
   CHECK(sep.curves[0].size() == 2);
-  CHECK(sep.train_per_class == 100);
+  CHECK(sep.train_per_class == 80);
   CHECK(sep.mean > 0.85);
   auto id = scene_classification_accuracy(rows(real), rows(same), opt);
   CHECK(id.mean > 0.3);

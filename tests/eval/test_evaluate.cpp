@@ -132,3 +132,49 @@ TEST_CASE("room sets load canonical JSON, filter splits and sort by uid", "[eval
   CHECK(set.rooms[0].uid < set.rooms[1].uid);
   CHECK_THROWS_AS(load_room_set(parse_room_set(path + ":val", "--real"), data::LoadOptions{}, "--real"), InputError);
 }
+
+TEST_CASE("evaluate on the bundled samples: train against test", "[eval][evaluate][samples]") {
+  const std::string root = std::string(CASLAYOUT_SOURCE_DIR) + "/samples";
+  auto real = load_room_set(parse_room_set(root + "/ssr3dfront/bedroom:train", "--real"), data::LoadOptions{}, "--real");
+  auto gen = load_room_set(parse_room_set(root + "/ssr3dfront/bedroom:test", "--gen"), data::LoadOptions{}, "--gen");
+  REQUIRE(real.room_type == "bedroom");
+  auto rcfg = relation::load_relation_config(root + "/../configs/relations/bedroom.json");
+  relation::RelationExtractor ex(rcfg);
+  EvalInputs in;
+  in.real = &real.rooms, in.gen = &gen.rooms, in.vocab = &data::builtin_vocab("bedroom");
+  in.extractor = &ex;
+  in.gen_graphs_self = true;
+  EvalConfig cfg;
+  cfg.metrics = parse_metric_list("tkl,fd,kid,iou,out,walk,relations,diversity");
+  cfg.kid_subsets = 10;
+  EvalReport rep = evaluate(in, cfg);
+  // Two real splits differ a little, never by nothing and never wildly.
+  CHECK(find(rep, "tkl")->gen > 0.0);
+  CHECK(find(rep, "tkl")->gen < 2.0);
+  CHECK(find(rep, "fd_occ")->gen > 0.0);
+  for (const char* k : {"r_walk", "r_walk_ps"}) {
+    CHECK(find(rep, k)->gen > 0.6);
+    CHECK(find(rep, k)->gen <= 1.0);
+  }
+  for (const char* k : {"r_out", "r_out_exact", "iou_aabb"}) {
+    CHECK(find(rep, k)->gen >= 0.0);
+    CHECK(find(rep, k)->gen < 0.5);
+  }
+  CHECK(find(rep, "compliance")->gen == 1.0);
+  CHECK(find(rep, "compliance")->real == 1.0);
+}
+
+TEST_CASE("door/window overlap of the bundled raw 3D-FRONT bedrooms", "[eval][openings][samples]") {
+  const std::string raw = std::string(CASLAYOUT_SOURCE_DIR) + "/samples/3dfront_raw";
+  data::LoadOptions opt;
+  opt.room_type = "bedroom";
+  opt.models_csv = raw + "/Models.csv";
+  opt.categories_csv = raw + "/ModelCategoryMapping.csv";
+  auto set = load_room_set(parse_room_set(raw + "/houses", "--real"), opt, "--real");
+  REQUIRE(!set.rooms.empty());
+  auto t = openings_overlap(set.rooms);
+  CHECK(t.n_doors > 0);
+  CHECK(t.n_windows > 0);
+  CHECK(t.all >= 0.0);
+  CHECK(t.all < 0.5);
+}
