@@ -1,0 +1,117 @@
+// `caslayout train`: runs the training recipe of a config (train/recipe.h)
+// through the one Trainer, with a live progress line, checkpoints, Ctrl-C
+// handling (the SIGINT handler only sets a flag; the loop checkpoints and
+// returns) and exact --resume.
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "cli/args.h"
+#include "cli/command.h"
+#include "core/parallel.h"
+#include "train/progress.h"
+#include "train/recipe.h"
+#include "train/train_config.h"
+
+namespace caslayout::cli {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+extern "C" void on_sigint(int) {
+  // A second Ctrl-C while the checkpoint is being written kills the process the
+  // default way (the checkpoint write is atomic, so nothing is left half-written).
+  if (g_stop.exchange(true)) std::_Exit(130);
+}
+
+std::string default_out(const std::string& config) {
+  return "runs/" + std::filesystem::path(config).stem().string();
+}
+
+int run_train(const std::vector<std::string>& args) {
+  std::string config, stage = "all", out, data;
+  bool resume = false, overfit = false;
+  double max_minutes = 0;
+  int threads = 0;
+  ArgParser p("train", "Train the CasLayout stages, the relation VAE and their co-training from a config.");
+  p.option("--config", &config, "FILE", "training config, e.g. configs/train/bedroom_cpu.json (required)");
+  p.option("--stage", &stage, "NAME",
+           "all (type, property, cotrain, relation_latent, in order) or one of type, property, cotrain, "
+           "relation_latent, box, vae (default: all)");
+  p.flag("--resume", &resume, "continue from the newest checkpoint of each stage in --out (exactly)");
+  p.option("--out", &out, "DIR", "output directory, one subdirectory per stage (default: runs/<config name>)");
+  p.option("--max-minutes", &max_minutes, "M", "stop (with a checkpoint) after M minutes of wall time");
+  p.option("--threads", &threads, "N", "worker threads (default: all cores)");
+  p.option("--data", &data, "PATH", "rooms to train on instead of the config's data path");
+  p.flag("--overfit-batch", &overfit, "sanity check: the same batch and noise at every step (loss must fall)");
+  p.epilog(
+      "Writes OUT/<stage>/{step_*.ckpt, model.ckpt, log.jsonl}. Ctrl-C checkpoints and exits (status 130);\n"
+      "rerun with --resume to continue. See docs/training.md.\n\n"
+      "example:\n  caslayout train --config configs/train/bedroom_cpu.json --stage type --max-minutes 10");
+  if (!p.parse(args)) return 0;
+  if (config.empty()) throw UsageError("train: --config FILE is required");
+  if (max_minutes < 0) throw UsageError("train: --max-minutes expects a positive number of minutes");
+  if (threads < 0) throw UsageError("train: --threads expects a positive count");
+  if (threads > 0) set_num_threads(threads);
+
+  train::TrainConfig cfg = train::load_train_config(config);
+  if (!data.empty()) {
+    cfg.data_path = data;
+    cfg.resolved = train::train_config_to_json(cfg);
+  }
+  train::RecipeOptions ro;
+  ro.tasks = train::expand_stage_argument(stage);
+  for (const auto& t : ro.tasks) cfg.stage(t);  // every requested stage has steps, before anything runs
+  ro.out_dir = out.empty() ? default_out(config) : out;
+  ro.resume = resume;
+  ro.overfit_one_batch = overfit;
+  if (max_minutes > 0)
+    ro.deadline = std::chrono::steady_clock::now() +
+                  std::chrono::milliseconds(static_cast<int64_t>(max_minutes * 60000.0));
+  g_stop = false;
+  ro.stop = &g_stop;
+  ro.progress = &std::cerr;
+  ro.progress_tty = isatty(STDERR_FILENO);
+  std::filesystem::create_directories(ro.out_dir);
+  auto prev = std::signal(SIGINT, on_sigint);
+  std::vector<train::TaskSummary> sums;
+  try {
+    sums = train::run_recipe(cfg, ro);
+  } catch (...) {
+    std::signal(SIGINT, prev);
+    throw;
+  }
+  std::signal(SIGINT, prev);
+
+  std::cerr << "\nsummary (" << ro.out_dir << ", " << num_threads() << " threads):\n";
+  int code = 0;
+  for (const auto& s : sums) {
+    const auto& r = s.result;
+    std::ostringstream val;
+    if (r.val_loss) val << std::setprecision(4) << *r.val_loss;
+    else val << "-";
+    std::cerr << "  " << std::left << std::setw(16) << s.task << std::right << " " << train::run_status_name(r.status)
+              << "  step " << r.step << "  train loss " << std::setprecision(4) << r.last_loss << "  val loss "
+              << val.str() << "  " << std::fixed << std::setprecision(2) << r.it_per_s << " it/s  wall "
+              << train::format_duration(s.wall_seconds) << std::defaultfloat << "\n";
+    if (r.status == train::RunStatus::Interrupted) code = 130;
+    if (r.status == train::RunStatus::NonFinite) {
+      std::cerr << "error: " << r.message << "\n";
+      code = 1;
+    }
+    if (r.status == train::RunStatus::TimeLimit)
+      std::cerr << "  time limit reached; continue with --resume\n";
+  }
+  return code;
+}
+
+}  // namespace
+CL_COMMAND("train", "train the stage networks, the relation VAE and their co-training (docs/training.md)", run_train);
+}  // namespace caslayout::cli

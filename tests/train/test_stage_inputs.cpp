@@ -1,0 +1,183 @@
+// Stage inputs and targets from a batch, per StageSpec (MODEL.md §1, §4, §8):
+// what is noised, held clean, zeroed and weighted, and the IS normalisation of
+// the ε loss (summed over a slot's channels, divided by the valid slots).
+#include <catch2/catch.hpp>
+
+#include "core/ops/loss.h"
+#include "diffusion/sampler_random.h"
+#include "diffusion/stage_spec.h"
+#include "train/stage_inputs.h"
+#include "train/train_data.h"
+#include "train_test_util.h"
+
+using namespace caslayout;
+using namespace caslayout::train;
+using diffusion::Field;
+using diffusion::StageId;
+
+namespace {
+
+struct Fixture {
+  TrainConfig cfg = testing::tiny_config();
+  diffusion::Schedule schedule{cfg.schedule};
+  TrainData data{cfg, cfg.model.denoiser.n_max, TrainDataOptions{false, true, "", ""}, nullptr};
+};
+
+Fixture& fx() {
+  static Fixture f;
+  return f;
+}
+
+Var latents_for(const data::NodeBatch& nb, uint64_t seed) {
+  Rng rng(seed);
+  Tensor t({nb.B, nb.N, diffusion::kRelLatentDims});
+  for (int64_t i = 0; i < t.numel(); ++i) t[i] = rng.normal();
+  return Var(t);
+}
+
+}  // namespace
+
+TEST_CASE("stage inputs: loss and noise only where the spec and the slot allow", "[train][inputs]") {
+  Fixture& f = fx();
+  TrainBatch tb = f.data.train_batch(3, 16);
+  const data::NodeBatch& nb = tb.nodes;
+  const int V = nb.V;
+  for (StageId id : diffusion::all_stages()) {
+    const auto& spec = diffusion::stage_spec(id);
+    INFO(spec.name);
+    diffusion::SeededRandom noise(11);
+    StageObjective obj{&f.schedule, f.cfg.objective, f.cfg.time_input};
+    Var rl = latents_for(nb, 5);
+    StageTargets st = make_stage_targets(spec, nb, V, obj, rl, noise);
+    const int W = diffusion::noised_width(spec, V);
+    REQUIRE(st.weight.shape() == Shape({nb.B, nb.N, W}));
+    int64_t slots_with_weight = 0;
+    for (int64_t s = 0; s < nb.B * nb.N; ++s) {
+      const bool element = nb.element_mask[s] > 0.5f, furniture = nb.furniture_mask[s] > 0.5f;
+      const bool kept = nb.known_mask[s] > 0.5f;
+      bool any = false;
+      for (int c = 0; c < W; ++c) any = any || st.weight[s * W + c] != 0.f;
+      slots_with_weight += any;
+      if (kept) REQUIRE_FALSE(any);  // completion-kept furniture carries no loss
+      if (spec.noise_padding_slots) {
+        // S1: furniture and padding slots, never building elements.
+        REQUIRE(any == (!element && !kept));
+      } else if (spec.noised.has(Field::RelLatent)) {
+        // S3: every graph node's latent (furniture and elements), no padding.
+        REQUIRE(any == ((furniture && !kept) || element));
+      } else if (spec.noised.has(Field::Translation)) {
+        REQUIRE(any == (furniture && !kept));
+      } else {
+        // S2 without feature codes: the sizes of furniture only.
+        REQUIRE(any == (furniture && !kept));
+        for (int c = 3; c < W; ++c) REQUIRE(st.weight[s * W + c] == 0.f);
+      }
+    }
+    REQUIRE(st.valid_slots == slots_with_weight);
+    REQUIRE(st.arch_count > 0);
+    // Attention: S1 lets every slot take part; later stages only the room's nodes.
+    for (int64_t s = 0; s < nb.B * nb.N; ++s)
+      REQUIRE(st.input.slot_mask[s] == (spec.noise_padding_slots ? 1.f : nb.slot_mask[s]));
+  }
+}
+
+TEST_CASE("stage inputs: given, zeroed and held-clean values", "[train][inputs]") {
+  Fixture& f = fx();
+  TrainBatch tb = f.data.train_batch(5, 16);
+  const data::NodeBatch& nb = tb.nodes;
+  diffusion::SeededRandom noise(3);
+  StageObjective obj{&f.schedule, f.cfg.objective, f.cfg.time_input};
+  // S1: translation is a zero placeholder except on elements (and kept furniture).
+  StageTargets s1 = make_stage_targets(diffusion::stage_spec(StageId::Type), nb, nb.V, obj, Var(), noise);
+  const Tensor& tr = s1.input.field(Field::Translation).value();
+  const Tensor& cat = s1.input.field(Field::Category).value();
+  int checked = 0;
+  for (int64_t s = 0; s < nb.B * nb.N; ++s) {
+    const bool element = nb.element_mask[s] > 0.5f, kept = nb.known_mask[s] > 0.5f;
+    for (int q = 0; q < 3; ++q) REQUIRE(tr[s * 3 + q] == (element || kept ? nb.translation[s * 3 + q] : 0.f));
+    if (element || kept) {
+      // Held clean: the ±1 one-hot of the given type.
+      for (int v = 0; v < nb.V; ++v) REQUIRE(cat[s * nb.V + v] == 2.f * nb.type_onehot[s * nb.V + v] - 1.f);
+      ++checked;
+    }
+  }
+  REQUIRE(checked > 0);
+  // S4: relation latents are passed through as the same Var (co-training keeps the graph).
+  Var rl = latents_for(nb, 9);
+  StageTargets s4 = make_stage_targets(diffusion::stage_spec(StageId::Box), nb, nb.V, obj, rl, noise);
+  REQUIRE(s4.input.field(Field::RelLatent).node() == rl.node());
+  // Network time = the training index (time_input "index").
+  for (int64_t b = 0; b < nb.B; ++b) REQUIRE(s4.input.t[b] == float(s4.t[size_t(b)]));
+}
+
+TEST_CASE("stage inputs: ε loss is summed over a slot's channels, divided by the valid slots", "[train][inputs]") {
+  // A zero prediction scores Σ ε² / slots ≈ (channels per slot) — the IS normalisation;
+  // averaging over channels instead would give ≈ 1.
+  Fixture& f = fx();
+  TrainBatch tb = f.data.train_batch(0, 32);
+  diffusion::SeededRandom noise(21);
+  StageObjective obj{&f.schedule, f.cfg.objective, f.cfg.time_input};
+  StageTargets st = make_stage_targets(diffusion::stage_spec(StageId::Type), tb.nodes, tb.nodes.V, obj, Var(), noise);
+  Var zero(Tensor::zeros(st.target.shape()));
+  double l = masked_mse(zero, Var(st.target), st.weight, float(st.valid_slots)).value()[0];
+  REQUIRE(st.valid_slots > 300);
+  REQUIRE(l == Approx(tb.nodes.V).epsilon(0.08));
+  // The arch-OBB target is (s3, t3, cos, sin) of each element slot.
+  for (int64_t s = 0; s < tb.nodes.B * tb.nodes.N; ++s)
+    if (tb.nodes.element_mask[s] > 0.5f) {
+      REQUIRE(st.arch_target[s * 8 + 0] == tb.nodes.size[s * 3]);
+      REQUIRE(st.arch_target[s * 8 + 5] == tb.nodes.translation[s * 3 + 2]);
+      REQUIRE(st.arch_target[s * 8 + 7] == tb.nodes.rotation[s * 2 + 1]);
+    }
+}
+
+TEST_CASE("train data: batches depend on (seed, step) only; slots follow the permutation", "[train][data]") {
+  Fixture& f = fx();
+  TrainBatch a = f.data.train_batch(7, 8), a2 = f.data.train_batch(7, 8), c = f.data.train_batch(8, 8);
+  REQUIRE(a.nodes.type_index == a2.nodes.type_index);
+  REQUIRE(a.nodes.translation == a2.nodes.translation);
+  REQUIRE(a.room_ids == a2.room_ids);
+  REQUIRE((a.room_ids != c.room_ids || a.nodes.type_index != c.nodes.type_index));
+  // Slots are permuted: furniture is not always right after the elements.
+  int moved = 0;
+  for (int b = 0; b < a.nodes.B; ++b)
+    for (int s = b * a.nodes.N + 1; s < (b + 1) * a.nodes.N; ++s)
+      if (a.nodes.furniture_mask[s] > 0.5f && a.nodes.element_mask[s - 1] < 0.5f && a.nodes.furniture_mask[s - 1] < 0.5f)
+        ++moved;
+  REQUIRE(moved > 0);
+}
+
+TEST_CASE("train data: graph nodes land on the slots of their objects", "[train][data]") {
+  TrainConfig cfg = testing::tiny_config();
+  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  TrainBatch tb = data.train_batch(2, 8);
+  REQUIRE(tb.graphs.size() == 8);
+  const data::Vocab& vocab = data.vocab();
+  for (size_t b = 0; b < tb.graphs.size(); ++b) {
+    const auto& g = *tb.graphs[b];
+    const auto& room = tb.rooms[b];
+    std::vector<int> seen(tb.nodes.N, 0);
+    for (size_t k = 0; k < g.nodes.size(); ++k) {
+      const int slot = tb.graph_slots[b][k];
+      REQUIRE(slot >= 0);
+      REQUIRE(slot < tb.nodes.N);
+      REQUIRE(++seen[size_t(slot)] == 1);
+      const size_t s = b * size_t(tb.nodes.N) + size_t(slot);
+      if (g.nodes[k].kind == relation::NodeKind::Furniture) {
+        // The slot holds this object: same class and the same scaled centre.
+        const auto& o = room.objects[size_t(g.nodes[k].source)];
+        REQUIRE(tb.nodes.type_index[s] == vocab.class_index(o.label));
+        auto t = data.normalizer().furniture.scale_translation(o.obb);
+        REQUIRE(tb.nodes.translation[s * 3] == t[0]);
+        REQUIRE(tb.nodes.translation[s * 3 + 1] == t[1]);
+      } else if (tb.nodes.element_mask[s] > 0.5f) {
+        const auto& e = room.elements[size_t(g.nodes[k].source)];
+        REQUIRE(tb.nodes.type_index[s] == vocab.element_type(e.kind));
+        auto t = data.normalizer().elements.scale_translation(e.obb);
+        REQUIRE(tb.nodes.translation[s * 3] == t[0]);
+      } else {
+        REQUIRE(tb.nodes.type_index[s] == vocab.none_type());  // a masked element
+      }
+    }
+  }
+}

@@ -1,0 +1,93 @@
+// Training configs: every shipped config parses against its model config, and
+// bad configs fail with the file, the JSON pointer and what was expected.
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.h"
+#include "train/recipe.h"
+#include "train/train_config.h"
+#include "train_test_util.h"
+
+using namespace caslayout;
+using namespace caslayout::train;
+
+namespace {
+
+std::string write_config(const std::string& name, const std::string& text) {
+  std::string dir = testing::scratch_dir("config_" + name);
+  std::string path = dir + "/" + name + ".json";
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string error_of(const std::string& path) {
+  try {
+    load_train_config(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("train config: every shipped config loads and matches its model", "[train][config]") {
+  const std::string dir = std::string(CASLAYOUT_SOURCE_DIR) + "/configs/train";
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    INFO(e.path().string());
+    TrainConfig c = load_train_config(e.path().string());
+    REQUIRE(c.model.room_type == c.room_type);
+    for (const auto& t : recipe_task_names()) REQUIRE(c.stage(t).steps > 0);
+    REQUIRE(std::filesystem::exists(c.data_path));
+    REQUIRE(std::filesystem::exists(c.relations_path));
+    const bool paper = e.path().filename().string().find("paper") != std::string::npos;
+    if (paper) {
+      // MODEL.md §7: d = 512, batch 256, AdamW 1e-4, weight decay 0.02, EMA 0.9999.
+      REQUIRE(c.model.denoiser.d_model == 512);
+      REQUIRE(c.batch_size == 256);
+      REQUIRE(c.adamw.lr == Approx(1e-4));
+      REQUIRE(c.adamw.weight_decay == Approx(0.02));
+      REQUIRE(c.ema.max_decay == Approx(0.9999));
+    }
+    ++n;
+  }
+  REQUIRE(n == 6);
+}
+
+TEST_CASE("train config: defaults follow MODEL.md §7", "[train][config]") {
+  TrainConfig c = testing::tiny_config();
+  REQUIRE(c.schedule.num_train_steps == 1000);
+  REQUIRE(c.schedule.beta_start == Approx(1e-4));
+  REQUIRE(c.schedule.beta_end == Approx(0.02));
+  REQUIRE(c.adamw.beta1 == Approx(0.9));
+  REQUIRE(c.adamw.beta2 == Approx(0.999));
+  REQUIRE(c.grad_clip == Approx(10));
+  REQUIRE(c.cotrain_vae_weight == 1.0);
+  REQUIRE(c.cotrain_box_weight == 1.0);
+  REQUIRE(c.recon_weight == 1.0);
+  REQUIRE(expand_stage_argument("all") == std::vector<std::string>{"type", "property", "cotrain", "relation_latent"});
+  REQUIRE_THROWS_AS(expand_stage_argument("boxes"), InputError);
+}
+
+TEST_CASE("train config: bad configs name the file, the field and the fix", "[train][config]") {
+  const std::string model = testing::fixture("tiny_model.json");
+  auto cfg = [&](const std::string& body) {
+    return "{\"room_type\": \"bedroom\", \"model\": \"" + model + "\"" + body + "}";
+  };
+  std::string e = error_of(write_config("typo", cfg(", \"optimiser\": {}")));
+  REQUIRE(e.find("optimiser") != std::string::npos);
+  REQUIRE(e.find("optimizer") != std::string::npos);  // did you mean
+  e = error_of(write_config("stage", cfg(", \"stages\": {\"boxes\": {\"steps\": 3}}")));
+  REQUIRE(e.find("/stages/boxes") != std::string::npos);
+  e = error_of(write_config("lr", cfg(", \"optimizer\": {\"lr\": -1}")));
+  REQUIRE(e.find("/optimizer/lr") != std::string::npos);
+  e = error_of(write_config("room", "{\"room_type\": \"livingroom\", \"model\": \"" + model + "\"}"));
+  REQUIRE(e.find("bedroom") != std::string::npos);
+  e = error_of(write_config("time", cfg(", \"diffusion\": {\"time_input\": \"seconds\"}")));
+  REQUIRE(e.find("seconds") != std::string::npos);
+  TrainConfig ok = load_train_config(write_config("nosteps", cfg("")));
+  REQUIRE_THROWS_WITH(ok.stage("type"), Catch::Contains("\"steps\""));
+}

@@ -1,0 +1,143 @@
+#include "train/recipe.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <memory>
+
+#include "core/error.h"
+#include "core/timer.h"
+#include "data/normalize.h"
+#include "diffusion/stage_spec.h"
+#include "train/seeds.h"
+#include "train/stage_task.h"
+#include "train/vae_task.h"
+
+namespace caslayout::train {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> expand_stage_argument(const std::string& stage) {
+  if (stage == "all") return recipe_task_names();
+  const auto& names = known_task_names();
+  if (std::find(names.begin(), names.end(), stage) != names.end()) return {stage};
+  throw InputError(SourceLoc{"", 0, 0, "--stage"},
+                   "unknown stage \"" + stage + "\" (expected all, type, property, cotrain, relation_latent, box or vae)");
+}
+
+nlohmann::json data_header(const TrainData& data, const TrainConfig& cfg) {
+  const data::Vocab& v = data.vocab();
+  nlohmann::json node_types = nlohmann::json::array();
+  for (int t = 0; t < v.num_node_types(); ++t) node_types.push_back(v.node_type_name(t));
+  const auto& s = data.spec();
+  return {{"normalizer", data::normalizer_to_json(data.normalizer())},
+          {"vocab", {{"room_type", v.room_type}, {"source", v.source}, {"classes", v.classes}, {"node_types", node_types}}},
+          {"slots", {{"n_max", s.n_max()}, {"max_furniture", s.max_furniture}, {"m_max", s.m_max}}},
+          {"mask", {{"extent", s.mask_extent}, {"size", s.mask_size}, {"render_size", s.render_size}}},
+          {"data_path", cfg.data_path},
+          {"rooms", {{"train", data.num_rooms(Split::Train)}, {"val", data.num_rooms(Split::Val)}}},
+          {"augment", cfg.augment},
+          {"feature_codes", s.feat_codes.empty() ? "none (feat carries no loss)" : "per jid"}};
+}
+
+namespace {
+
+bool needs_graphs(const std::string& task) { return task != "type" && task != "property"; }
+
+uint64_t task_id(const std::string& task) {
+  const auto& n = known_task_names();
+  return static_cast<uint64_t>(std::find(n.begin(), n.end(), task) - n.begin());
+}
+
+// The EMA weights of the VAE trained by cotrain (preferred) or vae.
+std::string vae_weights(const std::string& out_dir, std::string* which) {
+  for (const char* t : {"cotrain", "vae"}) {
+    std::string p = out_dir + "/" + t + "/model.ckpt";
+    if (fs::exists(p)) {
+      *which = t;
+      return p;
+    }
+  }
+  throw InputError(SourceLoc{out_dir, 0, 0, "--stage"},
+                   "this stage reads the latents of the trained relation VAE, but neither " + out_dir +
+                       "/cotrain/model.ckpt nor " + out_dir + "/vae/model.ckpt exists: run --stage cotrain first");
+}
+
+}  // namespace
+
+std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions& opt) {
+  std::vector<TaskSummary> out;
+  bool graphs = false;
+  for (const auto& t : opt.tasks) graphs = graphs || needs_graphs(t);
+  TrainDataOptions dopt;
+  dopt.graphs = graphs;
+  TrainData data(cfg, cfg.model.denoiser.n_max, dopt, opt.progress);
+  if (opt.progress && data.spec().feat_codes.empty() &&
+      std::find(opt.tasks.begin(), opt.tasks.end(), "property") != opt.tasks.end())
+    *opt.progress << "note: no feature codes in the data: the property stage learns sizes only (feat carries no loss)\n";
+  const nlohmann::json dheader = data_header(data, cfg);
+
+  for (const std::string& name : opt.tasks) {
+    Stopwatch wall;
+    const StageRun& run = cfg.stage(name);
+    Rng init(derive_seed(cfg.seed, SeedStream::Init, task_id(name)));
+    std::unique_ptr<StageTask> stage;
+    std::unique_ptr<RelationVaeTask> vae, frozen_vae;
+    std::unique_ptr<CoTrainTask> cotrain;
+    std::unique_ptr<EncoderLatents> latents;
+    TrainTask* task = nullptr;
+    if (name == "vae" || name == "cotrain") {
+      vae = std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, init);
+      task = vae.get();
+    }
+    if (name != "vae") {
+      stage = std::make_unique<StageTask>(diffusion::stage_spec_by_name(name == "cotrain" ? "box" : name), cfg.model,
+                                          stage_task_options(cfg), init);
+      task = stage.get();
+    }
+    if (name == "cotrain") {
+      cotrain = std::make_unique<CoTrainTask>(*vae, *stage, cfg.cotrain_vae_weight, cfg.cotrain_box_weight,
+                                              cfg.cotrain_latent);
+      task = cotrain.get();
+    } else if (stage && stage->reads_latents()) {
+      std::string which;
+      const std::string path = vae_weights(opt.out_dir, &which);
+      Rng unused(0);
+      frozen_vae =
+          std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, unused);
+      frozen_vae->load_model(CheckpointReader(path), "model");
+      frozen_vae->set_training(false);
+      // S3 targets are standardised latents (MODEL.md §4); the box stage alone reads raw means.
+      const bool standardise = stage->spec().noised.has(diffusion::Field::RelLatent);
+      latents = std::make_unique<EncoderLatents>(*frozen_vae, path, standardise);
+      latents->fit(data, cfg.batch_size_for(name), derive_seed(cfg.seed, SeedStream::Init, 100 + task_id(name)));
+      stage->set_latent_source(latents.get());
+      if (opt.progress) *opt.progress << "[" << name << "] relation latents from " << path << " (" << which << ")\n";
+    }
+
+    RunOptions ro;
+    ro.dir = opt.out_dir + "/" + name;
+    ro.steps = run.steps;
+    ro.batch_size = cfg.batch_size_for(name);
+    ro.resume = opt.resume;
+    ro.overfit_one_batch = opt.overfit_one_batch;
+    ro.deadline = opt.deadline;
+    ro.stop = opt.stop;
+    ro.progress = opt.progress;
+    ro.progress_tty = opt.progress_tty;
+    ro.header = dheader;
+    TaskSummary sum;
+    sum.task = name;
+    for (const auto& p : task->parameters()) sum.parameters += p.second.numel();
+    if (opt.progress)
+      *opt.progress << "[" << name << "] " << sum.parameters << " parameters, " << run.steps << " steps, batch "
+                    << ro.batch_size << " -> " << ro.dir << "\n";
+    Trainer trainer(*task, data, cfg, ro);
+    sum.result = trainer.run();
+    sum.wall_seconds = wall.seconds();
+    out.push_back(sum);
+    if (sum.result.status != RunStatus::Completed) break;
+  }
+  return out;
+}
+
+}  // namespace caslayout::train

@@ -1,0 +1,288 @@
+#include "train/train_config.h"
+
+#include <algorithm>
+
+#include "core/error.h"
+#include "data/json_cursor.h"
+#include "data/vocab.h"
+#include "diffusion/sampler_config.h"
+
+namespace caslayout::train {
+
+using data::JsonCursor;
+
+const std::vector<std::string>& known_task_names() {
+  static const std::vector<std::string> v{"type", "property", "relation_latent", "box", "vae", "cotrain"};
+  return v;
+}
+
+const std::vector<std::string>& recipe_task_names() {
+  static const std::vector<std::string> v{"type", "property", "cotrain", "relation_latent"};
+  return v;
+}
+
+namespace {
+
+std::string dir_of(const std::string& path) {
+  size_t p = path.find_last_of('/');
+  return p == std::string::npos ? "." : path.substr(0, p);
+}
+
+std::string resolve(const std::string& base_dir, const std::string& p) {
+  if (p.empty() || p[0] == '/') return p;
+  return base_dir + "/" + p;
+}
+
+int64_t get_int(const JsonCursor& o, const char* key, int64_t dflt, int64_t lo) {
+  if (!o.has(key)) return dflt;
+  JsonCursor c = o.at(key);
+  int64_t v = c.as_int();
+  if (v < lo) c.fail("expected an integer >= " + std::to_string(lo) + ", got " + std::to_string(v));
+  return v;
+}
+
+double get_num(const JsonCursor& o, const char* key, double dflt, double lo, double hi) {
+  if (!o.has(key)) return dflt;
+  JsonCursor c = o.at(key);
+  double v = c.as_double();
+  if (v < lo || v > hi)
+    c.fail(detail::cat("expected a number in [", lo, ", ", hi, "], got ", v));
+  return v;
+}
+
+bool get_bool(const JsonCursor& o, const char* key, bool dflt) { return o.has(key) ? o.at(key).as_bool() : dflt; }
+
+void parse_data(const JsonCursor& d, const std::string& dir, TrainConfig& c) {
+  d.reject_unknown_keys({"path", "config", "train_split", "val_split", "filter", "augment", "augmentations"});
+  if (d.has("path")) c.data_path = resolve(dir, d.at("path").as_string());
+  if (d.has("config")) c.data_config_path = resolve(dir, d.at("config").as_string());
+  c.train_split = d.get_string("train_split", c.train_split);
+  c.val_split = d.get_string("val_split", c.val_split);
+  c.filter = d.get_string("filter", c.filter);
+  if (c.filter != "" && c.filter != "atiss") d.at("filter").fail("expected \"\" or \"atiss\", got \"" + c.filter + "\"");
+  c.augment = get_bool(d, "augment", c.augment);
+  const data::DataConfig& dc = c.data_config_path.empty() ? data::builtin_data_config(c.room_type)
+                                                          : data::load_data_config(c.data_config_path);
+  c.augmentations = dc.augment;
+  if (d.has("augmentations")) {
+    JsonCursor a = d.at("augmentations");
+    a.reject_unknown_keys({"rotate_90", "permute_slots", "p_mask_elements", "p_no_floor_plan", "p_completion"});
+    auto& g = c.augmentations;
+    g.rotate_90 = get_bool(a, "rotate_90", g.rotate_90);
+    g.permute_slots = get_bool(a, "permute_slots", g.permute_slots);
+    g.p_mask_elements = get_num(a, "p_mask_elements", g.p_mask_elements, 0, 1);
+    g.p_no_floor_plan = get_num(a, "p_no_floor_plan", g.p_no_floor_plan, 0, 1);
+    g.p_completion = get_num(a, "p_completion", g.p_completion, 0, 1);
+    c.augmentations_overridden = true;
+  }
+}
+
+void parse_optimizer(const JsonCursor& o, TrainConfig& c) {
+  o.reject_unknown_keys({"lr", "beta1", "beta2", "eps", "weight_decay", "grad_clip", "decay"});
+  c.adamw.lr = get_num(o, "lr", c.adamw.lr, 0, 10);
+  c.adamw.beta1 = get_num(o, "beta1", c.adamw.beta1, 0, 0.999999);
+  c.adamw.beta2 = get_num(o, "beta2", c.adamw.beta2, 0, 0.999999999);
+  c.adamw.eps = get_num(o, "eps", c.adamw.eps, 0, 1);
+  c.adamw.weight_decay = get_num(o, "weight_decay", c.adamw.weight_decay, 0, 1);
+  c.grad_clip = get_num(o, "grad_clip", c.grad_clip, 0, 1e12);
+  std::string decay = o.get_string("decay", "all");
+  if (decay != "all" && decay != "matrices") o.at("decay").fail("expected \"all\" or \"matrices\", got \"" + decay + "\"");
+  c.decay_matrices_only = decay == "matrices";
+}
+
+void parse_lr(const JsonCursor& o, TrainConfig& c) {
+  o.reject_unknown_keys({"shape", "warmup_steps", "min_lr", "decay_per_epoch", "total_steps"});
+  std::string shape = o.get_string("shape", "constant");
+  auto s = nn::lr_shape_from_name(shape);
+  if (!s) o.at("shape").fail("expected \"constant\", \"linear_warmup\" or \"cosine\", got \"" + shape + "\"");
+  c.lr.shape = *s;
+  c.lr.warmup_steps = get_int(o, "warmup_steps", 0, 0);
+  c.lr.total_steps = get_int(o, "total_steps", 0, 0);
+  c.lr.min_lr = get_num(o, "min_lr", 0, 0, 10);
+  c.lr.decay_per_epoch = get_num(o, "decay_per_epoch", 0, 0, 0.999999);
+}
+
+void parse_diffusion(const JsonCursor& o, TrainConfig& c) {
+  o.reject_unknown_keys(
+      {"beta_schedule", "num_train_steps", "beta_start", "beta_end", "prediction", "time_input", "t_min"});
+  try {
+    if (o.has("beta_schedule")) c.schedule.kind = diffusion::parse_beta_schedule(o.at("beta_schedule").as_string());
+    if (o.has("prediction")) c.objective.prediction = diffusion::parse_prediction_type(o.at("prediction").as_string());
+    if (o.has("time_input")) c.time_input = diffusion::parse_time_input(o.at("time_input").as_string());
+  } catch (const InputError& e) {
+    throw InputError(o.loc(), e.what());
+  }
+  c.schedule.num_train_steps = static_cast<int>(get_int(o, "num_train_steps", c.schedule.num_train_steps, 2));
+  c.schedule.beta_start = get_num(o, "beta_start", c.schedule.beta_start, 1e-12, 0.999);
+  c.schedule.beta_end = get_num(o, "beta_end", c.schedule.beta_end, 1e-12, 0.999);
+  c.objective.t_min = static_cast<int>(get_int(o, "t_min", c.objective.t_min, 0));
+  if (c.objective.t_min >= c.schedule.num_train_steps)
+    o.at("t_min").fail("must be below num_train_steps = " + std::to_string(c.schedule.num_train_steps));
+}
+
+void parse_losses(const JsonCursor& o, TrainConfig& c) {
+  o.reject_unknown_keys({"recon_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent"});
+  c.recon_weight = get_num(o, "recon_weight", c.recon_weight, 0, 1e6);
+  c.cotrain_vae_weight = get_num(o, "cotrain_vae_weight", c.cotrain_vae_weight, 0, 1e6);
+  c.cotrain_box_weight = get_num(o, "cotrain_box_weight", c.cotrain_box_weight, 0, 1e6);
+  std::string l = o.get_string("cotrain_latent", "sample");
+  if (l != "sample" && l != "mean") o.at("cotrain_latent").fail("expected \"sample\" or \"mean\", got \"" + l + "\"");
+  c.cotrain_latent = l == "mean" ? CotrainLatent::Mean : CotrainLatent::Sample;
+}
+
+void parse_stages(const JsonCursor& o, TrainConfig& c) {
+  const auto& names = known_task_names();
+  for (const std::string& k : o.keys()) {
+    if (std::find(names.begin(), names.end(), k) == names.end())
+      o.at(k).fail("unknown stage \"" + k + "\" (expected type, property, relation_latent, box, vae or cotrain)");
+    JsonCursor s = o.at(k);
+    s.reject_unknown_keys({"steps", "batch_size"});
+    StageRun r;
+    r.steps = get_int(s, "steps", 0, 1);
+    if (!s.has("steps")) s.fail("expected \"steps\"");
+    r.batch_size = static_cast<int>(get_int(s, "batch_size", 0, 1));
+    c.stages[k] = r;
+  }
+}
+
+void parse_logging(const JsonCursor& o, TrainConfig& c) {
+  o.reject_unknown_keys({"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every"});
+  c.val_every = get_int(o, "val_every", c.val_every, 0);
+  c.val_batches = static_cast<int>(get_int(o, "val_batches", c.val_batches, 0));
+  c.checkpoint_every = get_int(o, "checkpoint_every", c.checkpoint_every, 0);
+  c.keep_checkpoints = static_cast<int>(get_int(o, "keep_checkpoints", c.keep_checkpoints, 1));
+  c.progress_every = get_int(o, "progress_every", c.progress_every, 1);
+}
+
+}  // namespace
+
+const StageRun& TrainConfig::stage(const std::string& task) const {
+  auto it = stages.find(task);
+  if (it == stages.end())
+    throw InputError(SourceLoc{source, 0, 0, "/stages/" + task},
+                     "the config gives no steps for stage \"" + task + "\" (add \"stages\": {\"" + task +
+                         "\": {\"steps\": N}})");
+  return it->second;
+}
+
+int TrainConfig::batch_size_for(const std::string& task) const {
+  auto it = stages.find(task);
+  return it != stages.end() && it->second.batch_size > 0 ? it->second.batch_size : batch_size;
+}
+
+TrainConfig load_train_config(const std::string& path) {
+  JsonCursor root = JsonCursor::parse_file(path);
+  root.reject_unknown_keys({"format", "version", "comment", "room_type", "model", "vae", "relations", "data", "seed",
+                            "batch_size", "val_batch_size", "optimizer", "lr_schedule", "ema", "diffusion", "losses",
+                            "stages", "logging"});
+  if (root.get_string("format", "caslayout-train") != "caslayout-train")
+    root.at("format").fail("expected \"caslayout-train\"");
+  if (root.has("version") && root.at("version").as_int() != 1)
+    root.at("version").fail("this build reads training config version 1");
+  const std::string dir = dir_of(path);
+  TrainConfig c;
+  c.source = path;
+  try {
+    c.room_type = data::canonical_room_type(root.at("room_type").as_string());
+  } catch (const InputError& e) {
+    root.at("room_type").fail(e.what());
+  }
+  c.model_path = resolve(dir, root.at("model").as_string());
+  c.model = diffusion::load_model_config(c.model_path);
+  if (c.model.room_type != c.room_type)
+    root.at("model").fail("the model config is for \"" + c.model.room_type + "\", this config for \"" + c.room_type +
+                          "\"");
+  c.vae = root.has("vae") ? root.at("vae").raw() : nlohmann::json::object();
+  if (!c.vae.is_object()) root.at("vae").fail("expected an object of relation-VAE settings");
+  c.relations_path = root.has("relations") ? resolve(dir, root.at("relations").as_string())
+                                           : resolve(dir_of(c.model_path), "../relations/" + c.room_type + ".json");
+  c.data_path = resolve(dir, "../../samples/ssr3dfront/" + c.room_type);
+  if (root.has("data")) parse_data(root.at("data"), dir, c);
+  else parse_data(JsonCursor::parse("{}", path), dir, c);
+  c.seed = static_cast<uint64_t>(get_int(root, "seed", 1, 0));
+  c.batch_size = static_cast<int>(get_int(root, "batch_size", c.batch_size, 1));
+  c.val_batch_size = static_cast<int>(get_int(root, "val_batch_size", 0, 0));
+  if (root.has("optimizer")) parse_optimizer(root.at("optimizer"), c);
+  if (root.has("lr_schedule")) parse_lr(root.at("lr_schedule"), c);
+  c.lr.base_lr = c.adamw.lr;
+  if (root.has("ema")) {
+    JsonCursor e = root.at("ema");
+    e.reject_unknown_keys({"max_decay", "power"});
+    c.ema.max_decay = get_num(e, "max_decay", c.ema.max_decay, 0, 1);
+    c.ema.power = get_num(e, "power", c.ema.power, 0, 10);
+  }
+  if (root.has("diffusion")) parse_diffusion(root.at("diffusion"), c);
+  if (root.has("losses")) parse_losses(root.at("losses"), c);
+  if (root.has("stages")) parse_stages(root.at("stages"), c);
+  if (root.has("logging")) parse_logging(root.at("logging"), c);
+  c.resolved = train_config_to_json(c);
+  return c;
+}
+
+nlohmann::json train_config_to_json(const TrainConfig& c) {
+  using nlohmann::json;
+  json stages = json::object();
+  for (const auto& [k, s] : c.stages) stages[k] = {{"steps", s.steps}, {"batch_size", s.batch_size}};
+  const auto& g = c.augmentations;
+  return json{
+      {"format", "caslayout-train"},
+      {"version", 1},
+      {"source", c.source},
+      {"room_type", c.room_type},
+      {"model", c.model_path},
+      {"vae", c.vae},
+      {"relations", c.relations_path},
+      {"data",
+       {{"path", c.data_path},
+        {"config", c.data_config_path},
+        {"train_split", c.train_split},
+        {"val_split", c.val_split},
+        {"filter", c.filter},
+        {"augment", c.augment},
+        {"augmentations",
+         {{"rotate_90", g.rotate_90},
+          {"permute_slots", g.permute_slots},
+          {"p_mask_elements", g.p_mask_elements},
+          {"p_no_floor_plan", g.p_no_floor_plan},
+          {"p_completion", g.p_completion}}}}},
+      {"seed", c.seed},
+      {"batch_size", c.batch_size},
+      {"val_batch_size", c.val_batch_size},
+      {"optimizer",
+       {{"lr", c.adamw.lr},
+        {"beta1", c.adamw.beta1},
+        {"beta2", c.adamw.beta2},
+        {"eps", c.adamw.eps},
+        {"weight_decay", c.adamw.weight_decay},
+        {"grad_clip", c.grad_clip},
+        {"decay", c.decay_matrices_only ? "matrices" : "all"}}},
+      {"lr_schedule",
+       {{"shape", nn::lr_shape_name(c.lr.shape)},
+        {"warmup_steps", c.lr.warmup_steps},
+        {"total_steps", c.lr.total_steps},
+        {"min_lr", c.lr.min_lr},
+        {"decay_per_epoch", c.lr.decay_per_epoch}}},
+      {"ema", {{"max_decay", c.ema.max_decay}, {"power", c.ema.power}}},
+      {"diffusion",
+       {{"beta_schedule", diffusion::to_string(c.schedule.kind)},
+        {"num_train_steps", c.schedule.num_train_steps},
+        {"beta_start", c.schedule.beta_start},
+        {"beta_end", c.schedule.beta_end},
+        {"prediction", diffusion::to_string(c.objective.prediction)},
+        {"time_input", diffusion::to_string(c.time_input)},
+        {"t_min", c.objective.t_min}}},
+      {"losses",
+       {{"recon_weight", c.recon_weight},
+        {"cotrain_vae_weight", c.cotrain_vae_weight},
+        {"cotrain_box_weight", c.cotrain_box_weight},
+        {"cotrain_latent", c.cotrain_latent == CotrainLatent::Mean ? "mean" : "sample"}}},
+      {"stages", stages},
+      {"logging",
+       {{"val_every", c.val_every},
+        {"val_batches", c.val_batches},
+        {"checkpoint_every", c.checkpoint_every},
+        {"keep_checkpoints", c.keep_checkpoints},
+        {"progress_every", c.progress_every}}}};
+}
+
+}  // namespace caslayout::train

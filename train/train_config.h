@@ -1,0 +1,111 @@
+#pragma once
+// TrainConfig: one training run's settings (configs/train/<room>_<size>.json),
+// parsed once at the edge into typed values (STYLE B9/B12): which model and
+// relation-VAE sizes, where the rooms are, the optimiser, EMA, noise schedule,
+// loss weights, per-stage step counts and the logging / checkpoint cadence.
+// Paths inside a config are relative to the config file. Unknown keys are
+// InputErrors with a "did you mean".
+//
+// File shape (every key but "room_type" and "model" optional; defaults follow
+// MODEL.md §7):
+//   {"format": "caslayout-train", "version": 1, "room_type": "bedroom",
+//    "model": "../models/bedroom_cpu128.json", "vae": {VaeConfig keys},
+//    "relations": "../relations/bedroom.json",
+//    "data": {"path", "config", "train_split", "val_split", "filter", "augment", "augmentations": {...}},
+//    "seed", "batch_size", "val_batch_size",
+//    "optimizer": {"lr", "beta1", "beta2", "eps", "weight_decay", "grad_clip", "decay"},
+//    "lr_schedule": {"shape", "warmup_steps", "min_lr", "decay_per_epoch"},
+//    "ema": {"max_decay", "power"},
+//    "diffusion": {"beta_schedule", "num_train_steps", "beta_start", "beta_end", "prediction", "time_input", "t_min"},
+//    "losses": {"recon_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent"},
+//    "stages": {"<stage>": {"steps", "batch_size"}, ...},
+//    "logging": {"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every"}}
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "data/data_config.h"
+#include "diffusion/denoiser_config.h"
+#include "diffusion/objective.h"
+#include "diffusion/schedule.h"
+#include "nn/adamw.h"
+#include "nn/ema.h"
+#include "nn/lr_schedule.h"
+
+namespace caslayout::train {
+
+// The trainable units `caslayout train --stage` accepts. "cotrain" is the relation
+// VAE and the box stage trained jointly (MODEL.md §5); "vae" and "box" alone are
+// the no-co-training ablation.
+const std::vector<std::string>& known_task_names();
+// `--stage all`: type, property, cotrain, relation_latent (S3 needs the co-trained encoder).
+const std::vector<std::string>& recipe_task_names();
+
+// Which latent the box stage reads while co-training (MODEL.md §5, open point 12).
+enum class CotrainLatent { Sample, Mean };
+
+struct StageRun {
+  int64_t steps = 0;
+  int batch_size = 0;  // 0 = the config's batch_size
+};
+
+struct TrainConfig {
+  std::string source;     // the config file
+  std::string room_type;  // canonical
+  std::string model_path;
+  diffusion::ModelConfig model;
+  nlohmann::json vae;     // VaeConfig keys (vocab_size and n_max filled in from the model)
+  std::string relations_path;  // "" = configs/relations/<room_type>.json next to the model configs
+
+  // Data
+  std::string data_path;
+  std::string data_config_path;  // "" = the built-in config of the room type
+  std::string train_split = "train", val_split = "val";
+  std::string filter;            // "" or "atiss"
+  bool augment = true;           // MODEL.md §8 (the G variant); false = CasLayout without augmentation
+  data::AugmentConfig augmentations;  // from the data config, then overridden here
+  bool augmentations_overridden = false;
+
+  uint64_t seed = 1;
+  int batch_size = 64;
+  int val_batch_size = 0;  // 0 = batch_size
+
+  nn::AdamWConfig adamw;
+  double grad_clip = 10.0;        // MODEL.md §7 (DS value)
+  bool decay_matrices_only = false;
+  nn::LrSchedule lr;
+  nn::EmaConfig ema;
+
+  diffusion::ScheduleConfig schedule;
+  diffusion::ObjectiveConfig objective;
+  diffusion::TimeInput time_input = diffusion::TimeInput::Index;
+
+  double recon_weight = 1.0;  // L = L_eps + w·L_rc (MODEL.md §4: weight 1 [PROP])
+  double cotrain_vae_weight = 1.0, cotrain_box_weight = 1.0;  // paper: 1 : 1
+  CotrainLatent cotrain_latent = CotrainLatent::Sample;
+
+  std::map<std::string, StageRun> stages;  // by task name
+
+  int64_t val_every = 500;
+  int val_batches = 2;
+  int64_t checkpoint_every = 1000;
+  int keep_checkpoints = 2;
+  int64_t progress_every = 50;  // non-terminal stderr: one progress line per this many steps
+
+  nlohmann::json resolved;  // the whole config with defaults filled in (stored in checkpoints)
+
+  // Steps of a task (InputError naming the config if the task has none).
+  const StageRun& stage(const std::string& task) const;
+  int batch_size_for(const std::string& task) const;
+};
+
+// Reads and validates a training config; the model config it names is loaded too.
+TrainConfig load_train_config(const std::string& path);
+
+// The resolved config as JSON (paths absolute as resolved, defaults filled in).
+nlohmann::json train_config_to_json(const TrainConfig& c);
+
+}  // namespace caslayout::train

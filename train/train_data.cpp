@@ -1,0 +1,210 @@
+#include "train/train_data.h"
+
+#include <algorithm>
+#include <numeric>
+#include <random>
+#include <sstream>
+
+#include "core/error.h"
+#include "data/augment.h"
+#include "data/normalize.h"
+#include "data/room_loader.h"
+#include "relation/relation_config.h"
+#include "train/seeds.h"
+
+namespace caslayout::train {
+
+namespace {
+
+bool split_in(const std::string& wanted, const std::string& split) {
+  std::stringstream ss(wanted);
+  for (std::string part; std::getline(ss, part, '+');)
+    if (part == split) return true;
+  return false;
+}
+
+// Moves the N slots of room b of a (B, N, w) array: slot i goes to perm[i].
+template <typename T>
+void permute_slots(std::vector<T>& a, int b, int N, int w, const std::vector<int>& perm) {
+  if (w == 0) return;
+  T* base = a.data() + static_cast<size_t>(b) * N * w;
+  std::vector<T> old(base, base + static_cast<size_t>(N) * w);
+  for (int i = 0; i < N; ++i) std::copy(old.begin() + i * w, old.begin() + (i + 1) * w, base + perm[i] * w);
+}
+
+bool has_wall_element(const data::Room& r) {
+  for (const auto& e : r.elements)
+    if (e.kind == data::ElementKind::Wall) return true;
+  return false;
+}
+
+}  // namespace
+
+TrainData::TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptions& opt, std::ostream* log)
+    : cfg_(cfg) {
+  if (opt.quiet) log = nullptr;
+  if (cfg.data_config_path.empty()) {
+    data_cfg_ = &data::builtin_data_config(cfg.room_type);
+  } else {
+    owned_cfg_ = std::make_unique<data::DataConfig>(data::load_data_config(cfg.data_config_path));
+    data_cfg_ = owned_cfg_.get();
+  }
+  const data::DataConfig& dc = *data_cfg_;
+  const int V = dc.vocab.num_node_types();
+  if (V != cfg.model.denoiser.vocab_size)
+    throw InputError(SourceLoc{cfg.model_path, 0, 0, "vocab_size"},
+                     detail::cat("the model has vocab_size ", cfg.model.denoiser.vocab_size, ", the ", dc.room_type,
+                                 " vocabulary (", dc.vocab.source, ") has ", V, " node types"));
+  if (dc.mask_size != cfg.model.denoiser.floor_resolution)
+    throw InputError(SourceLoc{cfg.model_path, 0, 0, "floor_plan/resolution"},
+                     detail::cat("the model reads ", cfg.model.denoiser.floor_resolution, "² floor masks, the data config ",
+                                 dc.source, " makes ", dc.mask_size, "²"));
+  const int m_max = static_cast<int>(n_max) - dc.max_furniture;
+  if (m_max <= 0)
+    throw InputError(SourceLoc{cfg.model_path, 0, 0, "n_max"},
+                     detail::cat("n_max = ", n_max, " leaves no slot for building elements after ", dc.max_furniture,
+                                 " furniture slots (", dc.source, ")"));
+
+  data::LoadOptions lo;
+  lo.room_type = cfg.room_type;
+  lo.filter = cfg.filter;
+  lo.config = data_cfg_;
+  data::LoadReport rep;
+  std::vector<data::Room> all = data::load_rooms(cfg.data_path, lo, &rep);
+  const std::string train_split = opt.split_train.empty() ? cfg.train_split : opt.split_train;
+  const std::string val_split = opt.split_val.empty() ? cfg.val_split : opt.split_val;
+  int too_many = 0, reduced = 0, removed = 0;
+  std::vector<data::Room> fit_rooms;
+  for (auto& r : all) {
+    const bool tr = split_in(train_split, r.split), va = split_in(val_split, r.split);
+    if (!tr && !va) continue;
+    if (static_cast<int>(r.objects.size()) > dc.max_furniture) {
+      ++too_many;
+      continue;
+    }
+    fit_rooms.push_back(r);
+    if (static_cast<int>(r.elements.size()) > m_max) {
+      ++reduced;
+      removed += data::reduce_elements(r, m_max);
+    }
+    if (tr) rooms_[0].push_back(r);
+    if (va) rooms_[1].push_back(std::move(r));
+  }
+  if (rooms_[0].empty())
+    throw InputError(SourceLoc{cfg.data_path, 0, 0, "split"},
+                     detail::cat("no ", cfg.room_type, " rooms of split \"", train_split, "\" in ", cfg.data_path, " (",
+                                 all.size(), " rooms read, ", rep.skipped.size(), " skipped)"));
+  norm_ = data::fit_normalizer(fit_rooms, cfg.room_type + " " + train_split + "+" + val_split + ", " +
+                                              std::to_string(fit_rooms.size()) + " rooms of " + cfg.data_path);
+  spec_ = data::make_batch_spec(dc, norm_, rooms_[0]);
+  spec_.m_max = m_max;
+  spec_.augment = cfg.augment;
+  spec_.aug = cfg.augmentations;
+  permute_ = cfg.augment && spec_.aug.permute_slots;
+  spec_.aug.permute_slots = false;  // applied in make(), where the slot of each node is known
+
+  if (opt.graphs) {
+    extractor_ = std::make_unique<relation::RelationExtractor>(relation::load_relation_config(cfg.relations_path));
+    for (size_t s = 0; s < 2; ++s)
+      for (const auto& r : rooms_[s]) graphs_[s].push_back(extractor_->extract(r, relation::GraphKind::Sparse));
+  }
+  if (log) {
+    *log << "data: " << cfg.data_path << ": " << rooms_[0].size() << " train, " << rooms_[1].size() << " val rooms ("
+         << train_split << " / " << val_split << "); n_max " << n_max << " = " << dc.max_furniture << " furniture + "
+         << m_max << " elements";
+    if (too_many) *log << "; " << too_many << " rooms with more than " << dc.max_furniture << " objects dropped";
+    if (reduced) *log << "; " << reduced << " rooms reduced to " << m_max << " elements (" << removed << " removed)";
+    if (!rep.skipped.empty()) *log << "; " << rep.skipped.size() << " bad rooms skipped by the loader";
+    *log << "\n";
+  }
+}
+
+int64_t TrainData::batches_per_epoch(int batch_size) const {
+  const int64_t n = static_cast<int64_t>(rooms_[0].size());
+  return n >= batch_size ? n / batch_size : 1;
+}
+
+TrainBatch TrainData::train_batch(int64_t step, int batch_size) const {
+  const int64_t per_epoch = batches_per_epoch(batch_size);
+  const int64_t epoch = step / per_epoch, k = step % per_epoch;
+  auto order = data::epoch_batches(rooms_[0].size(), batch_size, derive_seed(cfg_.seed, SeedStream::DataOrder, 0),
+                                   static_cast<uint64_t>(epoch));
+  return make(Split::Train, order[static_cast<size_t>(k)],
+              derive_seed(cfg_.seed, SeedStream::Augment, static_cast<uint64_t>(step)));
+}
+
+int TrainData::num_val_batches(int batch_size, int max_batches) const {
+  const int64_t n = static_cast<int64_t>(rooms_[1].size());
+  const int64_t full = (n + batch_size - 1) / batch_size;
+  return static_cast<int>(std::min<int64_t>(full, max_batches));
+}
+
+TrainBatch TrainData::val_batch(int index, int batch_size) const {
+  const size_t n = rooms_[1].size();
+  std::vector<size_t> ids;
+  for (size_t i = static_cast<size_t>(index) * batch_size; i < std::min(n, static_cast<size_t>(index + 1) * batch_size); ++i)
+    ids.push_back(i);
+  CL_CHECK(!ids.empty(), "val batch ", index, " of ", n, " rooms");
+  return make(Split::Val, ids, derive_seed(cfg_.seed, SeedStream::ValAugment, static_cast<uint64_t>(index)));
+}
+
+TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t seed) const {
+  const auto& rooms = rooms_[idx(s)];
+  std::vector<const data::Room*> ptrs;
+  for (size_t i : ids) {
+    CL_CHECK(i < rooms.size(), "room ", i, " of ", rooms.size());
+    ptrs.push_back(&rooms[i]);
+  }
+  std::mt19937_64 rng(seed);
+  TrainBatch tb;
+  tb.seed = seed;
+  tb.room_ids = ids;
+  tb.nodes = data::make_batch(ptrs, spec_, rng);
+  data::NodeBatch& nb = tb.nodes;
+  const int B = nb.B, N = nb.N;
+  const bool graphs = extractor_ != nullptr;
+  for (int b = 0; b < B; ++b) {
+    const data::Room& src = *ptrs[static_cast<size_t>(b)];
+    tb.rooms.push_back(nb.rotation_k[b] ? data::rotate_room(src, nb.rotation_k[b]) : src);
+    // make_batch's layout without permutation: elements 0..m-1, furniture m..m+n-1, padding.
+    std::vector<int> perm(N);
+    std::iota(perm.begin(), perm.end(), 0);
+    if (permute_) std::shuffle(perm.begin(), perm.end(), rng);
+    if (permute_) {
+      permute_slots(nb.type_onehot, b, N, nb.V, perm);
+      permute_slots(nb.type_index, b, N, 1, perm);
+      permute_slots(nb.size, b, N, 3, perm);
+      permute_slots(nb.translation, b, N, 3, perm);
+      permute_slots(nb.rotation, b, N, 2, perm);
+      permute_slots(nb.feat, b, N, nb.feat_dim, perm);
+      permute_slots(nb.slot_mask, b, N, 1, perm);
+      permute_slots(nb.element_mask, b, N, 1, perm);
+      permute_slots(nb.furniture_mask, b, N, 1, perm);
+      permute_slots(nb.known_mask, b, N, 1, perm);
+    }
+    if (!graphs) continue;
+    const relation::RelationGraph& g = graphs_[idx(s)][ids[static_cast<size_t>(b)]];
+    const int m = static_cast<int>(src.elements.size()), n = static_cast<int>(src.objects.size());
+    const bool listed_walls = has_wall_element(src);
+    int next_free = m + n;
+    std::vector<int> slots;
+    for (const auto& node : g.nodes) {
+      int pos = -1;
+      if (node.kind == relation::NodeKind::Furniture) pos = m + node.source;
+      else if (node.kind != relation::NodeKind::Wall || listed_walls) pos = node.source;
+      if (pos < 0) {
+        if (next_free >= N)
+          throw InputError(SourceLoc{"", 0, 0, "room " + src.uid},
+                           detail::cat("the relation graph has ", g.nodes.size(), " nodes, more than the ", N, " slots"));
+        pos = next_free++;
+      }
+      CL_CHECK(pos >= 0 && pos < N, "graph node ", node.id, " at position ", pos);
+      slots.push_back(perm[pos]);
+    }
+    tb.graphs.push_back(&g);
+    tb.graph_slots.push_back(std::move(slots));
+  }
+  return tb;
+}
+
+}  // namespace caslayout::train

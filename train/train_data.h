@@ -1,0 +1,94 @@
+#pragma once
+// TrainData: the rooms of one run and the batches the trainer feeds its task.
+// Loads the train and val splits once (data::load_rooms), fits the normaliser
+// on train + val (DATA.md §8), reduces rooms with more building elements than
+// m_max (counted, never silent), drops rooms with more furniture than the
+// model's slots (counted), and — when a relation task asks — extracts each
+// room's relation graph once.
+//
+// Batches: data::make_batch lays a room out as elements, furniture, padding with
+// the MODEL.md §8 augmentations; the slot permutation is applied here instead
+// (make_batch runs with permute_slots off), so the trainer knows which slot
+// holds which object and element and can hand the relation VAE the slots of
+// every graph node (co-training, MODEL.md §5).
+//
+// Ensures: train_batch(step) depends only on (seed, step): the data order is the
+//   epoch permutation of (seed, epoch), the augmentation draws come from
+//   (seed, step). A resumed run therefore sees exactly the batches it would have.
+#include <cstdint>
+#include <memory>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "data/batch.h"
+#include "data/layout.h"
+#include "relation/extract.h"
+#include "relation/relations.h"
+#include "train/train_config.h"
+
+namespace caslayout::train {
+
+struct TrainBatch {
+  data::NodeBatch nodes;            // (B, N, ...) in the stage networks' slot layout
+  std::vector<data::Room> rooms;    // per room: as batched (elements reduced, rotated by nodes.rotation_k)
+  // With graphs: per room its relation graph and the slot of each graph node
+  // (furniture k -> the slot of rooms[b].objects[k]; elements likewise; nodes
+  // the batch has no slot for, e.g. walls taken from a polygon, get a free padding slot).
+  std::vector<const relation::RelationGraph*> graphs;
+  std::vector<std::vector<int>> graph_slots;
+  std::vector<size_t> room_ids;     // indices into the split's rooms
+  uint64_t seed = 0;                // the augmentation seed the batch was drawn with
+  int size() const { return nodes.B; }
+};
+
+enum class Split { Train, Val };
+
+struct TrainDataOptions {
+  bool graphs = false;      // extract relation graphs (VAE, co-training, S3 latents)
+  bool quiet = false;       // no summary on the log stream
+  std::string split_train;  // "" = the config's splits
+  std::string split_val;
+};
+
+class TrainData {
+ public:
+  // n_max: the model's slot count (m_max = n_max − max_furniture). log: summary lines
+  // (rooms, reductions, drops), or nullptr.
+  TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptions& opt, std::ostream* log);
+
+  const data::DataConfig& data_config() const { return *data_cfg_; }
+  const data::Vocab& vocab() const { return data_cfg_->vocab; }
+  const data::Normalizer& normalizer() const { return norm_; }
+  const data::BatchSpec& spec() const { return spec_; }
+  bool has_graphs() const { return extractor_ != nullptr; }
+  const relation::RelationConfig* relation_config() const { return extractor_ ? &extractor_->config() : nullptr; }
+
+  size_t num_rooms(Split s) const { return rooms_[idx(s)].size(); }
+  const std::vector<data::Room>& rooms(Split s) const { return rooms_[idx(s)]; }
+  // Full batches per epoch (the last partial batch is dropped unless the split
+  // is smaller than one batch).
+  int64_t batches_per_epoch(int batch_size) const;
+
+  // The training batch of `step` (see Ensures).
+  TrainBatch train_batch(int64_t step, int batch_size) const;
+  // Validation batch `index` (0 .. num_val_batches − 1), identical at every call.
+  TrainBatch val_batch(int index, int batch_size) const;
+  int num_val_batches(int batch_size, int max_batches) const;
+  // A batch of the given rooms of a split, augmentation (if enabled) drawn from `seed`.
+  TrainBatch make(Split s, const std::vector<size_t>& ids, uint64_t seed) const;
+
+ private:
+  static size_t idx(Split s) { return s == Split::Train ? 0 : 1; }
+  const TrainConfig& cfg_;
+  std::unique_ptr<data::DataConfig> owned_cfg_;
+  const data::DataConfig* data_cfg_ = nullptr;
+  data::Normalizer norm_;
+  data::BatchSpec spec_;
+  bool permute_ = false;
+  std::vector<data::Room> rooms_[2];
+  std::vector<relation::RelationGraph> graphs_[2];
+  std::unique_ptr<relation::RelationExtractor> extractor_;
+};
+
+}  // namespace caslayout::train

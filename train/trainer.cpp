@@ -1,0 +1,320 @@
+#include "train/trainer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "core/checkpoint_io.h"
+#include "core/error.h"
+#include "core/timer.h"
+#include "diffusion/sampler_random.h"
+#include "nn/adamw.h"
+#include "nn/ema.h"
+#include "nn/lr_schedule.h"
+#include "nn/param_buffer.h"
+#include "train/progress.h"
+#include "train/seeds.h"
+
+namespace caslayout::train {
+
+namespace fs = std::filesystem;
+
+const char* run_status_name(RunStatus s) {
+  switch (s) {
+    case RunStatus::Completed: return "completed";
+    case RunStatus::Interrupted: return "interrupted";
+    case RunStatus::TimeLimit: return "time_limit";
+    case RunStatus::NonFinite: return "non_finite";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr const char* kFormat = "caslayout-train-checkpoint";
+
+std::string step_name(int64_t step) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "step_%08lld.ckpt", static_cast<long long>(step));
+  return buf;
+}
+
+// Steps of the step_*.ckpt files in dir, ascending.
+std::vector<std::pair<int64_t, std::string>> step_files(const std::string& dir) {
+  std::vector<std::pair<int64_t, std::string>> out;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return out;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    std::string n = e.path().filename().string();
+    long long s = 0;
+    char tail[8] = {0};
+    if (n.size() == 18 && std::sscanf(n.c_str(), "step_%8lld.%4s", &s, tail) == 2 && std::string(tail) == "ckpt")
+      out.emplace_back(s, e.path().string());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+std::vector<std::pair<std::string, double>> values(const LossTerms& lt) {
+  std::vector<std::pair<std::string, double>> v;
+  for (const auto& [n, var] : lt.terms) v.emplace_back(n, var.value()[0]);
+  return v;
+}
+
+}  // namespace
+
+std::string Trainer::latest_checkpoint(const std::string& dir) {
+  auto f = step_files(dir);
+  return f.empty() ? "" : f.back().second;
+}
+
+Trainer::Trainer(TrainTask& task, const TrainData& data, const TrainConfig& cfg, RunOptions opt)
+    : task_(task), data_(data), cfg_(cfg), opt_(std::move(opt)) {
+  CL_CHECK(!opt_.dir.empty() && opt_.steps > 0 && opt_.batch_size > 0, "Trainer: dir, steps and batch_size required");
+}
+
+RunResult Trainer::run() {
+  RunResult res;
+  fs::create_directories(opt_.dir);
+  nn::ParamBuffer params(task_.parameters(), cfg_.decay_matrices_only ? nn::decay_matrices_only : nn::decay_all);
+  nn::AdamW adamw(params, cfg_.adamw);
+  nn::Ema ema(params, cfg_.ema);
+  nn::LrSchedule lr = cfg_.lr;
+  lr.base_lr = cfg_.adamw.lr;
+  lr.steps_per_epoch = data_.batches_per_epoch(opt_.batch_size);
+  if (lr.shape == nn::LrShape::Cosine && lr.total_steps == 0) lr.total_steps = opt_.steps;
+  lr.validate();
+
+  ProgressLine progress(opt_.progress ? *opt_.progress : std::cerr, task_.name(), opt_.steps, opt_.progress_tty,
+                        cfg_.progress_every);
+  auto note = [&](const std::string& s) {
+    if (opt_.progress) progress.note(s);
+  };
+
+  // ---- resume ------------------------------------------------------------------
+  int64_t step = 0, log_keep = -1;
+  const std::string latest = latest_checkpoint(opt_.dir);
+  if (!opt_.resume && !latest.empty())
+    throw InputError(SourceLoc{opt_.dir, 0, 0, ""},
+                     "this directory already holds a run (" + fs::path(latest).filename().string() +
+                         "); pass --resume to continue it or choose another --out");
+  if (opt_.resume && latest.empty()) {
+    note("nothing to resume in " + opt_.dir + ": starting at step 0");
+  } else if (opt_.resume) {
+    CheckpointReader r(latest);
+    const auto& m = r.meta();
+    if (!m.contains("format") || m["format"] != kFormat)
+      throw InputError(SourceLoc{latest, 0, 0, "meta/format"}, "not a caslayout training checkpoint");
+    if (m.value("task", std::string()) != task_.name())
+      throw InputError(SourceLoc{latest, 0, 0, "meta/task"},
+                       "checkpoint of task \"" + m.value("task", std::string()) + "\", resuming \"" + task_.name() + "\"");
+    if (m.value("seed", uint64_t{0}) != cfg_.seed)
+      throw InputError(SourceLoc{latest, 0, 0, "meta/seed"},
+                       "the checkpoint was trained with seed " + std::to_string(m.value("seed", uint64_t{0})) +
+                           ", the config says " + std::to_string(cfg_.seed) + " (resuming would not be exact)");
+    task_.load_model(r, "model");
+    adamw.load_state(r, "adamw");
+    ema.load_state(r, "ema");
+    step = m.value("step", int64_t{0});
+    log_keep = m.value("log_bytes", int64_t{-1});
+    res.checkpoint = latest;
+    if (m.value("completed", false) && step >= opt_.steps) {
+      note("already complete at step " + std::to_string(step) + " (" + latest + ")");
+      res.step = step;
+      return res;
+    }
+    note("resumed from " + latest + " at step " + std::to_string(step));
+  }
+  JsonlLog log(opt_.dir + "/log.jsonl", log_keep);
+
+  // ---- checkpoints -----------------------------------------------------------------
+  auto header = [&](bool completed) {
+    nlohmann::json m;
+    m["format"] = kFormat;
+    m["task"] = task_.name();
+    m["step"] = step;
+    m["steps"] = opt_.steps;
+    m["completed"] = completed;
+    m["seed"] = cfg_.seed;
+    m["rng"] = {{"scheme", "per-step: every draw of step s seeded by derive_seed(seed, stream, s) (train/seeds.h)"},
+                {"streams", {{"data_order", 1}, {"augment", 2}, {"noise", 3}, {"dropout", 4}}}};
+    m["batch_size"] = opt_.batch_size;
+    m["overfit_one_batch"] = opt_.overfit_one_batch;
+    m["log_bytes"] = log.bytes();
+    m["inference_weights"] = "ema";
+    m["task_header"] = task_.header();
+    m["data"] = opt_.header;
+    m["train_config"] = cfg_.resolved;
+    return m;
+  };
+  auto write_full = [&](const std::string& path, bool completed, const nlohmann::json& extra) {
+    CheckpointWriter w;
+    w.meta() = header(completed);
+    for (auto it = extra.begin(); it != extra.end(); ++it) w.meta()[it.key()] = it.value();
+    task_.save_model(w, "model");
+    adamw.save_state(w, "adamw");
+    ema.save_state(w, "ema");
+    w.write(path);
+  };
+  auto checkpoint = [&](bool completed) {
+    const std::string path = opt_.dir + "/" + step_name(step);
+    write_full(path, completed, nlohmann::json::object());
+    res.checkpoint = path;
+    auto files = step_files(opt_.dir);
+    for (size_t i = 0; i + static_cast<size_t>(cfg_.keep_checkpoints) < files.size(); ++i)
+      std::remove(files[i].second.c_str());
+  };
+  auto write_inference = [&]() {
+    ema.swap();  // EMA weights into the live tensors for the save, swapped back below
+    try {
+      CheckpointWriter w;
+      w.meta() = header(true);
+      task_.save_model(w, "model");
+      w.write(opt_.dir + "/model.ckpt");
+    } catch (...) {
+      ema.swap();
+      throw;
+    }
+    ema.swap();
+  };
+
+  // ---- validation (EMA weights, no grad, fixed draws) --------------------------------
+  const int val_bs = cfg_.val_batch_size > 0 ? cfg_.val_batch_size : opt_.batch_size;
+  const int n_val = data_.num_rooms(Split::Val) ? data_.num_val_batches(val_bs, cfg_.val_batches) : 0;
+  if (cfg_.val_every > 0 && n_val == 0) note("no validation rooms: validation loss is not computed");
+  auto validate = [&]() -> double {
+    ema.swap();
+    task_.set_training(false);
+    double total = 0;
+    std::vector<std::pair<std::string, double>> terms;
+    try {
+      NoGradGuard ng;
+      for (int i = 0; i < n_val; ++i) {
+        TrainBatch b = data_.val_batch(i, val_bs);
+        diffusion::SeededRandom noise(derive_seed(cfg_.seed, SeedStream::ValNoise, static_cast<uint64_t>(i)));
+        Rng rng(derive_seed(cfg_.seed, SeedStream::ValDropout, static_cast<uint64_t>(i)));
+        LossTerms lt = task_.loss(b, TaskRandom{noise, rng});
+        total += lt.total.value()[0] / n_val;
+        auto v = values(lt);
+        if (terms.empty()) terms.assign(v.size(), {"", 0.0});
+        for (size_t k = 0; k < v.size(); ++k) terms[k] = {v[k].first, terms[k].second + v[k].second / n_val};
+      }
+    } catch (...) {
+      task_.set_training(true);
+      ema.swap();
+      throw;
+    }
+    task_.set_training(true);
+    ema.swap();
+    nlohmann::json rec = {{"split", "val"}, {"step", step}, {"loss", total}};
+    std::ostringstream os;
+    os << "val step " << step << ": loss " << total;
+    for (const auto& [n, v] : terms) rec[n] = v, os << " " << n << " " << v;
+    log.write(rec);
+    note(os.str() + " (EMA weights, " + std::to_string(n_val) + " batches)");
+    res.val_loss = total;
+    return total;
+  };
+
+  // ---- the loop ----------------------------------------------------------------------
+  task_.set_training(true);
+  Stopwatch clock;
+  double train_s = 0;
+  const int64_t first = step;
+  std::optional<TrainBatch> fixed;
+  if (opt_.overfit_one_batch) fixed = data_.train_batch(0, opt_.batch_size);
+  auto finish = [&](RunStatus s) {
+    res.status = s;
+    res.step = step;
+    res.steps_this_run = step - first;
+    res.train_seconds = train_s;
+    res.it_per_s = train_s > 0 ? res.steps_this_run / train_s : 0;
+    progress.finish();
+    return res;
+  };
+  while (step < opt_.steps) {
+    if (opt_.stop && opt_.stop->load()) {
+      checkpoint(false);
+      note("interrupted: checkpoint " + res.checkpoint + " (continue with --resume)");
+      return finish(RunStatus::Interrupted);
+    }
+    if (opt_.deadline && std::chrono::steady_clock::now() >= *opt_.deadline) {
+      checkpoint(false);
+      note("time limit reached: checkpoint " + res.checkpoint + " (continue with --resume)");
+      return finish(RunStatus::TimeLimit);
+    }
+    Stopwatch sw;
+    const uint64_t draw = opt_.overfit_one_batch ? 0 : static_cast<uint64_t>(step);
+    TrainBatch batch = fixed ? *fixed : data_.train_batch(step, opt_.batch_size);
+    diffusion::SeededRandom noise(derive_seed(cfg_.seed, SeedStream::Noise, draw));
+    Rng rng(derive_seed(cfg_.seed, SeedStream::Dropout, draw));
+    params.zero_grad();
+    LossTerms lt = task_.loss(batch, TaskRandom{noise, rng});
+    const double loss = lt.total.value()[0];
+    auto terms = values(lt);
+    double gnorm = std::numeric_limits<double>::quiet_NaN();
+    if (std::isfinite(loss)) {
+      lt.total.backward();
+      gnorm = cfg_.grad_clip > 0 ? params.clip_grad_norm(cfg_.grad_clip) : params.grad_norm();
+    }
+    if (!std::isfinite(loss) || !std::isfinite(gnorm)) {
+      // NaN guard (STYLE B9): keep the evidence, stop with a clear message.
+      const std::string dbg = opt_.dir + "/debug/" + step_name(step + 1);
+      fs::create_directories(opt_.dir + "/debug");
+      nlohmann::json extra;
+      extra["debug"] = {{"reason", std::isfinite(loss) ? "non-finite gradient norm" : "non-finite loss"},
+                        {"failed_step", step + 1},
+                        {"loss", std::isfinite(loss) ? nlohmann::json(loss) : nlohmann::json(std::to_string(loss))},
+                        {"batch_rooms", batch.nodes.uids},
+                        {"batch_seed", batch.seed}};
+      nlohmann::json tj = nlohmann::json::object();
+      for (const auto& [n, v] : terms) tj[n] = std::to_string(v);
+      extra["debug"]["terms"] = tj;
+      write_full(dbg, false, extra);
+      std::ostringstream os;
+      os << "training stopped at step " << step + 1 << ": " << (std::isfinite(loss) ? "non-finite gradient" : "non-finite loss")
+         << " (loss " << loss;
+      for (const auto& [n, v] : terms) os << ", " << n << " " << v;
+      os << ", grad norm " << gnorm << "); batch rooms:";
+      for (size_t i = 0; i < batch.nodes.uids.size() && i < 8; ++i) os << " " << batch.nodes.uids[i];
+      if (batch.nodes.uids.size() > 8) os << " ...";
+      os << "; debug checkpoint (parameters before the step): " << dbg
+         << ". Lower the learning rate, raise grad_clip or check these rooms.";
+      res.message = os.str();
+      log.write({{"split", "error"}, {"step", step + 1}, {"message", res.message}});
+      note(res.message);
+      return finish(RunStatus::NonFinite);
+    }
+    const double cur_lr = lr.lr(step);
+    adamw.step(cur_lr);
+    ema.update();
+    ++step;
+    train_s += sw.seconds();
+
+    nlohmann::json rec = {{"split", "train"}, {"step", step}, {"loss", loss}};
+    for (const auto& [n, v] : terms) rec[n] = v;
+    for (const auto& [n, v] : lt.metrics) rec[n] = v;
+    rec["grad_norm"] = gnorm;
+    rec["lr"] = cur_lr;
+    rec["time_s"] = clock.seconds();
+    log.write(rec);
+    res.last_loss = loss;
+    if (opt_.progress) progress.update(step, terms, loss, step - first, train_s);
+    if (opt_.on_step) opt_.on_step(StepRecord{step, loss, terms, gnorm, cur_lr});
+
+    const bool last = step == opt_.steps;
+    if (n_val > 0 && cfg_.val_every > 0 && (step % cfg_.val_every == 0 || last)) validate();
+    if (!last && cfg_.checkpoint_every > 0 && step % cfg_.checkpoint_every == 0) checkpoint(false);
+  }
+  checkpoint(true);
+  write_inference();
+  note("done: " + std::to_string(step) + " steps, " + res.checkpoint + ", inference weights " + opt_.dir + "/model.ckpt");
+  return finish(RunStatus::Completed);
+}
+
+}  // namespace caslayout::train
