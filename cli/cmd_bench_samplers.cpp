@@ -34,29 +34,40 @@ const char* kCommand = "bench samplers";
 // Returns false when --help was printed.
 bool parse_options(const std::vector<std::string>& args, BenchSamplersOptions* o) {
   ArgParser p(kCommand,
-              "Benchmarks the samplers. --gaussian: the exactly solvable Gaussian test bed of SAMPLERS.md §9\n"
-              "(Tables A-D: relative variance errors, discretisation errors and orders, each beside the doc's\n"
-              "reference value) and the sampler's own cost per step on a float state of batch x slots x dims\n"
+              "Benchmarks the samplers. --gaussian: the exactly solvable Gaussian test bed of "
+              "SAMPLERS.md §9\n"
+              "(Tables A-D: relative variance errors, discretisation errors and orders, each "
+              "beside the doc's\n"
+              "reference value) and the sampler's own cost per step on a float state of batch x "
+              "slots x dims\n"
               "values (model time excluded).");
-  p.flag("--gaussian", &o->gaussian, "run the closed-form Gaussian test bed and the cost-per-step timing");
+  p.flag("--gaussian", &o->gaussian,
+         "run the closed-form Gaussian test bed and the cost-per-step timing");
   p.option("--json", &o->json_path, "FILE", "also write the results as JSON (atomically)");
   p.option("--batch", &o->batch, "B", "batch of the timed state");
   p.option("--slots", &o->slots, "N", "slots per sample of the timed state");
   p.option("--dims", &o->dims, "D", "values per slot of the timed state");
-  p.option("--repeats", &o->repeats, "R", "minimum timed runs per sampler (at least 200 steps are timed)");
+  p.option("--repeats", &o->repeats, "R",
+           "minimum timed runs per sampler (at least 200 steps are timed)");
   p.option("--forward-ms", &o->forward_ms, "MS",
-           "time of one denoiser forward at this batch; if given, costs are also printed as a share of it");
+           "time of one denoiser forward at this batch; if given, costs are also printed as a "
+           "share of it");
   p.epilog("example: caslayout bench samplers --gaussian --json samplers.json");
   if (!p.parse(args)) return false;
-  for (auto [name, v] : {std::pair<const char*, int>{"--batch", o->batch}, {"--slots", o->slots},
-                         {"--dims", o->dims}, {"--repeats", o->repeats}})
-    if (v < 1) throw UsageError(std::string("caslayout bench samplers: ") + name + " expects a positive integer, got " +
-                                std::to_string(v));
+  for (auto [name, v] : {std::pair<const char*, int>{"--batch", o->batch},
+                         {"--slots", o->slots},
+                         {"--dims", o->dims},
+                         {"--repeats", o->repeats}})
+    if (v < 1)
+      throw UsageError(std::string("caslayout bench samplers: ") + name +
+                       " expects a positive integer, got " + std::to_string(v));
   if (o->forward_ms < 0 || !std::isfinite(o->forward_ms))
-    throw UsageError("caslayout bench samplers: --forward-ms expects a positive number of milliseconds");
+    throw UsageError(
+        "caslayout bench samplers: --forward-ms expects a positive number of milliseconds");
   if (!o->gaussian)
     throw UsageError(
-        "caslayout bench samplers: no mode selected; use --gaussian (closed-form Gaussian test bed and cost per "
+        "caslayout bench samplers: no mode selected; use --gaussian (closed-form Gaussian test bed "
+        "and cost per "
         "step)");
   return true;
 }
@@ -68,8 +79,8 @@ std::string fmt(const char* f, double v) {
 }
 
 void print_table(const diffusion::BenchTable& t, std::ostream& os) {
-  os << "\nTable " << t.id << ": " << t.title << "\n  cells: measured [SAMPLERS.md]   quantity: " << t.quantity
-     << "\n";
+  os << "\nTable " << t.id << ": " << t.title
+     << "\n  cells: measured [SAMPLERS.md]   quantity: " << t.quantity << "\n";
   if (t.rows.empty()) return;
   size_t width = 8;
   for (const auto& r : t.rows) width = std::max(width, r.sampler.size());
@@ -87,7 +98,8 @@ void print_table(const diffusion::BenchTable& t, std::ostream& os) {
       cell += c.has_reference ? " [" + fmt("%+.3e", c.reference) + "]" : std::string(12, ' ');
       os << "  " << cell;
     }
-    if (r.has_order) os << "  " << fmt("%.2f", r.order) << " [" << fmt("%.2f", r.order_reference) << "]";
+    if (r.has_order)
+      os << "  " << fmt("%.2f", r.order) << " [" << fmt("%.2f", r.order_reference) << "]";
     os << "\n";
   }
   os << "  max |measured - reference| = " << fmt("%.2e", t.max_abs_diff()) << "\n";
@@ -106,34 +118,41 @@ nlohmann::json table_json(const diffusion::BenchTable& t) {
     if (r.has_order) row["order"] = r.order, row["order_reference"] = r.order_reference;
     rows.push_back(row);
   }
-  return {{"id", t.id}, {"title", t.title}, {"quantity", t.quantity}, {"max_abs_diff", t.max_abs_diff()},
+  return {{"id", t.id},
+          {"title", t.title},
+          {"quantity", t.quantity},
+          {"max_abs_diff", t.max_abs_diff()},
           {"rows", rows}};
 }
 
 // The Gaussian mode: tables of SAMPLERS.md §9 and the cost per step.
 nlohmann::json run_gaussian_mode(const BenchSamplersOptions& o, std::ostream& os) {
-  std::cerr << "bench samplers: computing the SAMPLERS.md 9.3 tables (exact Gaussian test bed)...\n";
+  std::cerr
+      << "bench samplers: computing the SAMPLERS.md 9.3 tables (exact Gaussian test bed)...\n";
   const std::vector<diffusion::BenchTable> tables = diffusion::gaussian_error_tables();
-  os << "Gaussian test bed (SAMPLERS.md §9): data N(1, s^2) per coordinate, exact model, double precision.\n";
+  os << "Gaussian test bed (SAMPLERS.md §9): data N(1, s^2) per coordinate, exact model, double "
+        "precision.\n";
   nlohmann::json jt = nlohmann::json::array();
   for (const auto& t : tables) {
     print_table(t, os);
     jt.push_back(table_json(t));
   }
 
-  std::cerr << "bench samplers: timing each sampler on a " << o.batch << " x " << o.slots << " x " << o.dims
-            << " float state...\n";
+  std::cerr << "bench samplers: timing each sampler on a " << o.batch << " x " << o.slots << " x "
+            << o.dims << " float state...\n";
   const auto costs = diffusion::sampler_step_costs(o.batch, o.slots, o.dims, o.repeats);
-  os << "\nSampler cost per step (float state " << o.batch << " x " << o.slots << " x " << o.dims << " = "
-     << size_t(o.batch) * o.slots * o.dims << " values; model excluded; median step)\n";
+  os << "\nSampler cost per step (float state " << o.batch << " x " << o.slots << " x " << o.dims
+     << " = " << size_t(o.batch) * o.slots * o.dims << " values; model excluded; median step)\n";
   os << "  sampler        evals   us/step   of which normals";
   if (o.forward_ms > 0) os << "   share of a " << o.forward_ms << " ms forward";
   os << "\n";
   nlohmann::json jc = nlohmann::json::array();
   for (const auto& c : costs) {
-    os << "  " << c.sampler << std::string(c.sampler.size() < 13 ? 13 - c.sampler.size() : 0, ' ') << "  "
-       << fmt("%5.0f", c.steps) << "  " << fmt("%8.1f", c.us_per_step) << "   " << fmt("%8.1f", c.noise_us_per_step);
-    if (o.forward_ms > 0) os << "           " << fmt("%.2f %%", 100 * c.us_per_step / (1000 * o.forward_ms));
+    os << "  " << c.sampler << std::string(c.sampler.size() < 13 ? 13 - c.sampler.size() : 0, ' ')
+       << "  " << fmt("%5.0f", c.steps) << "  " << fmt("%8.1f", c.us_per_step) << "   "
+       << fmt("%8.1f", c.noise_us_per_step);
+    if (o.forward_ms > 0)
+      os << "           " << fmt("%.2f %%", 100 * c.us_per_step / (1000 * o.forward_ms));
     os << "\n";
     nlohmann::json e = {{"sampler", c.sampler},
                         {"evaluations", c.steps},
@@ -160,5 +179,6 @@ int run_bench_samplers(const std::vector<std::string>& args) {
 }
 
 }  // namespace
-CL_COMMAND("bench samplers", "sampler error tables (SAMPLERS.md §9) and cost per step", run_bench_samplers);
+CL_COMMAND("bench samplers", "sampler error tables (SAMPLERS.md §9) and cost per step",
+           run_bench_samplers);
 }  // namespace caslayout::cli

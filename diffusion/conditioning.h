@@ -31,8 +31,9 @@ class PartialConditioning {
  public:
   // known_mask: numel flags (nonzero = known); values: numel clean values (read only
   // where known). rng is required for Replace and must outlive the object.
-  PartialConditioning(ConditioningMode mode, const std::vector<uint8_t>& known_mask, std::vector<S> values,
-                      ReplaceNoise noise = ReplaceNoise::Fixed, RandomSource* rng = nullptr);
+  PartialConditioning(ConditioningMode mode, const std::vector<uint8_t>& known_mask,
+                      std::vector<S> values, ReplaceNoise noise = ReplaceNoise::Fixed,
+                      RandomSource* rng = nullptr);
 
   void apply(S* x, const XtInfo& info);
   // The hook to put in SamplerHooks::xt; refers to this object.

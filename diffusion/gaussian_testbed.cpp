@@ -10,8 +10,8 @@ GaussianModel::GaussianModel(const Schedule& schedule, Eigen::VectorXd mu, Eigen
                              PredictionType output, GaussianTime time, std::vector<bool> known)
     : schedule_(schedule), mu_(std::move(mu)), cov_(std::move(cov)), output_(output), time_(time) {
   const int d = int(mu_.size());
-  CL_CHECK(d > 0 && cov_.rows() == d && cov_.cols() == d, "Gaussian model: mean ", d, ", cov ", cov_.rows(), "x",
-           cov_.cols());
+  CL_CHECK(d > 0 && cov_.rows() == d && cov_.cols() == d, "Gaussian model: mean ", d, ", cov ",
+           cov_.rows(), "x", cov_.cols());
   if (known.empty()) known.assign(d, false);
   CL_CHECK(int(known.size()) == d, "known mask of ", known.size(), " for ", d, " dims");
   for (int i = 0; i < d; ++i) (known[i] ? known_ : unknown_).push_back(i);
@@ -49,16 +49,23 @@ void GaussianModel::predict(const S* x_t, const Level& lv, S* out, size_t numel)
   const size_t batch = numel / d;
   // ε_U = σ (α² C + σ² I)^{-1} (x_U - α μ_c),  x0_U = μ_c + α C (α² C + σ² I)^{-1} (x_U - α μ_c),
   // with μ_c = μ_U + G (x_K - μ_K). Gains once per call, then plain loops per sample.
-  const Eigen::MatrixXd inv = (a * a * cond_cov_ + s * s * Eigen::MatrixXd::Identity(nu, nu)).inverse();
+  const Eigen::MatrixXd inv =
+      (a * a * cond_cov_ + s * s * Eigen::MatrixXd::Identity(nu, nu)).inverse();
   const Eigen::MatrixXd eps_gain = s * inv;
   const Eigen::MatrixXd x0_gain = a * cond_cov_ * inv;
   // Output = wx * r + wm * μ_c per unknown row: ε (wm = 0), x0 or v = α ε - σ x0.
   Eigen::MatrixXd wx(nu, nu);
   double wm = 0;
   switch (output_) {
-    case PredictionType::Epsilon: wx = eps_gain; break;
-    case PredictionType::X0: wx = x0_gain, wm = 1; break;
-    case PredictionType::V: wx = a * eps_gain - s * x0_gain, wm = -s; break;
+    case PredictionType::Epsilon:
+      wx = eps_gain;
+      break;
+    case PredictionType::X0:
+      wx = x0_gain, wm = 1;
+      break;
+    case PredictionType::V:
+      wx = a * eps_gain - s * x0_gain, wm = -s;
+      break;
   }
   if (diagonal_) wx = Eigen::MatrixXd(wx.diagonal().asDiagonal());
   // Row-major flat copies: the loops below run once per sample and level.
@@ -121,8 +128,8 @@ class BasisSource final : public RandomSource {
  private:
   template <typename T>
   void fill(T* out, size_t n) {
-    CL_CHECK(n == size_t(batch_) * dims_, "exact_output_law: a fill of ", n, " values, expected batch x dims = ",
-             size_t(batch_) * dims_);
+    CL_CHECK(n == size_t(batch_) * dims_, "exact_output_law: a fill of ", n,
+             " values, expected batch x dims = ", size_t(batch_) * dims_);
     for (size_t i = 0; i < n; ++i) out[i] = 0;
     for (int d = 0; d < dims_; ++d) {
       const int probe = first_ + call_ * dims_ + d;
@@ -142,17 +149,20 @@ GaussianLaw exact_output_law(int dims, const GaussianLaw& start, const GaussianP
   CountingSource counter;
   std::vector<double> x1(start.mean.data(), start.mean.data() + dims);
   pipeline(1, x1.data(), &counter);
-  for (size_t n : counter.calls) CL_CHECK(n == size_t(dims), "exact_output_law: a fill of ", n, " values per sample");
+  for (size_t n : counter.calls)
+    CL_CHECK(n == size_t(dims), "exact_output_law: a fill of ", n, " values per sample");
   const int fills = int(counter.calls.size());
   // Pass 2: the probes.
   const int first_noise = 1 + dims;
   const int batch = first_noise + fills * dims;
   std::vector<double> x(size_t(batch) * dims);
   for (int b = 0; b < batch; ++b)
-    for (int d = 0; d < dims; ++d) x[size_t(b) * dims + d] = start.mean[d] + (b == 1 + d ? 1.0 : 0.0);
+    for (int d = 0; d < dims; ++d)
+      x[size_t(b) * dims + d] = start.mean[d] + (b == 1 + d ? 1.0 : 0.0);
   BasisSource basis(dims, batch, first_noise);
   pipeline(batch, x.data(), &basis);
-  Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> out(x.data(), batch, dims);
+  Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> out(
+      x.data(), batch, dims);
   GaussianLaw law;
   law.mean = out.row(0).transpose();
   Eigen::MatrixXd A(dims, dims);
@@ -171,7 +181,9 @@ AffineResponse affine_response(const GaussianPipeline& pipeline) {
   return {x[1] - x[0], x[0]};
 }
 
-double gaussian_marginal_var(const Level& l, double s) { return l.alpha * l.alpha * s * s + l.sigma * l.sigma; }
+double gaussian_marginal_var(const Level& l, double s) {
+  return l.alpha * l.alpha * s * s + l.sigma * l.sigma;
+}
 
 double gaussian_posterior_var(const Level& l, double s) {
   return s * s * l.sigma * l.sigma / gaussian_marginal_var(l, s);
@@ -181,8 +193,8 @@ double grid_floor_rel_var(const Level& last, double s) {
   return -last.sigma * last.sigma / gaussian_marginal_var(last, s);
 }
 
-GaussianPipeline sampler_pipeline(const Schedule& schedule, const SamplerConfig& config, const GaussianModel& model,
-                                  HookFactory hooks) {
+GaussianPipeline sampler_pipeline(const Schedule& schedule, const SamplerConfig& config,
+                                  const GaussianModel& model, HookFactory hooks) {
   return [&schedule, config, &model, hooks](int batch, double* x, RandomSource* rng) {
     const size_t numel = size_t(batch) * model.dims();
     Sampler<double> sampler(schedule, config, numel);

@@ -33,8 +33,8 @@ class GaussianModel {
   // predicts the unknown ones from the exact conditional given the clean known
   // values it reads from x_t, and outputs 0 at known coordinates.
   GaussianModel(const Schedule& schedule, Eigen::VectorXd mu, Eigen::MatrixXd cov,
-                PredictionType output = PredictionType::Epsilon, GaussianTime time = GaussianTime::Level,
-                std::vector<bool> known = {});
+                PredictionType output = PredictionType::Epsilon,
+                GaussianTime time = GaussianTime::Level, std::vector<bool> known = {});
   int dims() const { return int(mu_.size()); }
 
   template <typename S>
@@ -78,8 +78,8 @@ struct AffineResponse {
 AffineResponse affine_response(const GaussianPipeline& pipeline);
 
 // Closed forms for scalar data N(mu, s²) (SAMPLERS.md §9.1).
-double gaussian_marginal_var(const Level& level, double s);       // v = α² s² + σ²
-double gaussian_posterior_var(const Level& level, double s);      // P = Var(x0 | x_t) = s² σ²/v
+double gaussian_marginal_var(const Level& level, double s);   // v = α² s² + σ²
+double gaussian_posterior_var(const Level& level, double s);  // P = Var(x0 | x_t) = s² σ²/v
 // Relative variance error of the "grid floor": exact ODE to `last`, then the x0 jump (§4.5).
 double grid_floor_rel_var(const Level& last, double s);
 
@@ -92,7 +92,7 @@ using HookFactory = std::function<OwnedHooks(int batch, RandomSource* rng)>;
 
 // Sampler + model (+ hooks made per run for the batch size and random source) as a
 // pipeline. schedule and model are referenced and must outlive the pipeline.
-GaussianPipeline sampler_pipeline(const Schedule& schedule, const SamplerConfig& config, const GaussianModel& model,
-                                  HookFactory hooks = {});
+GaussianPipeline sampler_pipeline(const Schedule& schedule, const SamplerConfig& config,
+                                  const GaussianModel& model, HookFactory hooks = {});
 
 }  // namespace caslayout::diffusion

@@ -17,7 +17,8 @@ template <typename S>
 X0Guidance<S>::X0Guidance(const GuidanceConfig& config, LossGradFn<S> loss_grad, size_t numel)
     : config_(config), loss_grad_(std::move(loss_grad)), grad_(numel, S(0)) {
   CL_CHECK(loss_grad_ && numel > 0, "guidance without a loss gradient or state");
-  if (!(config.weight >= 0)) throw guidance_error("weight", "expected >= 0, got " + std::to_string(config.weight));
+  if (!(config.weight >= 0))
+    throw guidance_error("weight", "expected >= 0, got " + std::to_string(config.weight));
   if (!(config.data_std > 0))
     throw guidance_error("data_std", "expected > 0, got " + std::to_string(config.data_std));
   if (!(config.curvature >= 0))
@@ -25,9 +26,11 @@ X0Guidance<S>::X0Guidance(const GuidanceConfig& config, LossGradFn<S> loss_grad,
   if (!(config.max_step > 0))
     throw guidance_error("max_step", "expected > 0, got " + std::to_string(config.max_step));
   if (!(config.grad_clip_norm >= 0))
-    throw guidance_error("grad_clip_norm", "expected >= 0, got " + std::to_string(config.grad_clip_norm));
+    throw guidance_error("grad_clip_norm",
+                         "expected >= 0, got " + std::to_string(config.grad_clip_norm));
   if (config.sample_size != 0 && numel % config.sample_size != 0)
-    throw guidance_error("sample_size", "state of " + std::to_string(numel) + " values is not a multiple of " +
+    throw guidance_error("sample_size", "state of " + std::to_string(numel) +
+                                            " values is not a multiple of " +
                                             std::to_string(config.sample_size));
 }
 

@@ -5,19 +5,22 @@
 namespace caslayout::diffusion {
 
 template <typename S>
-void make_training_batch(const Schedule& schedule, const ObjectiveConfig& config, const S* x0, size_t batch,
-                         size_t sample_size, const ObjectiveMasks& masks, RandomSource& rng, ObjectiveBatch<S>* out) {
-  const int T = schedule.num_train_steps();
-  if (config.t_min < 0 || config.t_min >= T)
-    throw InputError(SourceLoc{"", 0, 0, "objective.t_min"},
-                     "expected in [0, " + std::to_string(T) + "), got " + std::to_string(config.t_min));
+void make_training_batch(const Schedule& schedule, const ObjectiveConfig& config, const S* x0,
+                         size_t batch, size_t sample_size, const ObjectiveMasks& masks,
+                         RandomSource& rng, ObjectiveBatch<S>* out) {
+  const int num_train = schedule.num_train_steps();
+  if (config.t_min < 0 || config.t_min >= num_train)
+    throw InputError(
+        SourceLoc{"", 0, 0, "objective.t_min"},
+        "expected in [0, " + std::to_string(num_train) + "), got " + std::to_string(config.t_min));
   CL_CHECK(out != nullptr && x0 != nullptr && batch > 0 && sample_size > 0, "empty training batch");
   const size_t numel = batch * sample_size;
   for (const auto* m : {&masks.noised, &masks.valid, &masks.kept})
     CL_CHECK(m->empty() || m->size() == numel, "mask of ", m->size(), " values for ", numel);
 
   out->t.resize(batch);
-  for (size_t b = 0; b < batch; ++b) out->t[b] = config.t_min + int(rng.uniform_index(uint64_t(T - config.t_min)));
+  for (size_t b = 0; b < batch; ++b)
+    out->t[b] = config.t_min + int(rng.uniform_index(uint64_t(num_train - config.t_min)));
   out->noise.resize(numel);
   rng.fill_normal(out->noise.data(), numel);
   out->x_t.resize(numel);
@@ -47,9 +50,11 @@ void make_training_batch(const Schedule& schedule, const ObjectiveConfig& config
   }
 }
 
-template void make_training_batch<float>(const Schedule&, const ObjectiveConfig&, const float*, size_t, size_t,
-                                         const ObjectiveMasks&, RandomSource&, ObjectiveBatch<float>*);
-template void make_training_batch<double>(const Schedule&, const ObjectiveConfig&, const double*, size_t, size_t,
-                                          const ObjectiveMasks&, RandomSource&, ObjectiveBatch<double>*);
+template void make_training_batch<float>(const Schedule&, const ObjectiveConfig&, const float*,
+                                         size_t, size_t, const ObjectiveMasks&, RandomSource&,
+                                         ObjectiveBatch<float>*);
+template void make_training_batch<double>(const Schedule&, const ObjectiveConfig&, const double*,
+                                          size_t, size_t, const ObjectiveMasks&, RandomSource&,
+                                          ObjectiveBatch<double>*);
 
 }  // namespace caslayout::diffusion

@@ -38,27 +38,31 @@ struct ObjectiveMasks {
 
 template <typename S>
 struct ObjectiveBatch {
-  std::vector<int> t;        // [B] training index per sample
-  std::vector<S> noise;      // [numel] ε (0 where not noised)
-  std::vector<S> x_t;        // [numel] network input
-  std::vector<S> target;     // [numel] regression target (0 where the weight is 0)
-  std::vector<S> weight;     // [numel] 1 where the element enters the loss, else 0
+  std::vector<int> t;         // [B] training index per sample
+  std::vector<S> noise;       // [numel] ε (0 where not noised)
+  std::vector<S> x_t;         // [numel] network input
+  std::vector<S> target;      // [numel] regression target (0 where the weight is 0)
+  std::vector<S> weight;      // [numel] 1 where the element enters the loss, else 0
   size_t weighted_count = 0;  // number of weight-1 elements
 };
 
 // Throws InputError on a bad config (t_min outside [0, T)), CL_CHECK on size mismatches.
 // Draws, in order: B training indices, then numel normals (one fill).
 template <typename S>
-void make_training_batch(const Schedule& schedule, const ObjectiveConfig& config, const S* x0, size_t batch,
-                         size_t sample_size, const ObjectiveMasks& masks, RandomSource& rng, ObjectiveBatch<S>* out);
+void make_training_batch(const Schedule& schedule, const ObjectiveConfig& config, const S* x0,
+                         size_t batch, size_t sample_size, const ObjectiveMasks& masks,
+                         RandomSource& rng, ObjectiveBatch<S>* out);
 
 // The target for given x0, ε at level: ε, x0 or v = α ε - σ x0.
 template <typename S>
 S objective_target(PredictionType prediction, const Level& level, S x0, S eps) {
   switch (prediction) {
-    case PredictionType::Epsilon: return eps;
-    case PredictionType::X0: return x0;
-    case PredictionType::V: return S(level.alpha) * eps - S(level.sigma) * x0;
+    case PredictionType::Epsilon:
+      return eps;
+    case PredictionType::X0:
+      return x0;
+    case PredictionType::V:
+      return S(level.alpha) * eps - S(level.sigma) * x0;
   }
   return eps;
 }

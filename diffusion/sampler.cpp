@@ -11,7 +11,8 @@ template <typename S>
 Sampler<S>::Sampler(const Schedule& schedule, const SamplerConfig& config, size_t numel)
     : config_(config), grid_(build_grid(schedule, config)), numel_(numel) {
   CL_CHECK(numel > 0, "empty sampler state");
-  const bool multistep = config.kind == SamplerKind::DpmSolverPP || config.kind == SamplerKind::UniPC;
+  const bool multistep =
+      config.kind == SamplerKind::DpmSolverPP || config.kind == SamplerKind::UniPC;
   out_.assign(numel, S(0));
   // Multistep: `order` stored outputs plus one for the newest (the UniPC corrector
   // needs the new output beside the full history before it is pushed).
@@ -39,7 +40,8 @@ int Sampler<S>::evaluations_per_run() const {
 }
 
 template <typename S>
-void Sampler<S>::run(S* x, const ModelFn<S>& model, RandomSource* rng, const SamplerHooks<S>& hooks) {
+void Sampler<S>::run(S* x, const ModelFn<S>& model, RandomSource* rng,
+                     const SamplerHooks<S>& hooks) {
   CL_CHECK(x != nullptr && model, "sampler run without state or model");
   CL_CHECK(!stochastic() || rng != nullptr, describe(config_), " needs a random source");
   hist_count_ = 0;
@@ -48,15 +50,21 @@ void Sampler<S>::run(S* x, const ModelFn<S>& model, RandomSource* rng, const Sam
   project(x, hooks, grid_.from[0], 0, XtEvent::Initial, false);
   switch (config_.kind) {
     case SamplerKind::Ddpm:
-    case SamplerKind::Ddim: run_single_step(x, model, rng, hooks); break;
-    case SamplerKind::DpmSolverPP: run_dpm(x, model, hooks); break;
-    case SamplerKind::UniPC: run_unipc(x, model, hooks); break;
+    case SamplerKind::Ddim:
+      run_single_step(x, model, rng, hooks);
+      break;
+    case SamplerKind::DpmSolverPP:
+      run_dpm(x, model, hooks);
+      break;
+    case SamplerKind::UniPC:
+      run_unipc(x, model, hooks);
+      break;
   }
 }
 
 template <typename S>
-void Sampler<S>::evaluate(const S* x, const ModelFn<S>& model, const Level& level, int step, S* m, S* eps,
-                          const SamplerHooks<S>& hooks) {
+void Sampler<S>::evaluate(const S* x, const ModelFn<S>& model, const Level& level, int step, S* m,
+                          S* eps, const SamplerHooks<S>& hooks) {
   CL_CHECK(!level.clean(), "model evaluated at the clean level");
   model(x, level, out_.data());
   const size_t n = numel_;
@@ -103,8 +111,8 @@ void Sampler<S>::evaluate(const S* x, const ModelFn<S>& model, const Level& leve
 }
 
 template <typename S>
-void Sampler<S>::project(S* x, const SamplerHooks<S>& hooks, const Level& level, int step, XtEvent event,
-                         bool is_final) {
+void Sampler<S>::project(S* x, const SamplerHooks<S>& hooks, const Level& level, int step,
+                         XtEvent event, bool is_final) {
   if (hooks.xt) hooks.xt(x, XtInfo{level, step, event, is_final});
 }
 

@@ -48,7 +48,7 @@ struct XtInfo {
   const Level& level;  // the level the state is at now
   int step;            // steps completed so far (0 = initial)
   XtEvent event;
-  bool is_final;       // the returned sample (after the last update)
+  bool is_final;  // the returned sample (after the last update)
 };
 template <typename S>
 using XtHook = std::function<void(S* x, const XtInfo& info)>;
@@ -65,7 +65,8 @@ class Sampler {
   // Throws InputError on an invalid config (see validate()).
   Sampler(const Schedule& schedule, const SamplerConfig& config, size_t numel);
 
-  void run(S* x, const ModelFn<S>& model, RandomSource* rng = nullptr, const SamplerHooks<S>& hooks = {});
+  void run(S* x, const ModelFn<S>& model, RandomSource* rng = nullptr,
+           const SamplerHooks<S>& hooks = {});
 
   const SamplerConfig& config() const { return config_; }
   const SamplerGrid& grid() const { return grid_; }
@@ -74,13 +75,15 @@ class Sampler {
   int evaluations_per_run() const;
 
  private:
-  void run_single_step(S* x, const ModelFn<S>& model, RandomSource* rng, const SamplerHooks<S>& hooks);
+  void run_single_step(S* x, const ModelFn<S>& model, RandomSource* rng,
+                       const SamplerHooks<S>& hooks);
   void run_dpm(S* x, const ModelFn<S>& model, const SamplerHooks<S>& hooks);
   void run_unipc(S* x, const ModelFn<S>& model, const SamplerHooks<S>& hooks);
   // Model output -> x0̂ in m (and ε in eps when non-null), then the x0 hook and clipping.
   void evaluate(const S* x, const ModelFn<S>& model, const Level& level, int step, S* m, S* eps,
                 const SamplerHooks<S>& hooks);
-  void project(S* x, const SamplerHooks<S>& hooks, const Level& level, int step, XtEvent event, bool is_final);
+  void project(S* x, const SamplerHooks<S>& hooks, const Level& level, int step, XtEvent event,
+               bool is_final);
   // Multistep history, newest first: hist_[0] = m at the current grid point.
   S* push_history();
   S* spare_history() { return spare_; }

@@ -28,7 +28,7 @@ struct BenchRow {
 };
 
 struct BenchTable {
-  std::string id;        // "A", "B", "C", "D", "A-s1", "A-cosine"
+  std::string id;  // "A", "B", "C", "D", "A-s1", "A-cosine"
   std::string title;
   std::string quantity;  // what the cells hold
   std::vector<BenchRow> rows;
@@ -42,7 +42,7 @@ struct StepCost {
   std::string sampler;
   int steps = 0;
   size_t numel = 0;
-  double us_per_step = 0;        // sampler's own time per model evaluation (median step), model excluded
+  double us_per_step = 0;  // sampler's own time per model evaluation (median step), model excluded
   double noise_us_per_step = 0;  // median normal-drawing time per step (stochastic samplers)
 };
 

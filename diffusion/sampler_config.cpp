@@ -13,37 +13,53 @@ namespace {
 InputError config_error(const std::string& field, const std::string& what) {
   return InputError(SourceLoc{"", 0, 0, "sampler." + field}, what);
 }
-bool is_multistep(SamplerKind k) { return k == SamplerKind::DpmSolverPP || k == SamplerKind::UniPC; }
+bool is_multistep(SamplerKind k) {
+  return k == SamplerKind::DpmSolverPP || k == SamplerKind::UniPC;
+}
 }  // namespace
 
 std::string to_string(SamplerKind k) {
   switch (k) {
-    case SamplerKind::Ddpm: return "ddpm";
-    case SamplerKind::Ddim: return "ddim";
-    case SamplerKind::DpmSolverPP: return "dpm++";
-    case SamplerKind::UniPC: return "unipc";
+    case SamplerKind::Ddpm:
+      return "ddpm";
+    case SamplerKind::Ddim:
+      return "ddim";
+    case SamplerKind::DpmSolverPP:
+      return "dpm++";
+    case SamplerKind::UniPC:
+      return "unipc";
   }
   return "?";
 }
 
 std::string to_string(Spacing s) {
   switch (s) {
-    case Spacing::Auto: return "auto";
-    case Spacing::Leading: return "leading";
-    case Spacing::Trailing: return "trailing";
-    case Spacing::Linspace: return "linspace";
-    case Spacing::LambdaUniform: return "lu";
-    case Spacing::Karras: return "karras";
-    case Spacing::LogSnr: return "logsnr";
+    case Spacing::Auto:
+      return "auto";
+    case Spacing::Leading:
+      return "leading";
+    case Spacing::Trailing:
+      return "trailing";
+    case Spacing::Linspace:
+      return "linspace";
+    case Spacing::LambdaUniform:
+      return "lu";
+    case Spacing::Karras:
+      return "karras";
+    case Spacing::LogSnr:
+      return "logsnr";
   }
   return "?";
 }
 
 std::string to_string(PredictionType p) {
   switch (p) {
-    case PredictionType::Epsilon: return "epsilon";
-    case PredictionType::X0: return "x0";
-    case PredictionType::V: return "v";
+    case PredictionType::Epsilon:
+      return "epsilon";
+    case PredictionType::X0:
+      return "x0";
+    case PredictionType::V:
+      return "v";
   }
   return "?";
 }
@@ -52,8 +68,9 @@ Spacing parse_spacing(const std::string& name) {
   for (Spacing s : {Spacing::Auto, Spacing::Leading, Spacing::Trailing, Spacing::Linspace,
                     Spacing::LambdaUniform, Spacing::Karras, Spacing::LogSnr})
     if (to_string(s) == name) return s;
-  throw config_error("spacing", "expected auto, leading, trailing, linspace, lu, karras or logsnr, got \"" +
-                                    name + "\"");
+  throw config_error(
+      "spacing",
+      "expected auto, leading, trailing, linspace, lu, karras or logsnr, got \"" + name + "\"");
 }
 
 PredictionType parse_prediction_type(const std::string& name) {
@@ -75,16 +92,17 @@ Spacing resolved_spacing(const SamplerConfig& c) {
 }
 
 void validate(const SamplerConfig& c, const Schedule& schedule) {
-  const int T = schedule.num_train_steps();
+  const int num_train = schedule.num_train_steps();
   const Spacing sp = resolved_spacing(c);
-  if (c.num_steps < 1) throw config_error("num_steps", "expected >= 1, got " + std::to_string(c.num_steps));
-  if (c.num_steps > T)
-    throw config_error("num_steps", "expected at most the " + std::to_string(T) +
+  if (c.num_steps < 1)
+    throw config_error("num_steps", "expected >= 1, got " + std::to_string(c.num_steps));
+  if (c.num_steps > num_train)
+    throw config_error("num_steps", "expected at most the " + std::to_string(num_train) +
                                         " training steps, got " + std::to_string(c.num_steps));
   if (c.clip_x0 && !(c.clip_range > 0))
     throw config_error("clip_range", "expected > 0, got " + std::to_string(c.clip_range));
-  if (c.steps_offset < 0 || c.steps_offset >= T)
-    throw config_error("steps_offset", "expected in [0, " + std::to_string(T) + "), got " +
+  if (c.steps_offset < 0 || c.steps_offset >= num_train)
+    throw config_error("steps_offset", "expected in [0, " + std::to_string(num_train) + "), got " +
                                            std::to_string(c.steps_offset));
   if (c.resample_count < 1)
     throw config_error("resample_count", "expected >= 1, got " + std::to_string(c.resample_count));
@@ -92,26 +110,30 @@ void validate(const SamplerConfig& c, const Schedule& schedule) {
     if (c.order < 1 || c.order > 3)
       throw config_error("order", "expected 1, 2 or 3, got " + std::to_string(c.order));
     if (c.resample_count != 1)
-      throw config_error("resample_count",
-                         "RePaint resampling invalidates the multistep history; use it with ddpm or ddim");
-    if ((sp == Spacing::LambdaUniform || sp == Spacing::Karras) && c.final_sigma == FinalSigma::SigmaMin)
-      throw config_error("final_sigma", "the " + to_string(sp) +
-                                            " grid already ends at n = 0; sigma_min would add a zero-length "
-                                            "step (use final_sigma zero)");
+      throw config_error(
+          "resample_count",
+          "RePaint resampling invalidates the multistep history; use it with ddpm or ddim");
+    if ((sp == Spacing::LambdaUniform || sp == Spacing::Karras) &&
+        c.final_sigma == FinalSigma::SigmaMin)
+      throw config_error("final_sigma",
+                         "the " + to_string(sp) +
+                             " grid already ends at n = 0; sigma_min would add a zero-length "
+                             "step (use final_sigma zero)");
     const int t_last = std::isfinite(c.lambda_min_clipped)
                            ? schedule.count_lambda_at_least(c.lambda_min_clipped)
-                           : T;
+                           : num_train;
     if (t_last < c.num_steps + 1)
       throw config_error("lambda_min_clipped", "leaves " + std::to_string(t_last) +
                                                    " training levels, fewer than num_steps + 1");
     for (int i : c.disable_corrector)
       if (i < 0 || i >= c.num_steps)
-        throw config_error("disable_corrector", "step index " + std::to_string(i) + " outside [0, " +
-                                                    std::to_string(c.num_steps) + ")");
+        throw config_error("disable_corrector", "step index " + std::to_string(i) +
+                                                    " outside [0, " + std::to_string(c.num_steps) +
+                                                    ")");
   } else {
     if (sp == Spacing::LambdaUniform || sp == Spacing::Karras || sp == Spacing::LogSnr)
-      throw config_error("spacing", to_string(sp) + " spacing is only for dpm++ and unipc; " + to_string(c.kind) +
-                                        " takes leading, trailing or linspace");
+      throw config_error("spacing", to_string(sp) + " spacing is only for dpm++ and unipc; " +
+                                        to_string(c.kind) + " takes leading, trailing or linspace");
     if (c.kind == SamplerKind::Ddim && !(c.eta >= 0 && c.eta <= 1))
       throw config_error("eta", "expected in [0, 1], got " + std::to_string(c.eta));
     if (c.ddim_prev_by_stride && c.kind != SamplerKind::Ddim)
@@ -120,10 +142,11 @@ void validate(const SamplerConfig& c, const Schedule& schedule) {
 }
 
 std::vector<std::string> sampler_preset_names() {
-  std::vector<std::string> names = {"ddpm", "ddpm-large", "ddim", "dpm++1", "dpm++2m", "dpm++2m-heun", "dpm++3m",
-                                    "unipc", "unip-2"};
+  std::vector<std::string> names = {"ddpm",         "ddpm-large", "ddim",  "dpm++1", "dpm++2m",
+                                    "dpm++2m-heun", "dpm++3m",    "unipc", "unip-2"};
   for (int order = 1; order <= 3; ++order)
-    for (const char* v : {"bh1", "bh2"}) names.push_back("unipc-" + std::to_string(order) + "-" + v);
+    for (const char* v : {"bh1", "bh2"})
+      names.push_back("unipc-" + std::to_string(order) + "-" + v);
   return names;
 }
 
@@ -154,8 +177,8 @@ SamplerConfig sampler_preset(const std::string& name) {
     c.corrector = false;
     return c;
   }
-  if (name.size() == 11 && name.rfind("unipc-", 0) == 0 && name[6] >= '1' && name[6] <= '3' && name[7] == '-' &&
-      (name.substr(8) == "bh1" || name.substr(8) == "bh2")) {
+  if (name.size() == 11 && name.rfind("unipc-", 0) == 0 && name[6] >= '1' && name[6] <= '3' &&
+      name[7] == '-' && (name.substr(8) == "bh1" || name.substr(8) == "bh2")) {
     c.order = name[6] - '0';
     c.unipc_variant = name.substr(8) == "bh1" ? UniPcVariant::Bh1 : UniPcVariant::Bh2;
     return c;
@@ -171,10 +194,13 @@ std::string describe(const SamplerConfig& c) {
     case SamplerKind::Ddpm:
       os << "ddpm " << (c.variance == DdpmVariance::FixedSmall ? "fixed_small" : "fixed_large");
       break;
-    case SamplerKind::Ddim: os << "ddim eta " << c.eta; break;
+    case SamplerKind::Ddim:
+      os << "ddim eta " << c.eta;
+      break;
     case SamplerKind::DpmSolverPP:
       os << "dpm++ order " << c.order;
-      if (c.order == 2) os << (c.dpm_solver_type == DpmSolverType::Midpoint ? " midpoint" : " heun");
+      if (c.order == 2)
+        os << (c.dpm_solver_type == DpmSolverType::Midpoint ? " midpoint" : " heun");
       if (c.order == 3 && c.dpm3m_exact_d2) os << " exact-D2";
       break;
     case SamplerKind::UniPC:
@@ -183,7 +209,8 @@ std::string describe(const SamplerConfig& c) {
       break;
   }
   os << ", " << c.num_steps << " steps, " << to_string(resolved_spacing(c));
-  if (is_multistep(c.kind)) os << ", final " << (c.final_sigma == FinalSigma::Zero ? "zero" : "sigma_min");
+  if (is_multistep(c.kind))
+    os << ", final " << (c.final_sigma == FinalSigma::Zero ? "zero" : "sigma_min");
   if (c.prediction != PredictionType::Epsilon) os << ", predicts " << to_string(c.prediction);
   if (c.clip_x0) os << ", clip " << c.clip_range;
   if (c.resample_count > 1) os << ", resample x" << c.resample_count;

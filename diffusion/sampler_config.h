@@ -14,13 +14,14 @@ class Schedule;
 enum class SamplerKind { Ddpm, Ddim, DpmSolverPP, UniPC };
 enum class PredictionType { Epsilon, X0, V };  // what the model callback returns
 enum class Spacing {
-  Auto,           // Leading for DDPM/DDIM, Linspace for the multistep solvers
+  Auto,  // Leading for DDPM/DDIM, Linspace for the multistep solvers
   Leading,
   Trailing,
   Linspace,
-  LambdaUniform,  // diffusers use_lu_lambdas: N points uniform in λ over n = T-1..0, rounded timesteps
+  LambdaUniform,  // diffusers use_lu_lambdas: N points uniform in λ over n = T-1..0, rounded
+                  // timesteps
   Karras,         // diffusers use_karras_sigmas (ρ = 7), rounded timesteps
-  LogSnr,         // original DPM-Solver "logSNR": N+1 continuous levels uniform in λ over n = T-1..0
+  LogSnr,  // original DPM-Solver "logSNR": N+1 continuous levels uniform in λ over n = T-1..0
 };
 enum class DdpmVariance { FixedSmall, FixedLarge };
 enum class DpmSolverType { Midpoint, Heun };
@@ -48,13 +49,13 @@ struct SamplerConfig {
   // DPM-Solver++ and UniPC
   FinalSigma final_sigma = FinalSigma::Zero;
   bool lower_order_final = true;
-  bool euler_at_final = false;                       // DPM-Solver++ only
+  bool euler_at_final = false;  // DPM-Solver++ only
   double lambda_min_clipped = -std::numeric_limits<double>::infinity();
   DpmSolverType dpm_solver_type = DpmSolverType::Midpoint;
-  bool dpm3m_exact_d2 = false;                       // doubles D2 to make 3M truly third order (§5)
+  bool dpm3m_exact_d2 = false;  // doubles D2 to make 3M truly third order (§5)
   UniPcVariant unipc_variant = UniPcVariant::Bh2;
-  bool corrector = true;                             // UniC after every predictor but the last
-  std::vector<int> disable_corrector;                // step indices whose corrector is skipped
+  bool corrector = true;               // UniC after every predictor but the last
+  std::vector<int> disable_corrector;  // step indices whose corrector is skipped
 
   // RePaint resampling (DDPM/DDIM only): each step is taken `resample_count` times,
   // re-noising back to the step's start level between the passes (1 = off).

@@ -11,17 +11,18 @@ namespace caslayout::diffusion {
 template <typename S>
 void Sampler<S>::run_dpm(S* x, const ModelFn<S>& model, const SamplerHooks<S>& hooks) {
   const size_t n = numel_;
-  const int N = grid_.num_steps();
+  const int num_steps = grid_.num_steps();
   const int solver_order = config_.order;
   int lower_order_nums = 0;
-  for (int i = 0; i < N; ++i) {
+  for (int i = 0; i < num_steps; ++i) {
     const Level& s0 = grid_.from[i];
     const Level& t = grid_.to[i];
     evaluate(x, model, s0, i, spare_history(), nullptr, hooks);
     push_history();
-    const bool last = i == N - 1 && (config_.euler_at_final || (config_.lower_order_final && N < 15) ||
-                                     config_.final_sigma == FinalSigma::Zero);
-    const bool second_last = i == N - 2 && config_.lower_order_final && N < 15;
+    const bool last = i == num_steps - 1 &&
+                      (config_.euler_at_final || (config_.lower_order_final && num_steps < 15) ||
+                       config_.final_sigma == FinalSigma::Zero);
+    const bool second_last = i == num_steps - 2 && config_.lower_order_final && num_steps < 15;
     int order;
     if (solver_order == 1 || lower_order_nums < 1 || last)
       order = 1;
@@ -44,7 +45,7 @@ void Sampler<S>::run_dpm(S* x, const ModelFn<S>& model, const SamplerHooks<S>& h
         const double r0 = (s0.lambda - grid_.from[i - 1].lambda) / h;
         // D1 = (m0 - m1)/r0
         const double w = config_.dpm_solver_type == DpmSolverType::Midpoint ? -0.5 * at * phi
-                                                                              : at * (phi / h + 1);
+                                                                            : at * (phi / h + 1);
         c[0] += w / r0;
         c[1] -= w / r0;
       } else if (order == 3) {
@@ -66,12 +67,13 @@ void Sampler<S>::run_dpm(S* x, const ModelFn<S>& model, const SamplerHooks<S>& h
       for (int k = 0; k < order; ++k) update.add(c[k], hist_[k]);
       update.write(x, n);
     }
-    project(x, hooks, t, i + 1, XtEvent::AfterStep, i == N - 1);
+    project(x, hooks, t, i + 1, XtEvent::AfterStep, i == num_steps - 1);
     if (lower_order_nums < solver_order) ++lower_order_nums;
   }
 }
 
 template void Sampler<float>::run_dpm(float*, const ModelFn<float>&, const SamplerHooks<float>&);
-template void Sampler<double>::run_dpm(double*, const ModelFn<double>&, const SamplerHooks<double>&);
+template void Sampler<double>::run_dpm(double*, const ModelFn<double>&,
+                                       const SamplerHooks<double>&);
 
 }  // namespace caslayout::diffusion

@@ -11,11 +11,12 @@
 namespace caslayout::diffusion {
 
 // DDPM/DDIM lists (§4.2): N timesteps, descending.
-std::vector<int> single_step_timesteps(Spacing spacing, int num_train_steps, int num_steps, int steps_offset = 0);
+std::vector<int> single_step_timesteps(Spacing spacing, int num_train_steps, int num_steps,
+                                       int steps_offset = 0);
 // DPM-Solver++/UniPC lists (§4.3): N timesteps built from N+1 points with the last dropped.
 // t_last = num_train_steps unless lambda_min_clipped truncates the tail.
-std::vector<int> multistep_timesteps(Spacing spacing, int num_train_steps, int t_last, int num_steps,
-                                     int steps_offset = 0);
+std::vector<int> multistep_timesteps(Spacing spacing, int num_train_steps, int t_last,
+                                     int num_steps, int steps_offset = 0);
 
 // Step i evaluates the model at from[i] and moves the state to to[i]. For the
 // multistep solvers to[i] == from[i+1] and to.back() is the final level (§4.5);

@@ -31,13 +31,26 @@ inline void combine_fixed(S* out, const S* const* src, const double* coef, size_
 template <typename S>
 inline void combine(S* out, int terms, const S* const* src, const double* coef, size_t n) {
   switch (terms) {
-    case 1: combine_fixed<S, 1>(out, src, coef, n); return;
-    case 2: combine_fixed<S, 2>(out, src, coef, n); return;
-    case 3: combine_fixed<S, 3>(out, src, coef, n); return;
-    case 4: combine_fixed<S, 4>(out, src, coef, n); return;
-    case 5: combine_fixed<S, 5>(out, src, coef, n); return;
-    case 6: combine_fixed<S, 6>(out, src, coef, n); return;
-    default: CL_CHECK(false, "combine with ", terms, " terms");
+    case 1:
+      combine_fixed<S, 1>(out, src, coef, n);
+      return;
+    case 2:
+      combine_fixed<S, 2>(out, src, coef, n);
+      return;
+    case 3:
+      combine_fixed<S, 3>(out, src, coef, n);
+      return;
+    case 4:
+      combine_fixed<S, 4>(out, src, coef, n);
+      return;
+    case 5:
+      combine_fixed<S, 5>(out, src, coef, n);
+      return;
+    case 6:
+      combine_fixed<S, 6>(out, src, coef, n);
+      return;
+    default:
+      CL_CHECK(false, "combine with ", terms, " terms");
   }
 }
 

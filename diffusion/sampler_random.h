@@ -49,8 +49,8 @@ class SeededRandom final : public RandomSource {
   template <typename T>
   void fill_bulk(T* out, size_t n);
   void fill_bulk_float(float* out, size_t n);  // two float normals per 64-bit draw
-  std::array<uint64_t, 4> s_{};          // scalar stream
-  alignas(64) uint64_t lanes_[4][kLanes];  // state word w of lane l: lanes_[w][l]
+  std::array<uint64_t, 4> s_{};                // scalar stream
+  alignas(64) uint64_t lanes_[4][kLanes];      // state word w of lane l: lanes_[w][l]
 };
 
 }  // namespace caslayout::diffusion

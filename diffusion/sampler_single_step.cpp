@@ -9,7 +9,8 @@
 namespace caslayout::diffusion {
 
 template <typename S>
-void Sampler<S>::run_single_step(S* x, const ModelFn<S>& model, RandomSource* rng, const SamplerHooks<S>& hooks) {
+void Sampler<S>::run_single_step(S* x, const ModelFn<S>& model, RandomSource* rng,
+                                 const SamplerHooks<S>& hooks) {
   const size_t n = numel_;
   const int steps = grid_.num_steps();
   const bool ddim = config_.kind == SamplerKind::Ddim;
@@ -28,7 +29,8 @@ void Sampler<S>::run_single_step(S* x, const ModelFn<S>& model, RandomSource* rn
       if (!ddim) {
         // μ = c0 x0̂ + ct x; noise only when the current timestep is > 0 (diffusers rule).
         update.add(post.ct, x).add(post.c0, m);
-        const double var = config_.variance == DdpmVariance::FixedSmall ? post.posterior_var : post.beta;
+        const double var =
+            config_.variance == DdpmVariance::FixedSmall ? post.posterior_var : post.beta;
         if (from.timestep > 0) {
           rng->fill_normal(noise_.data(), n);
           update.add(std::sqrt(var), noise_.data());

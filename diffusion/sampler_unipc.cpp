@@ -21,8 +21,8 @@ struct UniCoefficients {
   double cm[4];
 };
 
-UniCoefficients unipc_coefficients(const Level& s0, const Level& t, const double* prev_lambda, int p,
-                                   bool corrector, UniPcVariant variant) {
+UniCoefficients unipc_coefficients(const Level& s0, const Level& t, const double* prev_lambda,
+                                   int p, bool corrector, UniPcVariant variant) {
   const double h = t.lambda - s0.lambda;
   const double hh = -h;  // data prediction
   const double hphi1 = std::expm1(hh);
@@ -80,7 +80,7 @@ UniCoefficients unipc_coefficients(const Level& s0, const Level& t, const double
 template <typename S>
 void Sampler<S>::run_unipc(S* x, const ModelFn<S>& model, const SamplerHooks<S>& hooks) {
   const size_t n = numel_;
-  const int N = grid_.num_steps();
+  const int num_steps = grid_.num_steps();
   const int solver_order = config_.order;
   int lower_order_nums = 0;
   int prev_order = 0;
@@ -90,19 +90,20 @@ void Sampler<S>::run_unipc(S* x, const ModelFn<S>& model, const SamplerHooks<S>&
   // starts from is kept without a copy.
   S* cur = x;
   S* last = config_.corrector ? last_x_.data() : nullptr;
-  for (int i = 0; i < N; ++i) {
+  for (int i = 0; i < num_steps; ++i) {
     const Level& s = grid_.from[i];
     S* m_new = spare_history();
     evaluate(cur, model, s, i, m_new, nullptr, hooks);  // the one NFE of this step
 
-    const bool skip = std::find(config_.disable_corrector.begin(), config_.disable_corrector.end(), i - 1) !=
-                      config_.disable_corrector.end();
+    const bool skip = std::find(config_.disable_corrector.begin(), config_.disable_corrector.end(),
+                                i - 1) != config_.disable_corrector.end();
     if (i > 0 && config_.corrector && have_last && !skip) {
-      // UniC-p on the interval from[i-1] -> from[i], from the pre-predictor state, with m_new as m_t.
+      // UniC-p on the interval from[i-1] -> from[i], from the pre-predictor state, with m_new as
+      // m_t.
       double prev_lambda[2];
       for (int j = 1; j < prev_order; ++j) prev_lambda[j - 1] = grid_.from[i - 1 - j].lambda;
-      const UniCoefficients c =
-          unipc_coefficients(grid_.from[i - 1], s, prev_lambda, prev_order, true, config_.unipc_variant);
+      const UniCoefficients c = unipc_coefficients(grid_.from[i - 1], s, prev_lambda, prev_order,
+                                                   true, config_.unipc_variant);
       kernels::Combination<S> corr;
       corr.add(c.ratio, last);
       for (int k = 0; k < prev_order; ++k) corr.add(c.cm[k], hist_[k]);
@@ -112,7 +113,7 @@ void Sampler<S>::run_unipc(S* x, const ModelFn<S>& model, const SamplerHooks<S>&
     }
     push_history();
 
-    int order = config_.lower_order_final ? std::min(solver_order, N - i) : solver_order;
+    int order = config_.lower_order_final ? std::min(solver_order, num_steps - i) : solver_order;
     order = std::min(order, lower_order_nums + 1);  // warm-up
     prev_order = order;
     S* dst = config_.corrector ? last : cur;
@@ -122,7 +123,8 @@ void Sampler<S>::run_unipc(S* x, const ModelFn<S>& model, const SamplerHooks<S>&
     } else {
       double prev_lambda[2];
       for (int j = 1; j < order; ++j) prev_lambda[j - 1] = grid_.from[i - j].lambda;
-      const UniCoefficients c = unipc_coefficients(s, t, prev_lambda, order, false, config_.unipc_variant);
+      const UniCoefficients c =
+          unipc_coefficients(s, t, prev_lambda, order, false, config_.unipc_variant);
       kernels::Combination<S> pred;
       pred.add(c.ratio, cur);
       for (int k = 0; k < order; ++k) pred.add(c.cm[k], hist_[k]);
@@ -132,13 +134,14 @@ void Sampler<S>::run_unipc(S* x, const ModelFn<S>& model, const SamplerHooks<S>&
       std::swap(cur, last);  // cur = x_pred, last = the state it was predicted from
       have_last = true;
     }
-    project(cur, hooks, t, i + 1, XtEvent::AfterStep, i == N - 1);
+    project(cur, hooks, t, i + 1, XtEvent::AfterStep, i == num_steps - 1);
     if (lower_order_nums < solver_order) ++lower_order_nums;
   }
   if (cur != x) std::copy(cur, cur + n, x);
 }
 
 template void Sampler<float>::run_unipc(float*, const ModelFn<float>&, const SamplerHooks<float>&);
-template void Sampler<double>::run_unipc(double*, const ModelFn<double>&, const SamplerHooks<double>&);
+template void Sampler<double>::run_unipc(double*, const ModelFn<double>&,
+                                         const SamplerHooks<double>&);
 
 }  // namespace caslayout::diffusion

@@ -29,9 +29,12 @@ BetaSchedule parse_beta_schedule(const std::string& name) {
 
 std::string to_string(BetaSchedule kind) {
   switch (kind) {
-    case BetaSchedule::Linear: return "linear";
-    case BetaSchedule::Cosine: return "cosine";
-    case BetaSchedule::ScaledLinear: return "scaled_linear";
+    case BetaSchedule::Linear:
+      return "linear";
+    case BetaSchedule::Cosine:
+      return "cosine";
+    case BetaSchedule::ScaledLinear:
+      return "scaled_linear";
   }
   return "?";
 }
@@ -46,38 +49,48 @@ TimeInput parse_time_input(const std::string& name) {
 
 std::string to_string(TimeInput t) {
   switch (t) {
-    case TimeInput::Index: return "index";
-    case TimeInput::IndexOverT: return "index/T";
-    case TimeInput::IndexPlusOneOverT: return "(index+1)/T";
+    case TimeInput::Index:
+      return "index";
+    case TimeInput::IndexOverT:
+      return "index/T";
+    case TimeInput::IndexPlusOneOverT:
+      return "(index+1)/T";
   }
   return "?";
 }
 
 double network_time(TimeInput convention, double timestep, int num_train_steps) {
   switch (convention) {
-    case TimeInput::Index: return timestep;
-    case TimeInput::IndexOverT: return timestep / num_train_steps;
-    case TimeInput::IndexPlusOneOverT: return (timestep + 1) / num_train_steps;
+    case TimeInput::Index:
+      return timestep;
+    case TimeInput::IndexOverT:
+      return timestep / num_train_steps;
+    case TimeInput::IndexPlusOneOverT:
+      return (timestep + 1) / num_train_steps;
   }
   return timestep;
 }
 
 Schedule::Schedule(const ScheduleConfig& config) : config_(config) {
-  const int T = config.num_train_steps;
-  if (T < 2)
+  const int num_train = config.num_train_steps;
+  if (num_train < 2)
     throw InputError(SourceLoc{"", 0, 0, "num_train_steps"},
-                     "expected at least 2 training steps, got " + std::to_string(T));
+                     "expected at least 2 training steps, got " + std::to_string(num_train));
   if (config.kind != BetaSchedule::Cosine &&
       !(config.beta_start > 0 && config.beta_end < 1 && config.beta_start <= config.beta_end))
     throw InputError(SourceLoc{"", 0, 0, "beta_start/beta_end"},
                      "expected 0 < beta_start <= beta_end < 1, got " +
-                         std::to_string(config.beta_start) + " / " + std::to_string(config.beta_end));
-  beta_.resize(T);
-  for (int n = 0; n < T; ++n) {
+                         std::to_string(config.beta_start) + " / " +
+                         std::to_string(config.beta_end));
+  beta_.resize(num_train);
+  for (int n = 0; n < num_train; ++n) {
     switch (config.kind) {
-      case BetaSchedule::Linear: beta_[n] = linspace_at(config.beta_start, config.beta_end, T, n); break;
+      case BetaSchedule::Linear:
+        beta_[n] = linspace_at(config.beta_start, config.beta_end, num_train, n);
+        break;
       case BetaSchedule::ScaledLinear: {
-        double r = linspace_at(std::sqrt(config.beta_start), std::sqrt(config.beta_end), T, n);
+        double r =
+            linspace_at(std::sqrt(config.beta_start), std::sqrt(config.beta_end), num_train, n);
         beta_[n] = r * r;
         break;
       }
@@ -86,16 +99,17 @@ Schedule::Schedule(const ScheduleConfig& config) : config_(config) {
           double c = std::cos((u + config.cosine_offset) / (1 + config.cosine_offset) * kPi / 2);
           return c * c;
         };
-        beta_[n] = std::min(1 - f(double(n + 1) / T) / f(double(n) / T), config.max_beta);
+        beta_[n] =
+            std::min(1 - f(double(n + 1) / num_train) / f(double(n) / num_train), config.max_beta);
         break;
       }
     }
   }
   // ᾱ = exp(cumsum(log1p(-β))): no loss of the small 1 - ᾱ near n = 0 (SAMPLERS.md §1).
-  log_alpha_bar_.resize(T);
-  log_vs_.resize(T);
+  log_alpha_bar_.resize(num_train);
+  log_vs_.resize(num_train);
   double acc = 0;
-  for (int n = 0; n < T; ++n) {
+  for (int n = 0; n < num_train; ++n) {
     CL_CHECK(beta_[n] > 0 && beta_[n] < 1, "beta_", n, " = ", beta_[n]);
     acc += std::log1p(-beta_[n]);
     log_alpha_bar_[n] = acc;
@@ -144,11 +158,11 @@ Level Schedule::level_from_lambda(double lambda, double timestep) {
 }
 
 double Schedule::timestep_from_vs(double vs) const {
-  const int T = num_train_steps();
+  const int num_train = num_train_steps();
   const double ls = std::log(std::max(vs, 1e-10));
   // log_vs_ increases with n: low = last index with log_vs_ <= ls (0 if none), capped at T-2.
   int low = int(std::upper_bound(log_vs_.begin(), log_vs_.end(), ls) - log_vs_.begin()) - 1;
-  low = std::clamp(low, 0, T - 2);
+  low = std::clamp(low, 0, num_train - 2);
   double w = (log_vs_[low] - ls) / (log_vs_[low] - log_vs_[low + 1]);
   w = std::clamp(w, 0.0, 1.0);
   return (1 - w) * low + w * (low + 1);

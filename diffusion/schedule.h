@@ -33,10 +33,12 @@ std::string to_string(BetaSchedule kind);
 
 // One noise level of the forward process x = alpha * x0 + sigma * eps.
 struct Level {
-  double timestep = -1;      // training index n given to the network (fractional on continuous grids); -1 = clean
-  double alpha = 1;          // sqrt(ᾱ)
-  double sigma = 0;          // sqrt(1 - ᾱ)
-  double lambda = std::numeric_limits<double>::infinity();  // log(alpha) - log(sigma); +inf when clean
+  double timestep =
+      -1;  // training index n given to the network (fractional on continuous grids); -1 = clean
+  double alpha = 1;  // sqrt(ᾱ)
+  double sigma = 0;  // sqrt(1 - ᾱ)
+  double lambda =
+      std::numeric_limits<double>::infinity();  // log(alpha) - log(sigma); +inf when clean
   double log_alpha_bar = 0;  // log ᾱ = 2 log alpha, kept separately for exact level ratios
   bool clean() const { return sigma == 0; }
 };

@@ -22,7 +22,8 @@ struct TwoD {
   Schedule schedule;
   Eigen::VectorXd mu = Eigen::Vector2d(1.0, -0.5);
   Eigen::MatrixXd cov = (Eigen::Matrix2d() << 0.25, 0.2, 0.2, 0.25).finished();
-  GaussianModel conditional{schedule, mu, cov, PredictionType::Epsilon, GaussianTime::Level, {true, false}};
+  GaussianModel conditional{schedule,     mu, cov, PredictionType::Epsilon, GaussianTime::Level,
+                            {true, false}};
   GaussianModel unconditional{schedule, mu, cov};
 };
 
@@ -39,14 +40,16 @@ HookFactory conditioning(ConditioningMode mode, ReplaceNoise noise) {
   };
 }
 
-GaussianLaw law_of(const TwoD& g, const SamplerConfig& c, const GaussianModel& model, ConditioningMode mode,
-                   ReplaceNoise noise = ReplaceNoise::Fixed) {
+GaussianLaw law_of(const TwoD& g, const SamplerConfig& c, const GaussianModel& model,
+                   ConditioningMode mode, ReplaceNoise noise = ReplaceNoise::Fixed) {
   const GaussianLaw start{Eigen::VectorXd::Zero(2), Eigen::MatrixXd::Identity(2, 2)};
-  return exact_output_law(2, start, sampler_pipeline(g.schedule, c, model, conditioning(mode, noise)));
+  return exact_output_law(2, start,
+                          sampler_pipeline(g.schedule, c, model, conditioning(mode, noise)));
 }
 
 void check_row(const GaussianLaw& law, double mean, double var) {
-  INFO("mean(x1) " << law.mean[1] << " (doc " << mean << "), var(x1) " << law.cov(1, 1) << " (doc " << var << ")");
+  INFO("mean(x1) " << law.mean[1] << " (doc " << mean << "), var(x1) " << law.cov(1, 1) << " (doc "
+                   << var << ")");
   CHECK(law.mean[0] == Approx(kY).margin(1e-12));  // the known coordinate is returned exactly
   CHECK(law.cov(0, 0) == Approx(0).margin(1e-20));
   CHECK(std::fabs(law.mean[1] - mean) < 5 * kSeMean);
@@ -69,12 +72,9 @@ TEST_CASE("(a) held clean + exact conditional model: every sampler samples the c
     const char* preset;
     double mean, var, rel_err;
   };
-  const Row rows[] = {{"ddpm", -0.0206, 0.0875, -0.028},
-                      {"dpm++2m", -0.0203, 0.0740, -0.178},
-                      {"unipc", -0.0196, 0.0556, -0.382},
-                      {"dpm++3m", -0.0200, 0.0, 0.0},
-                      {"ddim", -0.0200, 0.0, 0.0},
-                      {"unipc-3-bh1", -0.0200, 0.0, 0.0}};
+  const Row rows[] = {{"ddpm", -0.0206, 0.0875, -0.028},  {"dpm++2m", -0.0203, 0.0740, -0.178},
+                      {"unipc", -0.0196, 0.0556, -0.382}, {"dpm++3m", -0.0200, 0.0, 0.0},
+                      {"ddim", -0.0200, 0.0, 0.0},        {"unipc-3-bh1", -0.0200, 0.0, 0.0}};
   for (const Row& r : rows) {
     INFO(r.preset);
     const SamplerConfig c = sampler_preset(r.preset);
@@ -99,7 +99,8 @@ TEST_CASE("(b) RePaint replacement is biased for correlated dims; resampling red
   const TwoD g;
   using CM = ConditioningMode;
   using RN = ReplaceNoise;
-  SamplerConfig ddpm = sampler_preset("ddpm"), dpm = sampler_preset("dpm++2m"), uni = sampler_preset("unipc");
+  SamplerConfig ddpm = sampler_preset("ddpm"), dpm = sampler_preset("dpm++2m"),
+                uni = sampler_preset("unipc");
   const GaussianLaw fresh = law_of(g, ddpm, g.unconditional, CM::Replace, RN::Fresh);
   check_row(fresh, -0.2014, 0.1224);
   check_row(law_of(g, ddpm, g.unconditional, CM::Replace, RN::Fixed), -0.2007, 0.1437);
@@ -124,8 +125,9 @@ TEST_CASE("(b) RePaint replacement is biased for correlated dims; resampling red
   CHECK(law_of(indep, dpm, unc, CM::Replace, RN::Fixed).mean[1] == Approx(-0.5).margin(5e-3));
 }
 
-TEST_CASE("known values are what the model sees at every evaluation, incl. after the UniPC corrector",
-          "[conditioning]") {
+TEST_CASE(
+    "known values are what the model sees at every evaluation, incl. after the UniPC corrector",
+    "[conditioning]") {
   const TwoD g;
   for (ConditioningMode mode : {ConditioningMode::HeldClean, ConditioningMode::Replace}) {
     for (const char* name : {"unipc", "unipc-3-bh2", "dpm++2m", "ddim"}) {
@@ -145,16 +147,19 @@ TEST_CASE("known values are what the model sees at every evaluation, incl. after
       hooks.xt = [&](double* xs, const XtInfo& info) {
         pc.apply(xs, info);
         if (info.event == XtEvent::Initial && mode == ConditioningMode::Replace)
-          for (int b = 0; b < batch; ++b) e[b] = (xs[2 * b] - info.level.alpha * values[2 * b]) / info.level.sigma;
+          for (int b = 0; b < batch; ++b)
+            e[b] = (xs[2 * b] - info.level.alpha * values[2 * b]) / info.level.sigma;
         corrector_events += info.event == XtEvent::AfterCorrector;
       };
-      const GaussianModel& model = mode == ConditioningMode::HeldClean ? g.conditional : g.unconditional;
+      const GaussianModel& model =
+          mode == ConditioningMode::HeldClean ? g.conditional : g.unconditional;
       int evaluations = 0;
       ModelFn<double> checked = [&](const double* xs, const Level& l, double* out) {
         ++evaluations;
         for (int b = 0; b < batch; ++b) {
-          const double expect = mode == ConditioningMode::HeldClean ? values[2 * b]
-                                                                     : l.alpha * values[2 * b] + l.sigma * e[b];
+          const double expect = mode == ConditioningMode::HeldClean
+                                    ? values[2 * b]
+                                    : l.alpha * values[2 * b] + l.sigma * e[b];
           CHECK(xs[2 * b] == Approx(expect).margin(1e-12));
         }
         model.predict(xs, l, out, 2 * batch);
@@ -168,7 +173,8 @@ TEST_CASE("known values are what the model sees at every evaluation, incl. after
   }
 }
 
-TEST_CASE("held-clean conditioning in float through the real random source (Monte Carlo)", "[conditioning]") {
+TEST_CASE("held-clean conditioning in float through the real random source (Monte Carlo)",
+          "[conditioning]") {
   const TwoD g;
   const int batch = 20000;
   SeededRandom rng(77);
@@ -180,7 +186,8 @@ TEST_CASE("held-clean conditioning in float through the real random source (Mont
   SamplerConfig c = sampler_preset("ddpm");
   c.num_steps = 100;
   Sampler<float> sampler(g.schedule, c, x.size());
-  sampler.run(x.data(), g.conditional.fn<float>(x.size()), &rng, SamplerHooks<float>{nullptr, pc.hook()});
+  sampler.run(x.data(), g.conditional.fn<float>(x.size()), &rng,
+              SamplerHooks<float>{nullptr, pc.hook()});
   double mean = 0;
   for (int b = 0; b < batch; ++b) mean += x[2 * b + 1];
   mean /= batch;

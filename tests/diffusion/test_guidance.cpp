@@ -20,7 +20,8 @@ const double kPostMean = (kTau * kTau * 1.0 + 0.25 * kY) / (0.25 + kTau * kTau);
 
 struct Prior {
   Schedule schedule;
-  GaussianModel model{schedule, (Eigen::VectorXd(1) << 1.0).finished(), (Eigen::MatrixXd(1, 1) << 0.25).finished()};
+  GaussianModel model{schedule, (Eigen::VectorXd(1) << 1.0).finished(),
+                      (Eigen::MatrixXd(1, 1) << 0.25).finished()};
 };
 
 // L(x0) = Σ (x0 - y)²/(2τ²) over the batch.
@@ -38,7 +39,8 @@ LossGradFn<S> gaussian_loss(size_t numel) {
 
 HookFactory guided(GuidanceConfig g) {
   return [g](int batch, RandomSource*) {
-    auto guide = std::make_shared<X0Guidance<double>>(g, gaussian_loss<double>(batch), size_t(batch));
+    auto guide =
+        std::make_shared<X0Guidance<double>>(g, gaussian_loss<double>(batch), size_t(batch));
     OwnedHooks h;
     h.hooks.x0 = guide->hook();
     h.owner = guide;
@@ -54,7 +56,8 @@ GuidanceConfig damped() {
   return g;
 }
 
-// DDPM from x_T ~ N(0, 1); the ODE samplers from the prior's exact marginal at n = 999 (as the doc).
+// DDPM from x_T ~ N(0, 1); the ODE samplers from the prior's exact marginal at n = 999 (as the
+// doc).
 GaussianLaw guided_law(const Prior& p, const SamplerConfig& c, const GuidanceConfig& g) {
   GaussianLaw start{Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1)};
   if (c.kind != SamplerKind::Ddpm) {
@@ -67,8 +70,9 @@ GaussianLaw guided_law(const Prior& p, const SamplerConfig& c, const GuidanceCon
 
 }  // namespace
 
-TEST_CASE("damped x0 guidance (G3) matches the exact posterior mean for DDPM-1000, DPM++2M-25, UniPC-15",
-          "[guidance]") {
+TEST_CASE(
+    "damped x0 guidance (G3) matches the exact posterior mean for DDPM-1000, DPM++2M-25, UniPC-15",
+    "[guidance]") {
   const Prior p;
   CHECK(kPostMean == Approx(1.5172).margin(1e-4));
   CHECK(kPostVar == Approx(0.03448).margin(1e-5));
@@ -122,7 +126,8 @@ TEST_CASE("constant per-step guidance depends on the sampler (8, step-count tabl
     g.weight = r.c * kTau * kTau;  // x0' = x0̂ + c (y - x0̂)
     const GaussianLaw start{Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1)};
     auto mean = [&](const char* preset) {
-      return exact_output_law(1, start, sampler_pipeline(p.schedule, sampler_preset(preset), p.model, guided(g)))
+      return exact_output_law(
+                 1, start, sampler_pipeline(p.schedule, sampler_preset(preset), p.model, guided(g)))
           .mean[0];
     };
     INFO("c = " << r.c);
@@ -132,17 +137,19 @@ TEST_CASE("constant per-step guidance depends on the sampler (8, step-count tabl
   }
 }
 
-TEST_CASE("Jacobian-free (sigma/alpha)^2 guidance diverges with few-step solvers unless capped", "[guidance]") {
+TEST_CASE("Jacobian-free (sigma/alpha)^2 guidance diverges with few-step solvers unless capped",
+          "[guidance]") {
   const Prior p;
   GuidanceConfig g2;
   g2.rule = GuidanceRule::JacobianFree;
   const GaussianLaw start{Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1)};
   auto law = [&](const char* preset, const GuidanceConfig& g) {
-    return exact_output_law(1, start, sampler_pipeline(p.schedule, sampler_preset(preset), p.model, guided(g)));
+    return exact_output_law(
+        1, start, sampler_pipeline(p.schedule, sampler_preset(preset), p.model, guided(g)));
   };
   CHECK(law("ddpm", g2).mean[0] == Approx(1.5996).margin(3e-3));  // stable with 1000 small steps
-  CHECK(std::fabs(law("dpm++2m", g2).mean[0]) > 1e6);              // ≈ 1e8 in the doc
-  CHECK(std::fabs(law("unipc", g2).mean[0]) > 1e9);                // ≈ 1e11
+  CHECK(std::fabs(law("dpm++2m", g2).mean[0]) > 1e6);             // ≈ 1e8 in the doc
+  CHECK(std::fabs(law("unipc", g2).mean[0]) > 1e9);               // ≈ 1e11
   GuidanceConfig capped = g2;
   capped.max_step = kTau * kTau;  // η κ <= 1: no overshoot past y
   const GaussianLaw c = law("dpm++2m", capped);
@@ -174,5 +181,6 @@ TEST_CASE("guidance: gradient clipping per sample, float path, bad configs", "[g
   CHECK_THROWS_WITH(X0Guidance<float>(bad, identity, 4), Catch::Contains("guidance.data_std"));
   GuidanceConfig bad_size;
   bad_size.sample_size = 3;
-  CHECK_THROWS_WITH(X0Guidance<float>(bad_size, identity, 4), Catch::Contains("guidance.sample_size"));
+  CHECK_THROWS_WITH(X0Guidance<float>(bad_size, identity, 4),
+                    Catch::Contains("guidance.sample_size"));
 }

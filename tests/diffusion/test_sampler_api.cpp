@@ -1,7 +1,7 @@
 // Sampler interface contracts: hook call order and levels, no allocation inside run
 // (all buffers come from the constructor), and reuse of one sampler across runs.
-#include <catch2/catch.hpp>
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <new>
 #include <vector>
@@ -29,7 +29,8 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace {
 GaussianModel scalar_model(const Schedule& s) {
-  return GaussianModel(s, (Eigen::VectorXd(1) << 1.0).finished(), (Eigen::MatrixXd(1, 1) << 0.25).finished());
+  return GaussianModel(s, (Eigen::VectorXd(1) << 1.0).finished(),
+                       (Eigen::MatrixXd(1, 1) << 0.25).finished());
 }
 }  // namespace
 
@@ -47,17 +48,23 @@ TEST_CASE("xt hook sees every state change in order, with its level", "[sampler]
   };
   std::vector<Event> events;
   SamplerHooks<double> hooks;
-  hooks.xt = [&](double*, const XtInfo& i) { events.push_back({i.event, i.step, i.level.timestep, i.is_final}); };
+  hooks.xt = [&](double*, const XtInfo& i) {
+    events.push_back({i.event, i.step, i.level.timestep, i.is_final});
+  };
   std::vector<int> x0_steps;
   hooks.x0 = [&](double*, const double*, const Level&, int step) { x0_steps.push_back(step); };
   double x = 0.1;
   sampler.run(&x, model.fn<double>(1), nullptr, hooks);
   const auto& g = sampler.grid();
   const std::vector<Event> expect = {
-      {XtEvent::Initial, 0, g.from[0].timestep, false},        {XtEvent::AfterStep, 1, g.from[1].timestep, false},
-      {XtEvent::AfterCorrector, 1, g.from[1].timestep, false}, {XtEvent::AfterStep, 2, g.from[2].timestep, false},
-      {XtEvent::AfterCorrector, 2, g.from[2].timestep, false}, {XtEvent::AfterStep, 3, g.from[3].timestep, false},
-      {XtEvent::AfterCorrector, 3, g.from[3].timestep, false}, {XtEvent::AfterStep, 4, -1, true},
+      {XtEvent::Initial, 0, g.from[0].timestep, false},
+      {XtEvent::AfterStep, 1, g.from[1].timestep, false},
+      {XtEvent::AfterCorrector, 1, g.from[1].timestep, false},
+      {XtEvent::AfterStep, 2, g.from[2].timestep, false},
+      {XtEvent::AfterCorrector, 2, g.from[2].timestep, false},
+      {XtEvent::AfterStep, 3, g.from[3].timestep, false},
+      {XtEvent::AfterCorrector, 3, g.from[3].timestep, false},
+      {XtEvent::AfterStep, 4, -1, true},
   };
   REQUIRE(events.size() == expect.size());
   for (size_t k = 0; k < expect.size(); ++k) {
@@ -96,7 +103,8 @@ TEST_CASE("run allocates nothing; a sampler is reusable and deterministic", "[sa
   ModelFn<float> fast = [](const float* x, const Level& l, float* out) {
     for (size_t i = 0; i < 64 * 8; ++i) out[i] = float(l.sigma) * x[i];
   };
-  for (const char* name : {"ddpm", "ddim", "dpm++2m", "dpm++3m", "unipc", "unipc-3-bh1", "unip-2"}) {
+  for (const char* name :
+       {"ddpm", "ddim", "dpm++2m", "dpm++3m", "unipc", "unipc-3-bh1", "unip-2"}) {
     INFO(name);
     SamplerConfig c = sampler_preset(name);
     if (c.kind == SamplerKind::Ddpm) c.num_steps = 50;

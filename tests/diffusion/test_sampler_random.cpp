@@ -1,7 +1,7 @@
 // The seeded normal source: distribution (moments, tails beyond the ziggurat's base
 // layer, KS distance), bulk/scalar paths, determinism and uniform integers.
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <vector>
 
@@ -81,7 +81,8 @@ TEST_CASE("SeededRandom uniform_index is uniform and in range", "[sampler][rando
   for (int i = 0; i < 100; ++i) CHECK(rng.uniform_index(1) == 0);
 }
 
-TEST_CASE("SeededRandom float fills (two normals per draw): moments and tails", "[sampler][random]") {
+TEST_CASE("SeededRandom float fills (two normals per draw): moments and tails",
+          "[sampler][random]") {
   SeededRandom rng(321);
   const size_t n = 2000000;
   std::vector<float> x(n);

@@ -39,7 +39,8 @@ class ZeroRandom final : public RandomSource {
 
 }  // namespace
 
-TEST_CASE("reference outputs of SAMPLERS.md 9.4.3 to 1e-9, (k, c) to 1e-10", "[sampler][reference]") {
+TEST_CASE("reference outputs of SAMPLERS.md 9.4.3 to 1e-9, (k, c) to 1e-10",
+          "[sampler][reference]") {
   const Schedule linear;
   ScheduleConfig cc;
   cc.kind = BetaSchedule::Cosine;
@@ -55,30 +56,78 @@ TEST_CASE("reference outputs of SAMPLERS.md 9.4.3 to 1e-9, (k, c) to 1e-10", "[s
   SamplerConfig smin = preset("dpm++2m", 25);
   smin.final_sigma = FinalSigma::SigmaMin;
   const Ref refs[] = {
-      {"DDIM eta=0, N=25 leading", ddim, false,
-       {0.326309462394, 0.995826900110, 1.352902866892, 1.888516817065}, 0.446344958477, 0.995826900110},
-      {"DPM++2M midpoint N=10", preset("dpm++2m", 10), false,
-       {0.392238790180, 0.997436857846, 1.320209160601, 1.804367614734}, 0.403465378444, 0.997436857846},
-      {"DPM++2M midpoint N=25", preset("dpm++2m", 25), false,
-       {0.265158912911, 0.996900917439, 1.387163319854, 1.972556923476}, 0.487828003019, 0.996900917439},
-      {"DPM++2M heun N=25", preset("dpm++2m-heun", 25), false,
-       {0.259609253612, 0.996877512579, 1.390087250695, 1.979901857870}, 0.491512172645, 0.996877512579},
-      {"DPM++3M N=25", preset("dpm++3m", 25), false,
-       {0.268582067142, 0.996915354081, 1.385359773781, 1.968026403332}, 0.485555524625, 0.996915354081},
-      {"DPM++2M N=25 final=sigma_min", smin, false,
-       {0.118736225694, 0.996233611241, 1.464232216867, 2.166230125305}, 0.584998257032, 0.996233611241},
-      {"UniPC-2 bh2 N=15", preset("unipc-2-bh2", 15), false,
-       {0.311319868661, 0.997095594377, 1.362842648092, 1.911463228665}, 0.457183817144, 0.997095594377},
-      {"UniPC-2 bh1 N=15", preset("unipc-2-bh1", 15), false,
-       {0.293719368899, 0.997021366897, 1.372115765830, 1.934757364228}, 0.468867998665, 0.997021366897},
-      {"UniPC-3 bh2 N=15", preset("unipc-3-bh2", 15), false,
-       {0.308815875589, 0.997085034160, 1.364161918731, 1.914777245588}, 0.458846105714, 0.997085034160},
-      {"UniPC-2 bh2 N=10", preset("unipc-2-bh2", 10), false,
-       {0.385151437731, 0.997406967995, 1.323943250803, 1.813747675014}, 0.408170353509, 0.997406967995},
-      {"UniPC-2 bh2 N=15, cosine", preset("unipc-2-bh2", 15), true,
-       {0.258798779444, 0.999975648623, 1.395269978853, 1.988211474196}, 0.494117912786, 0.999975648623},
-      {"DPM++2M N=25, cosine", preset("dpm++2m", 25), true,
-       {0.250299902569, 0.999975369402, 1.399802285046, 1.999542658512}, 0.499783644555, 0.999975369402},
+      {"DDIM eta=0, N=25 leading",
+       ddim,
+       false,
+       {0.326309462394, 0.995826900110, 1.352902866892, 1.888516817065},
+       0.446344958477,
+       0.995826900110},
+      {"DPM++2M midpoint N=10",
+       preset("dpm++2m", 10),
+       false,
+       {0.392238790180, 0.997436857846, 1.320209160601, 1.804367614734},
+       0.403465378444,
+       0.997436857846},
+      {"DPM++2M midpoint N=25",
+       preset("dpm++2m", 25),
+       false,
+       {0.265158912911, 0.996900917439, 1.387163319854, 1.972556923476},
+       0.487828003019,
+       0.996900917439},
+      {"DPM++2M heun N=25",
+       preset("dpm++2m-heun", 25),
+       false,
+       {0.259609253612, 0.996877512579, 1.390087250695, 1.979901857870},
+       0.491512172645,
+       0.996877512579},
+      {"DPM++3M N=25",
+       preset("dpm++3m", 25),
+       false,
+       {0.268582067142, 0.996915354081, 1.385359773781, 1.968026403332},
+       0.485555524625,
+       0.996915354081},
+      {"DPM++2M N=25 final=sigma_min",
+       smin,
+       false,
+       {0.118736225694, 0.996233611241, 1.464232216867, 2.166230125305},
+       0.584998257032,
+       0.996233611241},
+      {"UniPC-2 bh2 N=15",
+       preset("unipc-2-bh2", 15),
+       false,
+       {0.311319868661, 0.997095594377, 1.362842648092, 1.911463228665},
+       0.457183817144,
+       0.997095594377},
+      {"UniPC-2 bh1 N=15",
+       preset("unipc-2-bh1", 15),
+       false,
+       {0.293719368899, 0.997021366897, 1.372115765830, 1.934757364228},
+       0.468867998665,
+       0.997021366897},
+      {"UniPC-3 bh2 N=15",
+       preset("unipc-3-bh2", 15),
+       false,
+       {0.308815875589, 0.997085034160, 1.364161918731, 1.914777245588},
+       0.458846105714,
+       0.997085034160},
+      {"UniPC-2 bh2 N=10",
+       preset("unipc-2-bh2", 10),
+       false,
+       {0.385151437731, 0.997406967995, 1.323943250803, 1.813747675014},
+       0.408170353509,
+       0.997406967995},
+      {"UniPC-2 bh2 N=15, cosine",
+       preset("unipc-2-bh2", 15),
+       true,
+       {0.258798779444, 0.999975648623, 1.395269978853, 1.988211474196},
+       0.494117912786,
+       0.999975648623},
+      {"DPM++2M N=25, cosine",
+       preset("dpm++2m", 25),
+       true,
+       {0.250299902569, 0.999975369402, 1.399802285046, 1.999542658512},
+       0.499783644555,
+       0.999975369402},
   };
   for (const Ref& r : refs) {
     INFO(r.name);
@@ -141,11 +190,14 @@ TEST_CASE("exact start reproduces the mean for every sampler and grid (3-D full 
   }
 }
 
-TEST_CASE("DDPM and DDIM moments of 9.4.7 (exact propagation from N(0, 1))", "[sampler][reference]") {
+TEST_CASE("DDPM and DDIM moments of 9.4.7 (exact propagation from N(0, 1))",
+          "[sampler][reference]") {
   const Schedule s;
   const GaussianModel model = scalar_model(s);
   const GaussianLaw start{Eigen::VectorXd::Zero(1), Eigen::MatrixXd::Identity(1, 1)};
-  auto law = [&](SamplerConfig c) { return exact_output_law(1, start, sampler_pipeline(s, c, model)); };
+  auto law = [&](SamplerConfig c) {
+    return exact_output_law(1, start, sampler_pipeline(s, c, model));
+  };
   SamplerConfig small = preset("ddpm", 1000), large = preset("ddpm-large", 1000);
   CHECK(law(small).mean[0] == Approx(0.9999899101).margin(1e-10));
   CHECK(law(small).cov(0, 0) == Approx(0.2461252114).margin(1e-10));
@@ -164,7 +216,8 @@ TEST_CASE("DDPM and DDIM moments of 9.4.7 (exact propagation from N(0, 1))", "[s
   CHECK(law(ddim).cov(0, 0) == Approx(0.2177635941).margin(1e-10));
 }
 
-TEST_CASE("exact output law agrees with Monte Carlo through the real random source", "[sampler][reference]") {
+TEST_CASE("exact output law agrees with Monte Carlo through the real random source",
+          "[sampler][reference]") {
   const Schedule s;
   const GaussianModel model = scalar_model(s);
   SamplerConfig c = preset("ddpm-large", 40);
@@ -197,9 +250,11 @@ TEST_CASE("final-jump floor: exact flow map to n_last, then x0*", "[sampler][ref
     const double k = std::sqrt(vl / v0) * last.alpha * sd * sd / vl;
     const double rel = k * k * v0 / (sd * sd) - 1;
     CHECK(rel == Approx(grid_floor_rel_var(last, sd)).margin(1e-12));
-    CHECK(rel == Approx(-last.sigma * last.sigma / (last.alpha * last.alpha * sd * sd + last.sigma * last.sigma)));
+    CHECK(rel == Approx(-last.sigma * last.sigma /
+                        (last.alpha * last.alpha * sd * sd + last.sigma * last.sigma)));
   }
-  // The 4.5 table: s = 0.5 -17.7 % / -7.6 %, s = 1 -5.1 % / -2.0 %, s = 0.1 -84 % / -67 % (N = 15 / 25).
+  // The 4.5 table: s = 0.5 -17.7 % / -7.6 %, s = 1 -5.1 % / -2.0 %, s = 0.1 -84 % / -67 % (N = 15 /
+  // 25).
   const Level l15 = build_grid(s, preset("dpm++2m", 15)).from.back();
   const Level l25 = build_grid(s, preset("dpm++2m", 25)).from.back();
   CHECK(grid_floor_rel_var(l15, 0.5) == Approx(-0.177).margin(5e-4));

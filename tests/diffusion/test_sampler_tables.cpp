@@ -30,8 +30,8 @@ TEST_CASE("Tables A-D reproduce SAMPLERS.md to their printed digits", "[sampler]
     for (const BenchRow& row : t.rows)
       for (const BenchCell& cell : row.cells) {
         if (!cell.has_reference) continue;
-        INFO("table " << t.id << ", " << row.sampler << ", " << cell.column << ": measured " << cell.measured
-                      << ", reference " << cell.reference);
+        INFO("table " << t.id << ", " << row.sampler << ", " << cell.column << ": measured "
+                      << cell.measured << ", reference " << cell.reference);
         // 2 % slack over half a unit of the last printed digit, for the doc's own rounding.
         CHECK(std::fabs(cell.measured - cell.reference) <= 1.02 * cell.half_ulp);
         ++checked;

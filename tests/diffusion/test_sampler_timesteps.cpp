@@ -20,12 +20,15 @@ std::vector<int> arith(int first, int step, int count) {
 }  // namespace
 
 TEST_CASE("DDPM/DDIM spacings of 4.2", "[sampler][timesteps]") {
-  CHECK(single_step_timesteps(Spacing::Leading, 1000, 25) == arith(960, 40, 25));  // [960, 920, ..., 40, 0]
-  CHECK(single_step_timesteps(Spacing::Trailing, 1000, 10) == arith(999, 100, 10));  // [999, 899, ..., 99]
+  CHECK(single_step_timesteps(Spacing::Leading, 1000, 25) ==
+        arith(960, 40, 25));  // [960, 920, ..., 40, 0]
+  CHECK(single_step_timesteps(Spacing::Trailing, 1000, 10) ==
+        arith(999, 100, 10));  // [999, 899, ..., 99]
   CHECK(single_step_timesteps(Spacing::Linspace, 1000, 10) ==
         std::vector<int>{999, 888, 777, 666, 555, 444, 333, 222, 111, 0});
   CHECK(single_step_timesteps(Spacing::Leading, 1000, 1000) == arith(999, 1, 1000));
-  CHECK(single_step_timesteps(Spacing::Leading, 1000, 50, 1) == arith(981, 20, 50));  // steps_offset
+  CHECK(single_step_timesteps(Spacing::Leading, 1000, 50, 1) ==
+        arith(981, 20, 50));  // steps_offset
 }
 
 TEST_CASE("multistep spacings of 4.3 and the rounding pitfalls of 4.4", "[sampler][timesteps]") {
@@ -41,15 +44,18 @@ TEST_CASE("multistep spacings of 4.3 and the rounding pitfalls of 4.4", "[sample
   CHECK(lead == arith(930, 62, 15));  // [930, 868, ..., 124, 62]
   const std::vector<int> trail = multistep_timesteps(Spacing::Trailing, 1000, 1000, 15);
   REQUIRE(trail.size() == 15);
-  CHECK(std::vector<int>(trail.begin(), trail.begin() + 5) == std::vector<int>{999, 932, 866, 799, 732});
+  CHECK(std::vector<int>(trail.begin(), trail.begin() + 5) ==
+        std::vector<int>{999, 932, 866, 799, 732});
   CHECK(trail[13] == 132);
   CHECK(trail[14] == 66);
   // numpy rounds half to even: std::round would give 833 and 167.
-  CHECK(multistep_timesteps(Spacing::Linspace, 1000, 1000, 6) == std::vector<int>{999, 832, 666, 500, 333, 166});
+  CHECK(multistep_timesteps(Spacing::Linspace, 1000, 1000, 6) ==
+        std::vector<int>{999, 832, 666, 500, 333, 166});
 }
 
-TEST_CASE("trailing spacing yields exactly N distinct entries where numpy's float arange yields N+1",
-          "[sampler][timesteps]") {
+TEST_CASE(
+    "trailing spacing yields exactly N distinct entries where numpy's float arange yields N+1",
+    "[sampler][timesteps]") {
   for (int n : {61, 103, 121, 122, 201, 15, 25, 1000}) {
     INFO("N = " << n);
     for (const auto& ts : {single_step_timesteps(Spacing::Trailing, 1000, n),
@@ -100,7 +106,8 @@ TEST_CASE("grids: destinations, final levels and continuous spacings", "[sampler
   const AffineResponse a = affine_response(sampler_pipeline(s, list, model));
   const AffineResponse b = affine_response(sampler_pipeline(s, d, model));
   double worst = 0;
-  for (double x : {-1.5, 0.0, 0.8, 2.0}) worst = std::max(worst, std::fabs((a.k - b.k) * x + a.c - b.c));
+  for (double x : {-1.5, 0.0, 0.8, 2.0})
+    worst = std::max(worst, std::fabs((a.k - b.k) * x + a.c - b.c));
   CHECK(worst > 0.05);
   CHECK(worst < 0.3);
 
@@ -124,7 +131,8 @@ TEST_CASE("grids: destinations, final levels and continuous spacings", "[sampler
   ls.final_sigma = FinalSigma::SigmaMin;
   const SamplerGrid lg = build_grid(s, ls);
   const double h = (s.lambda(0) - s.lambda(999)) / 10;
-  for (int i = 0; i < 10; ++i) CHECK(lg.to[i].lambda - lg.from[i].lambda == Approx(h).epsilon(1e-9));
+  for (int i = 0; i < 10; ++i)
+    CHECK(lg.to[i].lambda - lg.from[i].lambda == Approx(h).epsilon(1e-9));
   CHECK(lg.to.back().timestep == 0);
   CHECK(lg.from[3].timestep != std::nearbyint(lg.from[3].timestep));
 

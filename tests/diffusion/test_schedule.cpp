@@ -114,7 +114,8 @@ TEST_CASE("levels: identities, conversions and interpolation", "[schedule]") {
   CHECK(clean.alpha == 1.0);
   CHECK(std::isinf(Schedule::level_from_vs(0, -1).lambda));  // λ = +∞ at σ = 0
   // Halfway in log vs between two grid points lands halfway in index.
-  const double lv = 0.5 * (std::log(s.sigma(10) / s.alpha(10)) + std::log(s.sigma(11) / s.alpha(11)));
+  const double lv =
+      0.5 * (std::log(s.sigma(10) / s.alpha(10)) + std::log(s.sigma(11) / s.alpha(11)));
   CHECK(s.timestep_from_vs(std::exp(lv)) == Approx(10.5).margin(1e-12));
   CHECK(s.timestep_from_vs(1e-30) == 0.0);
   CHECK(s.timestep_from_vs(1e30) == 999.0);
@@ -123,13 +124,15 @@ TEST_CASE("levels: identities, conversions and interpolation", "[schedule]") {
   CHECK_THROWS_AS(s.level(1000), InternalError);
 }
 
-TEST_CASE("DDPM posterior: the full chain recovers beta_n and the eps form of the mean", "[schedule]") {
+TEST_CASE("DDPM posterior: the full chain recovers beta_n and the eps form of the mean",
+          "[schedule]") {
   const Schedule s;
   for (int n : {1, 40, 500, 999}) {
     const Level t = s.level(n), p = s.level(n - 1);
     const Posterior post = ddpm_posterior(t, p);
     CHECK(post.beta == Approx(s.beta(n)).epsilon(1e-12));
-    CHECK(post.posterior_var == Approx((1 - s.alpha_bar(n - 1)) / (1 - s.alpha_bar(n)) * s.beta(n)).epsilon(1e-12));
+    CHECK(post.posterior_var ==
+          Approx((1 - s.alpha_bar(n - 1)) / (1 - s.alpha_bar(n)) * s.beta(n)).epsilon(1e-12));
     // μ = c0 x0̂ + ct x equals (x - β/σ_t ε)/sqrt(1-β) when x0̂ comes from ε.
     const double x = 0.7, eps = -1.3;
     const double x0 = (x - t.sigma * eps) / t.alpha;

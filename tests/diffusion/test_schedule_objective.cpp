@@ -10,7 +10,8 @@
 using namespace caslayout;
 using namespace caslayout::diffusion;
 
-TEST_CASE("q_sample: t -> 0 returns x0, the last level is almost pure noise", "[schedule][objective]") {
+TEST_CASE("q_sample: t -> 0 returns x0, the last level is almost pure noise",
+          "[schedule][objective]") {
   const Schedule s;
   const std::vector<double> x0 = {0.9, -0.4, 0.0, 1.0}, eps = {1.0, -2.0, 0.5, 0.3};
   std::vector<double> xt(4);
@@ -119,5 +120,6 @@ TEST_CASE("objective: t is uniform over [t_min, T), draws are seeded", "[objecti
   CHECK(b1.t == b2.t);
   CHECK(b1.x_t == b2.x_t);
   cfg.t_min = 1000;
-  CHECK_THROWS_AS(make_training_batch(s, cfg, x0.data(), 4, 1, ObjectiveMasks{}, r1, &b1), InputError);
+  CHECK_THROWS_AS(make_training_batch(s, cfg, x0.data(), 4, 1, ObjectiveMasks{}, r1, &b1),
+                  InputError);
 }
