@@ -156,7 +156,8 @@ Var linear(const Var& x, const Var& w, const Var& bias) {
   float beta = 0.f;
   if (has_bias) {
     const float* pb = bias.value().data();
-    parallel_for(M, 256, [&](int64_t lo, int64_t hi) {
+    parallel_for(M, std::max<int64_t>(1, (int64_t{1} << 16) / std::max<int64_t>(out_f, 1)),
+                 [&](int64_t lo, int64_t hi) {
       for (int64_t r = lo; r < hi; ++r)
         std::copy(pb, pb + out_f, py + r * out_f);
     });
@@ -176,7 +177,9 @@ Var linear(const Var& x, const Var& w, const Var& bias) {
     if (has_bias) {
       if (float* db = in.grad_or_null(2)) {
         // Column sums, split over columns so threads never share an output.
-        parallel_for(out_f, 64, [&](int64_t lo, int64_t hi) {
+        // Grain counts the work (rows × columns), so small batches stay serial.
+        parallel_for(out_f, std::max<int64_t>(1, (int64_t{1} << 16) / std::max<int64_t>(M, 1)),
+                     [&](int64_t lo, int64_t hi) {
           for (int64_t r = 0; r < M; ++r) {
             const float* row = g + r * out_f;
             for (int64_t c = lo; c < hi; ++c) db[c] += row[c];
