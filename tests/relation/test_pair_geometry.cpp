@@ -190,3 +190,16 @@ TEST_CASE("element distances: segments as zero-thickness boxes", "[relation]") {
   CHECK(edge.vy == Approx(1));  // its +y points into the counter-clockwise room
   CHECK(footprint_distance(box(obj("stool", 0, -1.0, 0.2, 0.2)), edge) == Approx(0.8));
 }
+
+TEST_CASE("direction: the symmetric-containment option also fires when B's centre is inside A",
+          "[relation]") {
+  // A large low table around a small tall stool: A's centre is outside the stool's
+  // footprint (so: a side), but the stool's centre is inside the table's.
+  const auto table = obj("coffee_table", 0, 0, 1.5, 0.5, 0, 0, 0.2);
+  const auto stool = obj("stool", 1.0, 0, 0.2, 0.2, 0, 0, 0.3);
+  CHECK(dir(table, stool) == Direction::Right);  // -X of the stool is its right
+  RelationConfig c = cfg();
+  c.direction.symmetric_containment = true;
+  CHECK(direction_of(box(table), box(stool), c) == Direction::Under);
+  CHECK(direction_of(box(stool), box(table), c) == Direction::Above);
+}
