@@ -192,7 +192,7 @@ int run_stats(const std::vector<std::string>& args) {
   ArgParser p("relations stats",
               "Relation frequencies and entropies of real rooms, dense against sparse.");
   std::string src;
-  double center_tol = -1;
+  double center_tol = 0.10;  // the shipped configs' value; applied only when given
   int min_count = 1;
   bool both = false;
   RoomFlags rf;
