@@ -50,9 +50,10 @@ int run_eval(const std::vector<std::string>& args) {
            "comma-separated: tkl, iou, out, walk, openings, relations, diversity, fd, kid, sca, or all");
   p.option("--json", &json_path, "FILE", "write every number and its configuration here (atomically)");
   p.option("--room-type", &room_type, "TYPE", "bedroom, livingroom or diningroom (default: detected)");
-  p.option("--graphs", &graphs, "FILE|self",
+  p.option("--graphs", &graphs, "FILE|real|self",
            "input relation graphs of the generated rooms (a caslayout-relations file, matched by uid or by the "
-           "source uid before --sample-sep), or \"self\" to score rooms against their own extraction");
+           "source uid before --sample-sep), \"real\" for the graphs of the real rooms the samples came from (by source "
+           "uid), or \"self\" to score rooms against their own extraction");
   p.option("--relations-config", &rel_config, "FILE", "relation extractor config (default: configs/relations/<type>.json)");
   p.option("--models-csv", &models_csv, "FILE", "raw 3D-FRONT houses: the 3D-FUTURE Models.csv");
   p.option("--categories-csv", &categories_csv, "FILE", "raw 3D-FRONT houses: ModelCategoryMapping.csv");
@@ -113,6 +114,14 @@ int run_eval(const std::vector<std::string>& args) {
   progress("eval: " + std::to_string(real.rooms.size()) + " real and " + std::to_string(gen.rooms.size()) + " generated " +
            room_type + " rooms");
 
+  // With several real splits including test, FD/KID/TKL are also given against
+  // the test split alone (METRICS.md §11).
+  std::vector<data::Room> real_test;
+  if (real_spec.splits.size() > 1 &&
+      std::find(real_spec.splits.begin(), real_spec.splits.end(), "test") != real_spec.splits.end())
+    for (const auto& r : real.rooms)
+      if (r.split == "test") real_test.push_back(r);
+
   const data::Vocab& vocab = data::builtin_vocab(room_type);
   eval::EvalInputs in;
   in.real = &real.rooms;
@@ -120,6 +129,7 @@ int run_eval(const std::vector<std::string>& args) {
   in.vocab = &vocab;
   in.real_source = real_spec.text();
   in.gen_source = gen_spec.text();
+  if (!real_test.empty()) in.real_test = &real_test;
 
   // The relation extractor, only when compliance is asked for.
   std::unique_ptr<relation::RelationExtractor> extractor;
@@ -139,6 +149,24 @@ int run_eval(const std::vector<std::string>& args) {
     in.extractor = extractor.get();
     if (graphs == "self") {
       in.gen_graphs_self = true;
+    } else if (graphs == "real" && extractor) {
+      // Input graphs = the relations of the real room each sample came from.
+      std::map<std::string, const data::Room*> real_by_uid;
+      for (const auto& r : real.rooms) real_by_uid[r.uid] = &r;
+      std::vector<const data::Room*> src;
+      for (const auto& r : gen.rooms) {
+        auto it = real_by_uid.find(eval::source_uid(r.uid, sep));
+        src.push_back(it == real_by_uid.end() ? nullptr : it->second);
+        if (src.back()) records.records.push_back({src.back()->split, extractor->extract(*src.back(), relation::GraphKind::Sparse)});
+      }
+      // Pointers into records are taken once it no longer grows.
+      size_t k = 0;
+      for (const auto* s : src) in.gen_graphs.push_back(s ? &records.records[k++].graph : nullptr);
+      if (k == 0)
+        throw InputError(SourceLoc{real_spec.path, 0, 0, "--graphs"},
+                         "expected real rooms whose uid is the source uid of a generated room (\"<uid>" + sep +
+                             "<k>\"), found none");
+      in.graphs_source = "the real rooms of " + real_spec.text();
     } else if (!graphs.empty() && extractor) {
       records = relation::read_relation_records(graphs, extractor->rules());
       for (const auto& r : records.records) by_uid[r.graph.room_uid] = &r.graph;

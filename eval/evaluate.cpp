@@ -91,6 +91,8 @@ void Builder::categories() {
   auto p = class_distribution(*in_.real, vocab);
   auto q = class_distribution(*in_.gen, vocab);
   row("tkl", "TKL", "×10²", 100).gen = category_kl(p, q);
+  if (in_.real_test && !in_.real_test->empty())
+    row("tkl_test", "TKL (vs test only)", "×10²", 100).gen = category_kl(class_distribution(*in_.real_test, vocab), q);
   nlohmann::json d;
   for (int c = 0; c < vocab.num_classes(); ++c) d[vocab.classes[size_t(c)]] = {{"real", p[size_t(c)]}, {"gen", q[size_t(c)]}};
   details_["tkl"] = {{"direction", "KL(real || generated)"}, {"class_frequencies", d}};
@@ -130,6 +132,20 @@ void Builder::features() {
       r.note = detail::cat(k.subsets, " subsets of ", k.subset_size);
       details_["kid_occ"] = {{"subset_size", k.subset_size}, {"subsets", k.subsets}, {"subset_std", k.subset_std},
                              {"seed", cfg_.seed}};
+    }
+    // The same two distances with the test split alone as the real set (the PCA
+    // of FD stays the one fitted on all real features, so the rows are comparable).
+    if (in_.real_test && in_.real_test->size() >= 2) {
+      Eigen::MatrixXd xt = to_matrix(occupancy_features(*in_.real_test, *in_.vocab, cfg_.occupancy));
+      if (fd) {
+        Pca pca = fit_pca(xr, cfg_.fd_dims);
+        row("fd_occ_test", "FD_occ (vs test only)", "", 1, true).gen = frechet_distance(pca.project(xt), pca.project(xg));
+      }
+      if (kid) {
+        Rng rng(cfg_.seed);
+        auto& r = row("kid_occ_test", "KID_occ (vs test only)", "×10³", 1e3, true);
+        r.gen = kernel_distance(xt, xg, cfg_.kid_subsets, cfg_.kid_max_subset, rng).kid;
+      }
     }
   }
   if (sca) {
@@ -343,6 +359,7 @@ EvalReport Builder::run() {
                {"version", 1},
                {"room_type", type},
                {"real", {{"source", in_.real_source}, {"rooms", in_.real->size()}, {"objects", objects(*in_.real)}}},
+               {"real_test_rooms", in_.real_test ? in_.real_test->size() : 0},
                {"generated", {{"source", in_.gen_source}, {"rooms", in_.gen->size()}, {"objects", objects(*in_.gen)}}},
                {"config",
                 {{"seed", cfg_.seed},

@@ -52,6 +52,9 @@ struct EvalInputs {
   const std::vector<data::Room>* gen = nullptr;
   const data::Vocab* vocab = nullptr;
   std::string real_source, gen_source;  // for the report header
+  // Optional: the test-split part of `real` (METRICS.md §11: with train + test as
+  // ground truth, also report FD, KID and TKL against the test split alone).
+  const std::vector<data::Room>* real_test = nullptr;
   // Relation compliance (optional): the extractor, and for each generated room
   // its input graph (nullptr = none). With gen_graphs empty and gen_graphs_self
   // set, generated rooms are scored against their own extraction.

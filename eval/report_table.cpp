@@ -51,7 +51,7 @@ std::string pad(const std::string& s, size_t w) {
 
 std::string format_report(const EvalReport& rep, const std::string& gen_label, const std::string& real_label) {
   std::ostringstream os;
-  const size_t wm = 36, wv = 16;
+  const size_t wm = 38, wv = 16;
   os << pad("metric (" + rep.room_type + ")", wm) << pad(gen_label, wv) << pad(real_label, wv) << pad("paper", 16)
      << "note\n";
   os << std::string(wm + 2 * wv + 16 + 4, '-') << "\n";
