@@ -64,6 +64,11 @@ class Sampler {
  public:
   // Throws InputError on an invalid config (see validate()).
   Sampler(const Schedule& schedule, const SamplerConfig& config, size_t numel);
+  // The history pointers refer to this object's buffers: moving keeps them valid, copying would not.
+  Sampler(const Sampler&) = delete;
+  Sampler& operator=(const Sampler&) = delete;
+  Sampler(Sampler&&) = default;
+  Sampler& operator=(Sampler&&) = default;
 
   void run(S* x, const ModelFn<S>& model, RandomSource* rng = nullptr,
            const SamplerHooks<S>& hooks = {});
