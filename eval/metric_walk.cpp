@@ -12,8 +12,10 @@ namespace caslayout::eval {
 
 double walkable_ratio(const data::Room& room, const WalkOptions& opt) {
   CL_CHECK(room.floor_polygon.size() >= 3, "walkable_ratio: room ", room.uid, " has no floor polygon");
-  const double res = opt.resolution_m;
   auto bb = data::bounds(room.floor_polygon);
+  // A huge (say, broken generated) floor must not allocate gigabytes: beyond
+  // 2048 pixels a side the grid coarsens instead.
+  const double res = std::max(opt.resolution_m, std::max(bb[2] - bb[0], bb[3] - bb[1]) / 2048.0);
   // A margin of blocked pixels around the floor so the outside is an obstacle.
   const double x0 = bb[0] - 2 * res, y0 = bb[1] - 2 * res;
   const int W = int(std::ceil((bb[2] - bb[0]) / res)) + 4, H = int(std::ceil((bb[3] - bb[1]) / res)) + 4;

@@ -17,7 +17,7 @@ namespace caslayout::eval {
 
 struct WalkOptions {
   double width_m = 0.5;           // paper: regions of minimum width 0.5 m
-  double resolution_m = 0.02;     // paper-variant grid
+  double resolution_m = 0.02;     // paper-variant grid (coarser for floors over 41 m, 2048 px a side)
   double max_centre_height = 1.5; // objects at or above (hanging lamps) do not block
   double ps_robot_width_m = 0.3;  // PhyScene calls its metric with 0.3 m
   int ps_raster_size = 256;

@@ -188,3 +188,8 @@ TEST_CASE("door and window zones measure the blocked share", "[eval][openings]")
   CHECK(t.n_windows == 1);
   CHECK(t.all == Approx(0.75).margin(1.0 / 64));
 }
+
+TEST_CASE("a huge floor coarsens the walk grid instead of exhausting memory", "[eval][walk][slow]") {
+  auto r = room("huge", rect(-60, -60, 60, 60), {obj("wardrobe", box(0, 0, 1, 1, 1))});
+  CHECK(walkable_ratio(r) == Approx(1.0));
+}
