@@ -44,11 +44,11 @@ int run_train(const std::vector<std::string>& args) {
   p.option("--config", &config, "FILE", "training config, e.g. configs/train/bedroom_cpu.json (required)");
   p.option("--stage", &stage, "NAME",
            "all (type, property, cotrain, relation_latent, in order) or one of type, property, cotrain, "
-           "relation_latent, box, vae (default: all)");
+           "relation_latent, box, vae");
   p.flag("--resume", &resume, "continue from the newest checkpoint of each stage in --out (exactly)");
   p.option("--out", &out, "DIR", "output directory, one subdirectory per stage (default: runs/<config name>)");
   p.option("--max-minutes", &max_minutes, "M", "stop (with a checkpoint) after M minutes of wall time");
-  p.option("--threads", &threads, "N", "worker threads (default: all cores)");
+  p.option("--threads", &threads, "N", "worker threads, 0 = all cores");
   p.option("--data", &data, "PATH", "rooms to train on instead of the config's data path");
   p.flag("--overfit-batch", &overfit, "sanity check: the same batch and noise at every step (loss must fall)");
   p.epilog(

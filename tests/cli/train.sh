@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# `caslayout train` end to end on the tiny fixture networks: a stage trains and
+# writes its checkpoints, log and inference file; an existing run needs --resume;
+# Ctrl-C checkpoints and exits 130; --resume continues; bad configs exit 2.
+set -u
+bin="$1"
+src="$2"
+fail() { echo "FAIL: $*"; exit 1; }
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+cfg="$src/tests/fixtures/train/tiny_train.json"
+
+"$bin" train --config "$cfg" --stage type --out "$tmp/run" --threads 1 2>"$tmp/err1"; rc=$?
+[[ $rc -eq 0 ]] || { cat "$tmp/err1"; fail "type stage exits 0 (got $rc)"; }
+for f in model.ckpt log.jsonl step_00000030.ckpt; do [[ -f "$tmp/run/type/$f" ]] || fail "writes type/$f"; done
+[[ $(grep -c '"split":"train"' "$tmp/run/type/log.jsonl") -eq 30 ]] || fail "one log line per step"
+grep -q '"split":"val"' "$tmp/run/type/log.jsonl" || fail "validation lines in the log"
+grep -q "it/s" "$tmp/err1" || fail "progress line with it/s"
+grep -q "summary" "$tmp/err1" || fail "summary at the end"
+
+# The same directory again without --resume is refused with a hint.
+out="$("$bin" train --config "$cfg" --stage type --out "$tmp/run" 2>&1)"; rc=$?
+[[ $rc -eq 2 ]] || fail "existing run without --resume exits 2 (got $rc)"
+grep -q -- "--resume" <<<"$out" || fail "the message suggests --resume"
+# Completed + --resume: nothing to do.
+"$bin" train --config "$cfg" --stage type --out "$tmp/run" --resume 2>"$tmp/err2" || fail "resume of a completed run"
+grep -q "already complete" "$tmp/err2" || fail "says the stage is complete"
+
+# Ctrl-C: a long run is interrupted, checkpoints and exits 130; --resume continues.
+sed -e "s#\"tiny_model.json\"#\"$src/tests/fixtures/train/tiny_model.json\"#" \
+    -e "s#\"../../../#\"$src/#g" -e 's#"type": {"steps": 30}#"type": {"steps": 1000000}#' "$cfg" >"$tmp/long.json"
+"$bin" train --config "$tmp/long.json" --stage type --out "$tmp/long" --threads 1 2>"$tmp/err3" &
+pid=$!
+for _ in $(seq 1 300); do
+  [[ -f "$tmp/long/type/log.jsonl" ]] && [[ $(grep -c train "$tmp/long/type/log.jsonl") -ge 5 ]] && break
+  sleep 0.1
+done
+kill -INT "$pid"
+wait "$pid"; rc=$?
+[[ $rc -eq 130 ]] || { cat "$tmp/err3"; fail "Ctrl-C exits 130 (got $rc)"; }
+ls "$tmp/long/type/"step_*.ckpt >/dev/null 2>&1 || fail "Ctrl-C writes a checkpoint"
+grep -q "interrupted" "$tmp/err3" || fail "says it was interrupted"
+"$bin" train --config "$tmp/long.json" --stage type --out "$tmp/long" --resume --max-minutes 0.01 --threads 1 \
+  2>"$tmp/err4"; rc=$?
+[[ $rc -eq 0 ]] || { cat "$tmp/err4"; fail "resume with a time limit exits 0 (got $rc)"; }
+grep -q "resumed from" "$tmp/err4" || fail "says where it resumed from"
+grep -q "time limit" "$tmp/err4" || fail "says the time limit was reached"
+
+# Bad input: missing config, unknown stage, unknown key.
+"$bin" train 2>/dev/null; [[ $? -eq 2 ]] || fail "no --config exits 2"
+out="$("$bin" train --config "$cfg" --stage boxes 2>&1)"; [[ $? -eq 2 ]] || fail "unknown stage exits 2"
+grep -q "boxes" <<<"$out" || fail "unknown stage is named"
+echo '{"room_type": "bedroom", "model": "x.json", "batch_sise": 3}' >"$tmp/bad.json"
+out="$("$bin" train --config "$tmp/bad.json" 2>&1)"; [[ $? -eq 2 ]] || fail "bad config exits 2"
+grep -q "batch_sise" <<<"$out" || fail "the bad key is named"
+echo "ok"
