@@ -1,5 +1,6 @@
 #include "core/ops/layer_norm.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <vector>
@@ -21,18 +22,15 @@ void layer_norm_forward(float* y, float* mean, float* rstd, const float* x, cons
     for (int64_t r = b; r < e; ++r) {
       const float* xr = x + r * c;
       float* yr = y + r * c;
-      float s = 0.f;
-      for (int64_t j = 0; j < c; ++j) s += xr[j];
+      // Row reductions through Eigen: a plain `s += x[j]` loop is a serial float
+      // dependency chain (no reassociation without -ffast-math), ~7x slower.
+      Eigen::Map<const Eigen::ArrayXf> xa(xr, c);
       const float inv_c = 1.f / static_cast<float>(c);
-      const float mu0 = s * inv_c;
+      const float mu0 = xa.sum() * inv_c;
       // Corrected two-pass: the second pass also sums x − mu0, which removes the
       // rounding error of mu0 (large for rows with a big common offset).
-      float d1 = 0.f, d2 = 0.f;
-      for (int64_t j = 0; j < c; ++j) {
-        const float d = xr[j] - mu0;
-        d1 += d;
-        d2 += d * d;
-      }
+      const float d1 = (xa - mu0).sum();
+      const float d2 = (xa - mu0).square().sum();
       const float mu = mu0 + d1 * inv_c;
       const float var = std::max(0.f, (d2 - d1 * d1 * inv_c) * inv_c);
       const float rs = 1.f / std::sqrt(var + eps);
@@ -64,11 +62,15 @@ void layer_norm_backward(float* dx, float* dgamma, float* dbeta, const float* dy
         const float* xr = x + r * c;
         const float* gr = dy + r * c;
         const float mu = mean[r], rs = rstd[r];
-        float sg = 0.f, sgx = 0.f;
-        for (int64_t j = 0; j < c; ++j) {
-          const float g = gamma ? gr[j] * gamma[j] : gr[j];
-          sg += g;
-          sgx += g * (xr[j] - mu) * rs;
+        Eigen::Map<const Eigen::ArrayXf> xa(xr, c), ga(gr, c);
+        float sg, sgx;
+        if (gamma) {
+          Eigen::Map<const Eigen::ArrayXf> gm(gamma, c);
+          sg = (ga * gm).sum();
+          sgx = (ga * gm * (xa - mu)).sum() * rs;
+        } else {
+          sg = ga.sum();
+          sgx = (ga * (xa - mu)).sum() * rs;
         }
         const float inv_c = 1.f / static_cast<float>(c);
         sg *= inv_c;
