@@ -193,8 +193,10 @@ AtissRoomResult read_atiss_room(const std::string& dir, const AtissRoomOptions& 
   if (opt.verify_mask) {
     std::string png = join_path(dir, "room_mask.png");
     Image img = read_mask_png(png);
-    if (img.width != img.height)
-      throw InputError(SourceLoc{png, 0, 0, ""}, detail::cat("expected a square mask, found ", img.width, "x", img.height));
+    if (img.width != opt.mask_size || img.height != opt.mask_size)
+      throw InputError(SourceLoc{png, 0, 0, ""}, detail::cat("expected a ", opt.mask_size, "x", opt.mask_size,
+                                                             " mask (render_size of the data config), found ",
+                                                             img.width, "x", img.height));
     Mask ours = rasterize_floor(r.floor_polygon, img.width, opt.mask_extent);
     Mask theirs;
     theirs.size = img.width;

@@ -35,6 +35,7 @@ struct AtissRoomOptions {
   double wall_merge_turn_deg = 1.0;
   bool verify_mask = false;         // read room_mask.png and compare with the rasterised floor
   double mask_extent = 3.1;
+  int mask_size = 256;              // expected room_mask.png side (DataConfig::render_size)
 };
 
 struct AtissRoomResult {

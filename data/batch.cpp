@@ -23,6 +23,7 @@ BatchSpec make_batch_spec(const DataConfig& cfg, const Normalizer& norm, const s
   s.render_size = cfg.render_size;
   s.mask_extent = cfg.mask_extent;
   s.aug = cfg.augment;
+  s.config_source = cfg.source;
   return s;
 }
 
@@ -57,7 +58,9 @@ NodeBatch make_batch(const std::vector<const Room*>& rooms, const BatchSpec& spe
     if (static_cast<int>(src.objects.size()) > spec.max_furniture)
       throw InputError(SourceLoc{"", 0, 0, "room " + src.uid},
                        detail::cat(src.objects.size(), " furniture items exceed the furniture maximum ",
-                                   spec.max_furniture, " (n_max = ", spec.n_max(), "); filter such rooms out"));
+                                   spec.max_furniture, " (n_max = ", spec.n_max(),
+                                   spec.config_source.empty() ? "" : ", " + spec.config_source,
+                                   "); filter such rooms out or raise max_furniture"));
     int k = 0;
     if (spec.augment && spec.aug.rotate_90) k = static_cast<int>(rng() % 4);
     nb.rotation_k[b] = k;

@@ -54,6 +54,7 @@ struct BatchSpec {
   // Feature codes per jid (MODEL.md §6): codes_per_object indices in [0, code_size).
   std::map<std::string, std::vector<int>> feat_codes;
   int codes_per_object = 4, code_size = 64;
+  std::string config_source;  // named in limit errors
 
   int n_max() const { return max_furniture + m_max; }
 };

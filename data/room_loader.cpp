@@ -100,7 +100,11 @@ struct Collector {
       vo.max_elements = cfg.max_elements;
       vo.limits_source = cfg.source;
     }
-    auto errs = room_errors(r, vo);
+    std::vector<std::string> errs;
+    for (const auto& is : validate_room(r, vo)) {
+      if (is.warning) rep.warnings.push_back(r.uid + ": " + is.field + ": " + is.message);
+      else errs.push_back(is.field + ": " + is.message);
+    }
     if (!uids.insert(r.uid).second) errs.push_back("/uid: duplicate room uid \"" + r.uid + "\"");
     if (!errs.empty()) {
       std::string why = errs[0];
@@ -163,6 +167,7 @@ void load_atiss_tree(const std::string& dir, const LoadOptions& opt, Collector& 
   ao.wall_merge_turn_deg = cfg.wall_merge_turn_deg;
   ao.verify_mask = opt.verify_masks;
   ao.mask_extent = cfg.mask_extent;
+  ao.mask_size = cfg.render_size;
   if (!tree.stats.empty()) ao.class_labels = read_stats_class_labels(tree.stats);
   std::map<std::string, std::string> splits;
   if (!tree.split_csv.empty()) splits = read_split_csv(tree.split_csv);
@@ -232,6 +237,7 @@ void load_atiss_room_dir(const std::string& dir, const LoadOptions& opt, Collect
   ao.wall_merge_turn_deg = cfg.wall_merge_turn_deg;
   ao.verify_mask = opt.verify_masks;
   ao.mask_extent = cfg.mask_extent;
+  ao.mask_size = cfg.render_size;
   std::string parent = dir.find('/') == std::string::npos ? "." : dir.substr(0, dir.find_last_of('/'));
   if (path_exists(join_path(parent, "dataset_stats.txt")))
     ao.class_labels = read_stats_class_labels(join_path(parent, "dataset_stats.txt"));
