@@ -124,7 +124,9 @@ VaeBatch make_vae_batch(const std::vector<VaeRoom>& rooms, const VaeBatchSpec& s
     longest = std::max(longest, int(r.graph->nodes.size()));
   }
   const int limit = spec.pad_to > 0 ? std::min(spec.pad_to, spec.n_max) : spec.n_max;
-  vb.N = spec.pad_to > 0 ? spec.pad_to : std::max(1, longest);
+  CL_CHECK(spec.pad_multiple > 0, "make_vae_batch: pad_multiple ", spec.pad_multiple);
+  vb.N = spec.pad_to > 0 ? spec.pad_to
+                         : std::max(1, (longest + spec.pad_multiple - 1) / spec.pad_multiple * spec.pad_multiple);
   const int64_t B = vb.B, N = vb.N, V = vocab.num_node_types(), P = spec.slot_code_dim;
   const int64_t E = 2 * P + kNumCategories + kNumSubcategories;
 

@@ -81,6 +81,7 @@ struct VaeBatchSpec {
   int slot_code_dim = 32;
   bool use_slot_code = true;
   int pad_to = 0;             // N; 0 = the largest node count of the batch
+  int pad_multiple = 1;       // with pad_to 0: N rounded up to a multiple of this (fewer distinct shapes)
   bool random_slots = false;  // draw slot ids without replacement from [0, n_max) (rooms without `slots`)
 };
 

@@ -40,7 +40,8 @@ nlohmann::json vae_config_to_json(const VaeConfig& c) {
           {"enc_blocks", c.enc_blocks},       {"dec_blocks", c.dec_blocks},
           {"ffn_hidden", c.ffn_hidden},       {"head_hidden", c.head_hidden},
           {"latent_dim", c.latent_dim},       {"slot_code_dim", c.slot_code_dim},
-          {"use_slot_code", c.use_slot_code}, {"kl_weight", c.kl_weight},
+          {"use_slot_code", c.use_slot_code}, {"compact_edges", c.compact_edges},
+          {"kl_weight", c.kl_weight},
           {"none_weight", c.none_weight}};
 }
 
@@ -48,7 +49,7 @@ VaeConfig vae_config_from_json(const nlohmann::json& j, const std::string& sourc
   const auto cur = data::JsonCursor::parse(j.dump(), source);
   if (!cur.is_object()) cur.fail("expected a JSON object with the relation VAE settings");
   cur.reject_unknown_keys({"vocab_size", "n_max", "d_model", "heads", "enc_blocks", "dec_blocks", "ffn_hidden",
-                           "head_hidden", "latent_dim", "slot_code_dim", "use_slot_code", "kl_weight",
+                           "head_hidden", "latent_dim", "slot_code_dim", "use_slot_code", "compact_edges", "kl_weight",
                            "none_weight"});
   VaeConfig c;
   auto get_int = [&](const char* key, int* out) {
@@ -65,6 +66,7 @@ VaeConfig vae_config_from_json(const nlohmann::json& j, const std::string& sourc
   get_int("latent_dim", &c.latent_dim);
   get_int("slot_code_dim", &c.slot_code_dim);
   if (cur.has("use_slot_code")) c.use_slot_code = cur.at("use_slot_code").as_bool();
+  if (cur.has("compact_edges")) c.compact_edges = cur.at("compact_edges").as_bool();
   c.kl_weight = cur.get_double("kl_weight", c.kl_weight);
   c.none_weight = cur.get_double("none_weight", c.none_weight);
   validate(c, source);

@@ -22,6 +22,9 @@ struct VaeConfig {
   int latent_dim = 32;  // per node [P]
   int slot_code_dim = 32;
   bool use_slot_code = true;  // off: nodes are told apart only by type (permutation tests)
+  // In-out attention keys: only each node's existing edges (true) or all N
+  // entries of its row / column under the existence mask (false); same outputs.
+  bool compact_edges = true;
   double kl_weight = 1e-3;    // [P]
   // Class weight of the None target in the relation cross-entropy (1 = plain CE,
   // the paper's loss; lower values counter the dominance of absent edges).

@@ -1,5 +1,7 @@
 #include "relation/vae_model.h"
 
+#include <algorithm>
+
 #include "core/error.h"
 #include "core/ops/elementwise.h"
 #include "core/ops/shape_ops.h"
@@ -62,21 +64,49 @@ Var node_features(const VaeNodes& n) {
 
 }  // namespace
 
-InOutContext make_in_out_context(const Tensor& edge_tokens, const Tensor& edge_mask) {
+InOutContext make_in_out_context(const Tensor& edge_tokens, const Tensor& edge_mask, EdgeKeys keys) {
   CL_CHECK(edge_tokens.ndim() == 4 && edge_tokens.size(1) == edge_tokens.size(2), "in-out context: edge tokens ",
            edge_tokens.shape().str(), " must be (B, N, N, E)");
   const int64_t B = edge_tokens.size(0), N = edge_tokens.size(1), E = edge_tokens.size(3);
   CL_CHECK(edge_mask.shape() == Shape({B, N, N}), "in-out context: edge mask ", edge_mask.shape().str(),
            " must be (", B, ", ", N, ", ", N, ")");
-  NoGradGuard no_grad;  // data, not parameters
+  // Entry (b, i, j) of the dense tensors is edge i -> j: node i's outgoing key j,
+  // node j's incoming key i.
+  auto exists = [&](int64_t b, int64_t i, int64_t j) { return edge_mask[(b * N + i) * N + j] != 0.f; };
+  int64_t K = N;
+  if (keys == EdgeKeys::Compact) {
+    int64_t most = 0;
+    for (int64_t b = 0; b < B; ++b)
+      for (int64_t i = 0; i < N; ++i) {
+        int64_t in = 0, out = 0;
+        for (int64_t j = 0; j < N; ++j) in += exists(b, j, i), out += exists(b, i, j);
+        most = std::max({most, in, out});
+      }
+    K = std::max<int64_t>(4, (most + 3) / 4 * 4);
+  }
   InOutContext ctx;
-  ctx.out_tokens = Var(edge_tokens.view({B * N, N, E}));
-  ctx.in_tokens = reshape(permute(Var(edge_tokens), {0, 2, 1, 3}), {B * N, N, E});
-  ctx.out_mask = edge_mask.view({B * N, N});
-  ctx.in_mask = Tensor({B * N, N});
+  Tensor in_tok = Tensor::zeros({B * N, K, E}), out_tok = Tensor::zeros({B * N, K, E});
+  ctx.in_mask = Tensor::zeros({B * N, K});
+  ctx.out_mask = Tensor::zeros({B * N, K});
   for (int64_t b = 0; b < B; ++b)
-    for (int64_t i = 0; i < N; ++i)
-      for (int64_t j = 0; j < N; ++j) ctx.in_mask[(b * N + i) * N + j] = edge_mask[(b * N + j) * N + i];
+    for (int64_t i = 0; i < N; ++i) {
+      int64_t kin = 0, kout = 0;
+      const int64_t q = b * N + i;
+      for (int64_t j = 0; j < N; ++j) {
+        if (keys == EdgeKeys::Dense || exists(b, j, i)) {
+          const int64_t k = keys == EdgeKeys::Dense ? j : kin++;
+          std::copy_n(edge_tokens.data() + ((b * N + j) * N + i) * E, E, in_tok.data() + (q * K + k) * E);
+          ctx.in_mask[q * K + k] = exists(b, j, i) ? 1.f : 0.f;
+        }
+        if (keys == EdgeKeys::Dense || exists(b, i, j)) {
+          const int64_t k = keys == EdgeKeys::Dense ? j : kout++;
+          std::copy_n(edge_tokens.data() + ((b * N + i) * N + j) * E, E, out_tok.data() + (q * K + k) * E);
+          ctx.out_mask[q * K + k] = exists(b, i, j) ? 1.f : 0.f;
+        }
+      }
+    }
+  ctx.in_tokens = Var(in_tok);
+  ctx.out_tokens = Var(out_tok);
   return ctx;
 }
 
@@ -102,7 +132,7 @@ VaeInOutBlock::VaeInOutBlock(const VaeConfig& c, Rng& rng)
 Var VaeInOutBlock::edge_term(const Var& x, const InOutContext& edges, bool incoming) const {
   const int64_t B = x.size(0), N = x.size(1), C = x.size(2);
   const Var& tokens = incoming ? edges.in_tokens : edges.out_tokens;
-  CL_CHECK(tokens.shape().ndim() == 3 && tokens.size(0) == B * N && tokens.size(1) == N,
+  CL_CHECK(tokens.shape().ndim() == 3 && tokens.size(0) == B * N,
            "VaeInOutBlock: edge tokens ", tokens.shape().str(), " do not fit x ", x.shape().str());
   // Each node is one query over its own N edge tokens.
   const nn::LayerNorm& norm = incoming ? norm_in_ : norm_out_;
@@ -122,7 +152,8 @@ VaeEncoder::VaeEncoder(const VaeConfig& c, Rng& rng)
     : embed_(c.node_feat_dim(), c.d_model, rng),
       norm_(c.d_model),
       mu_(c.d_model, c.latent_dim, rng),
-      logvar_(c.d_model, c.latent_dim, rng) {
+      logvar_(c.d_model, c.latent_dim, rng),
+      compact_edges_(c.compact_edges) {
   for (int k = 0; k < c.enc_blocks; ++k) blocks_.emplace(c, rng);
   register_module("embed", embed_);
   register_module("blocks", blocks_);
@@ -132,7 +163,8 @@ VaeEncoder::VaeEncoder(const VaeConfig& c, Rng& rng)
 }
 
 VaePosterior VaeEncoder::forward(const VaeNodes& nodes, const Tensor& edge_tokens, const Tensor& edge_mask) const {
-  const InOutContext ctx = make_in_out_context(edge_tokens, edge_mask);
+  const InOutContext ctx =
+      make_in_out_context(edge_tokens, edge_mask, compact_edges_ ? EdgeKeys::Compact : EdgeKeys::Dense);
   Var x = embed_.forward(node_features(nodes));
   for (size_t k = 0; k < blocks_.size(); ++k) x = blocks_[k].forward(x, ctx, nodes.node_mask);
   x = norm_.forward(x);

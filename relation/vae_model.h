@@ -10,7 +10,8 @@
 //   (4) GEGLU feed-forward;
 // then LayerNorm and two linear heads: mean and log-variance of a latent per node.
 // (1) and (2) run node by node: the N nodes of a room become B·N queries of length
-// 1, each with its own N keys (the existence mask as key mask). A node without
+// 1, each with its own keys: the N entries of its column / row under the existence
+// mask, or only its existing edges (EdgeKeys below; the same result). A node without
 // edges of a direction has an all-masked row: the attention gives 0 and, since
 // these two attentions have no output bias, so does the sub-layer, leaving the
 // node's features unchanged (MODEL.md §5).
@@ -46,13 +47,23 @@ struct VaePosterior {
   Var mu, logvar;  // (B, N, latent_dim) each
 };
 
-// The edge tokens arranged for the in-out attention.
+// The edge tokens arranged for the in-out attention: node i's keys are its
+// incoming tokens (column i of the dense tensor) or its outgoing ones (row i).
+//   Dense:   all N entries of the column / row, the existence mask as key mask.
+//   Compact: only the entries that exist, packed to the front and padded (mask 0)
+//            to the batch's largest degree rounded up to a multiple of 4. Masked
+//            keys carry no weight, so the attention is the same (up to summation
+//            order); sparse graphs (bedroom degrees <= 7, N up to 24+) need a
+//            fraction of the key projections. The padding step keeps the number
+//            of distinct shapes small for the tensor pool.
+enum class EdgeKeys { Dense, Compact };
 struct InOutContext {
-  Var in_tokens, out_tokens;  // (B·N, N, E): row b·N + i holds node i's incoming / outgoing tokens
-  Tensor in_mask, out_mask;   // (B·N, N)
+  Var in_tokens, out_tokens;  // (B·N, K, E): row b·N + i holds node i's incoming / outgoing tokens
+  Tensor in_mask, out_mask;   // (B·N, K) 1 = an edge
 };
 // edge_tokens: (B, N, N, E), edge_mask: (B, N, N).
-InOutContext make_in_out_context(const Tensor& edge_tokens, const Tensor& edge_mask);
+InOutContext make_in_out_context(const Tensor& edge_tokens, const Tensor& edge_mask,
+                                 EdgeKeys keys = EdgeKeys::Compact);
 
 class VaeInOutBlock : public nn::Module {
  public:
@@ -82,6 +93,7 @@ class VaeEncoder : public nn::Module {
   nn::ModuleList<VaeInOutBlock> blocks_;
   nn::LayerNorm norm_;
   nn::Linear mu_, logvar_;
+  bool compact_edges_;
 };
 
 // One category's pair classifier: logits(i, j) = out(GELU(W_s h_i + W_r h_j + b)).

@@ -97,6 +97,39 @@ TEST_CASE("vae in-out attention: a node without edges of a direction gets exactl
   CHECK(wardrobe_mu > 0);
 }
 
+TEST_CASE("vae in-out attention: compact keys equal the dense column / row form", "[vae]") {
+  VaeConfig cfg = tiny_config(bedroom().num_node_types(), 16);
+  Rng rng(13);
+  VaeInOutBlock block(cfg, rng);
+  const VaeBatch vb = hand_batch(cfg, 8);
+  const InOutContext dense = make_in_out_context(vb.edge_tokens, vb.edge_mask, EdgeKeys::Dense);
+  const InOutContext compact = make_in_out_context(vb.edge_tokens, vb.edge_mask, EdgeKeys::Compact);
+  CHECK(dense.in_tokens.shape() == Shape({8, 8, vb.edge_tokens.size(3)}));
+  CHECK(compact.in_tokens.size(1) == 4);  // largest degree 3, rounded up to 4
+  // Dense: key j of node i's incoming set is edge j -> i.
+  CHECK(dense.in_mask[0 * 8 + 1] == 1.f);  // 1 -> 0
+  CHECK(dense.in_mask[1 * 8 + 0] == 0.f);  // no 0 -> 1
+  CHECK(dense.out_mask[1 * 8 + 2] == 1.f);  // 1 -> 2
+  Var x(random_tensor({1, 8, cfg.d_model}, rng), true);
+  for (bool incoming : {true, false}) {
+    const Tensor a = block.edge_term(x, dense, incoming).value();
+    const Tensor b = block.edge_term(x, compact, incoming).value();
+    CHECK(max_rel_diff(b, a) < 1e-6);
+  }
+  for (const bool slot_code : {true, false}) {
+    VaeConfig c2 = cfg;
+    c2.use_slot_code = slot_code;
+    Rng r1(5), r2(5);
+    c2.compact_edges = true;
+    RelationVae va(c2, r1);
+    c2.compact_edges = false;
+    RelationVae vd(c2, r2);
+    const VaeBatch b2 = hand_batch(c2, 8);
+    NoGradGuard ng;
+    CHECK(max_rel_diff(va.encode(b2).mu.value(), vd.encode(b2).mu.value()) < 1e-5);
+  }
+}
+
 TEST_CASE("vae: finite differences w.r.t. latents and weights", "[vae]") {
   VaeConfig cfg = tiny_config(bedroom().num_node_types(), 16, 8);
   Rng rng(21);
