@@ -15,6 +15,8 @@
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include <omp.h>
+
 #include "core/parallel.h"
 #include "train/progress.h"
 #include "train/recipe.h"
@@ -39,7 +41,9 @@ int run_train(const std::vector<std::string>& args) {
   std::string config, stage = "all", out, data;
   bool resume = false, overfit = false;
   double max_minutes = 0;
-  int threads = 0;
+  // One thread by default: on the shared 2-core machine two OpenMP threads ran 1.2x
+  // (passive waiting) to 20x (default spinning) slower than one (docs/training.md).
+  int threads = 1;
   ArgParser p("train", "Train the CasLayout stages, the relation VAE and their co-training from a config.");
   p.option("--config", &config, "FILE", "training config, e.g. configs/train/bedroom_cpu.json (required)");
   p.option("--stage", &stage, "NAME",
@@ -48,7 +52,7 @@ int run_train(const std::vector<std::string>& args) {
   p.flag("--resume", &resume, "continue from the newest checkpoint of each stage in --out (exactly)");
   p.option("--out", &out, "DIR", "output directory, one subdirectory per stage (default: runs/<config name>)");
   p.option("--max-minutes", &max_minutes, "M", "stop (with a checkpoint) after M minutes of wall time");
-  p.option("--threads", &threads, "N", "worker threads, 0 = all cores");
+  p.option("--threads", &threads, "N", "worker threads, 0 = all cores (more than one pays only on an idle machine; docs/training.md)");
   p.option("--data", &data, "PATH", "rooms to train on instead of the config's data path");
   p.flag("--overfit-batch", &overfit, "sanity check: the same batch and noise at every step (loss must fall)");
   p.epilog(
@@ -59,7 +63,7 @@ int run_train(const std::vector<std::string>& args) {
   if (config.empty()) throw UsageError("train: --config FILE is required");
   if (max_minutes < 0) throw UsageError("train: --max-minutes expects a positive number of minutes");
   if (threads < 0) throw UsageError("train: --threads expects a positive count");
-  if (threads > 0) set_num_threads(threads);
+  set_num_threads(threads > 0 ? threads : omp_get_num_procs());
 
   train::TrainConfig cfg = train::load_train_config(config);
   if (!data.empty()) {
