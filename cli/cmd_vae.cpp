@@ -124,7 +124,7 @@ int run_fit(const std::vector<std::string>& args) {
   std::string src, out, room_type = "bedroom", split = "train", eval_split = "val", rel_config;
   int steps = 3000, batch = 32, d_model = 128, heads = 4, enc_blocks = 4, dec_blocks = 4, seed = 1, threads = 0;
   int n_max = 0, log_every = 25, eval_every = 500, ffn_hidden = 0, slot_code_dim = 32;
-  double lr = 1e-3, weight_decay = 0.02, max_minutes = 0, kl_weight = 1e-3, none_weight = 1.0;
+  double lr = 1e-3, weight_decay = 0.02, max_minutes = 0, kl_weight = 1e-3, none_weight = 1.0, dropout = 0.0;
   bool no_rotate = false;
   p.positional("DATA", &src, "rooms: an ATISS tree (e.g. ssr3dfront/bedroom) or canonical room JSON");
   p.option("--out", &out, "FILE", "checkpoint to write (atomically) at the end");
@@ -144,6 +144,7 @@ int run_fit(const std::vector<std::string>& args) {
   p.option("--ffn-hidden", &ffn_hidden, "W", "GEGLU hidden width (0 = 4 d)");
   p.option("--slot-code-dim", &slot_code_dim, "P", "width of the slot code");
   p.option("--n-max", &n_max, "N", "slots (slot-code period); 0 = max furniture + m_max of the data config");
+  p.option("--dropout", &dropout, "P", "dropout on every residual sub-layer (training only)");
   p.option("--kl-weight", &kl_weight, "W", "weight of the KL term");
   p.option("--none-weight", &none_weight, "W", "class weight of None in the relation cross-entropy");
   p.flag("--no-rotate", &no_rotate, "do not turn rooms by random quarter turns (element OBBs turn, relations do not)");
@@ -186,6 +187,7 @@ int run_fit(const std::vector<std::string>& args) {
   cfg.ffn_hidden = ffn_hidden;
   cfg.slot_code_dim = slot_code_dim;
   cfg.kl_weight = kl_weight;
+  cfg.dropout = dropout;
   cfg.none_weight = none_weight;
   validate(cfg, "vae fit flags");
   Rng rng(static_cast<uint64_t>(seed));
@@ -299,7 +301,7 @@ int run_fit(const std::vector<std::string>& args) {
 int run_eval(const std::vector<std::string>& args) {
   ArgParser p("vae eval", "Per-category edge-subcategory accuracy of a relation VAE on the sparse graphs of a split.");
   std::string ckpt, src, split = "test", json_out, rel_config;
-  int batch = 64, seed = 1, threads = 0;
+  int batch = 64, seed = 1, threads = 0, show_errors = 0;
   bool positions = false;
   p.positional("DATA", &src, "rooms: an ATISS tree or canonical room JSON");
   p.option("--checkpoint", &ckpt, "FILE", "from `vae fit`, or a trainer model.ckpt of the vae / cotrain task");
@@ -309,6 +311,7 @@ int run_eval(const std::vector<std::string>& args) {
   p.option("--seed", &seed, "S", "seed of the slot-id draws");
   p.flag("--positions", &positions, "use slot ids 0..n-1 instead of random draws from [0, n_max)");
   p.option("--json", &json_out, "FILE", "also write the figures as JSON (atomically)");
+  p.option("--errors", &show_errors, "N", "list the first N mispredicted pairs");
   p.option("--threads", &threads, "T", "worker threads (0 = the default)");
   p.epilog(
       "pair acc counts every valid ordered pair (None targets included); edge acc only the pairs\n"
@@ -316,7 +319,8 @@ int run_eval(const std::vector<std::string>& args) {
       "Example:\n  caslayout vae eval data/bedroom --checkpoint vae_bedroom.ckpt --split test");
   if (!p.parse(args)) return 0;
   if (ckpt.empty()) throw UsageError("caslayout vae eval: --checkpoint FILE is required");
-  if (batch <= 0) throw UsageError("caslayout vae eval: --batch must be positive");
+  if (batch <= 0 || show_errors < 0)
+    throw UsageError("caslayout vae eval: --batch must be positive and --errors at least 0");
   if (threads > 0) set_num_threads(threads);
   VaeCheckpoint meta;
   const std::unique_ptr<RelationVae> vae = load_vae_checkpoint(ckpt, &meta);
@@ -330,11 +334,20 @@ int run_eval(const std::vector<std::string>& args) {
       load_graphs(src, meta.room_type, split, ex, meta.max_furniture, meta.m_max, meta.config.n_max);
   const VaeBatchSpec spec = vae_batch_spec(meta.config, vocab, meta.normalizer.elements);
   const Stopwatch clock;
-  const VaeAccuracy acc = evaluate_vae(*vae, gs.view(), spec, VaeEvalOptions{batch, !positions, uint64_t(seed)});
+  std::vector<VaePairError> errors;
+  const VaeAccuracy acc = evaluate_vae(*vae, gs.view(), spec, VaeEvalOptions{batch, !positions, uint64_t(seed)},
+                                       &errors, size_t(show_errors));
   std::cout << "relation VAE " << ckpt << " on " << gs.rooms.size() << " " << meta.room_type << " " << split
             << " rooms (" << std::fixed << std::setprecision(2) << clock.seconds() << " s)\n"
             << std::defaultfloat;
   print_accuracy(acc, std::cout);
+  auto value = [](Category c, int v) { return v == 0 ? std::string("none") : std::string(value_name(c, v)); };
+  for (const VaePairError& e : errors) {
+    const RelationGraph& g = gs.graphs[e.room];
+    std::cout << "error: " << g.room_uid << ": " << g.nodes[size_t(e.subj)].id << " -> "
+              << g.nodes[size_t(e.ref)].id << " " << category_name(e.cat) << ": expected " << value(e.cat, e.target)
+              << ", predicted " << value(e.cat, e.predicted) << "\n";
+  }
   if (!json_out.empty()) {
     nlohmann::json j = accuracy_to_json(acc);
     j["checkpoint"] = ckpt;

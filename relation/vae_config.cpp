@@ -30,6 +30,8 @@ void validate(const VaeConfig& c, const std::string& source) {
     fail("heads", "expected a divisor of d_model " + std::to_string(c.d_model) + ", found " + std::to_string(c.heads));
   if (c.slot_code_dim % 2 != 0)
     fail("slot_code_dim", "expected an even width (cos and sin halves), found " + std::to_string(c.slot_code_dim));
+  if (!(c.dropout >= 0 && c.dropout < 1))
+    fail("dropout", "expected a probability in [0, 1), found " + std::to_string(c.dropout));
   if (!(c.kl_weight >= 0)) fail("kl_weight", "expected a weight >= 0, found " + std::to_string(c.kl_weight));
   if (!(c.none_weight > 0)) fail("none_weight", "expected a weight > 0, found " + std::to_string(c.none_weight));
 }
@@ -41,7 +43,7 @@ nlohmann::json vae_config_to_json(const VaeConfig& c) {
           {"ffn_hidden", c.ffn_hidden},       {"head_hidden", c.head_hidden},
           {"latent_dim", c.latent_dim},       {"slot_code_dim", c.slot_code_dim},
           {"use_slot_code", c.use_slot_code}, {"compact_edges", c.compact_edges},
-          {"kl_weight", c.kl_weight},
+          {"dropout", c.dropout},             {"kl_weight", c.kl_weight},
           {"none_weight", c.none_weight}};
 }
 
@@ -49,7 +51,7 @@ VaeConfig vae_config_from_json(const nlohmann::json& j, const std::string& sourc
   const auto cur = data::JsonCursor::parse(j.dump(), source);
   if (!cur.is_object()) cur.fail("expected a JSON object with the relation VAE settings");
   cur.reject_unknown_keys({"vocab_size", "n_max", "d_model", "heads", "enc_blocks", "dec_blocks", "ffn_hidden",
-                           "head_hidden", "latent_dim", "slot_code_dim", "use_slot_code", "compact_edges", "kl_weight",
+                           "head_hidden", "latent_dim", "slot_code_dim", "use_slot_code", "compact_edges", "dropout", "kl_weight",
                            "none_weight"});
   VaeConfig c;
   auto get_int = [&](const char* key, int* out) {
@@ -67,6 +69,7 @@ VaeConfig vae_config_from_json(const nlohmann::json& j, const std::string& sourc
   get_int("slot_code_dim", &c.slot_code_dim);
   if (cur.has("use_slot_code")) c.use_slot_code = cur.at("use_slot_code").as_bool();
   if (cur.has("compact_edges")) c.compact_edges = cur.at("compact_edges").as_bool();
+  c.dropout = cur.get_double("dropout", c.dropout);
   c.kl_weight = cur.get_double("kl_weight", c.kl_weight);
   c.none_weight = cur.get_double("none_weight", c.none_weight);
   validate(c, source);

@@ -25,6 +25,9 @@ struct VaeConfig {
   // In-out attention keys: only each node's existing edges (true) or all N
   // entries of its row / column under the existence mask (false); same outputs.
   bool compact_edges = true;
+  // Dropout on every residual sub-layer's output (training mode only); the paper
+  // gives none for the VAE, MODEL.md's stage networks use 0.1.
+  double dropout = 0.0;
   double kl_weight = 1e-3;    // [P]
   // Class weight of the None target in the relation cross-entropy (1 = plain CE,
   // the paper's loss; lower values counter the dominance of absent edges).

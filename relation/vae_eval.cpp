@@ -19,7 +19,7 @@ constexpr const char* kFormat = "caslayout-relation-vae";
 }  // namespace
 
 VaeAccuracy evaluate_vae(const RelationVae& vae, const std::vector<VaeRoom>& rooms, const VaeBatchSpec& spec,
-                         const VaeEvalOptions& opt) {
+                         const VaeEvalOptions& opt, std::vector<VaePairError>* errors, size_t max_errors) {
   CL_CHECK(opt.batch_size > 0, "evaluate_vae: batch size ", opt.batch_size);
   NoGradGuard no_grad;
   VaeBatchSpec s = spec;
@@ -30,7 +30,22 @@ VaeAccuracy evaluate_vae(const RelationVae& vae, const std::vector<VaeRoom>& roo
     const size_t end = std::min(rooms.size(), begin + size_t(opt.batch_size));
     const std::vector<VaeRoom> part(rooms.begin() + long(begin), rooms.begin() + long(end));
     const VaeBatch vb = make_vae_batch(part, s, &rng);
-    acc.add(relation_accuracy(vae.decode(vae.encode(vb).mu, vb.nodes), vb));
+    const VaeLogits logits = vae.decode(vae.encode(vb).mu, vb.nodes);
+    acc.add(relation_accuracy(logits, vb));
+    if (!errors) continue;
+    const int64_t N = vb.N;
+    for (int64_t b = 0; b < vb.B && errors->size() < max_errors; ++b)
+      for (Category c : all_categories()) {
+        const int K = num_values(c) + 1;
+        const float* l = logits[size_t(c)].value().data();
+        for (int64_t ij = 0; ij < N * N && errors->size() < max_errors; ++ij) {
+          const int64_t r = b * N * N + ij;
+          const int32_t t = vb.targets[size_t(c)][r];
+          if (t == kIgnoreTarget) continue;
+          const int pred = int(std::max_element(l + r * K, l + (r + 1) * K) - (l + r * K));
+          if (pred != t) errors->push_back({begin + size_t(b), int(ij / N), int(ij % N), c, t, pred});
+        }
+      }
   }
   return acc;
 }

@@ -23,9 +23,20 @@ struct VaeEvalOptions {
   uint64_t seed = 1;
 };
 
+// One mispredicted pair: room index (into the evaluated rooms), graph nodes
+// subj -> ref, category, target and predicted values (0 = None).
+struct VaePairError {
+  size_t room = 0;
+  int subj = -1, ref = -1;
+  Category cat = Category::Direction;
+  int target = 0, predicted = 0;
+};
+
 // Encodes every room, decodes the posterior mean and counts (no gradients).
+// errors, if given, receives up to max_errors mispredicted pairs in room order.
 VaeAccuracy evaluate_vae(const RelationVae& vae, const std::vector<VaeRoom>& rooms, const VaeBatchSpec& spec,
-                         const VaeEvalOptions& opt = {});
+                         const VaeEvalOptions& opt = {}, std::vector<VaePairError>* errors = nullptr,
+                         size_t max_errors = 0);
 
 // Per category: pair accuracy, edge accuracy, counts; plus the pooled figures.
 nlohmann::json accuracy_to_json(const VaeAccuracy& acc);

@@ -50,9 +50,9 @@ Var relation_ce(const VaeLogits& logits, const VaeBatch& batch, const VaeConfig&
 
 VaeLossTerms vae_loss(const RelationVae& vae, const VaeBatch& batch, Rng& rng, bool sample) {
   VaeLossTerms t;
-  t.posterior = vae.encode(batch);
+  t.posterior = vae.encode(batch, &rng);
   t.latents = sample ? vae.sample(t.posterior, rng) : t.posterior.mu;
-  const VaeLogits logits = vae.decode(t.latents, batch.nodes);
+  const VaeLogits logits = vae.decode(t.latents, batch.nodes, &rng);
   t.rel_ce = relation_ce(logits, batch, vae.config(), &t.ce_per_category);
   double nodes = 0;
   for (int n : batch.num_nodes) nodes += n;
@@ -165,6 +165,14 @@ Tensor relation_ce_latent_grad(RelationVae& vae, const Tensor& latents, const Va
       for (size_t k = 0; k < p.size(); ++k) p[k].set_requires_grad(h[k] != 0);
     }
   } restore{params, had};
+  // The decoder's deterministic function (no dropout), whatever mode it is in.
+  const bool was_training = vae.training();
+  vae.eval();
+  struct RestoreMode {
+    RelationVae& v;
+    bool on;
+    ~RestoreMode() { v.train(on); }
+  } restore_mode{vae, was_training};
 
   EnableGradGuard grad_on;
   Var z(latents.clone(), /*requires_grad=*/true);

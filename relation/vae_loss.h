@@ -38,7 +38,8 @@ struct VaeLossTerms {
 Var relation_ce(const VaeLogits& logits, const VaeBatch& batch, const VaeConfig& cfg,
                 std::array<double, kNumCategories>* per_category = nullptr);
 
-// Encode, draw z (sample = true: reparameterised sample from rng; false: mu), decode, loss.
+// Encode, draw z (sample = true: reparameterised sample from rng; false: mu), decode,
+// loss. rng also feeds dropout when the VAE is in training mode.
 VaeLossTerms vae_loss(const RelationVae& vae, const VaeBatch& batch, Rng& rng, bool sample = true);
 
 // Counts of correctly predicted subcategories (argmax of the logits) per category:
@@ -64,7 +65,8 @@ std::vector<RelationEdge> decoded_edges(const VaeLogits& logits, const VaeBatch&
 // dL/dz of the decoded-relation cross-entropy L = relation_ce(decode(z), target)
 // (SAMPLERS.md §8 completion guidance). latents: (B, N, latent_dim) in the batch's
 // positions; target: the graph to match (restrict_targets for the partial layout).
-// Parameters receive no gradient (their grad buffers are left untouched). `loss`,
+// Parameters receive no gradient (their grad buffers are left untouched); the
+// decoder runs in evaluation mode (no dropout) and its mode is restored. `loss`,
 // if given, receives L. Works under NoGradGuard (opens its own grad scope).
 Tensor relation_ce_latent_grad(RelationVae& vae, const Tensor& latents, const VaeBatch& target,
                                double* loss = nullptr);

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/error.h"
+#include "core/ops/dropout.h"
 #include "core/ops/elementwise.h"
 #include "core/ops/shape_ops.h"
 
@@ -39,6 +40,7 @@ nn::BlockConfig decoder_block(const VaeConfig& c) {
   b.norm = nn::NormKind::LayerNorm;
   b.ffn = nn::FfnKind::Geglu;
   b.self_fusion = nn::QkvFusion::Qkv;
+  b.dropout = float(c.dropout);
   return b;
 }
 
@@ -118,7 +120,8 @@ VaeInOutBlock::VaeInOutBlock(const VaeConfig& c, Rng& rng)
       in_(edge_attention(c), rng),
       out_(edge_attention(c), rng),
       self_(node_attention(c), rng),
-      ffn_(c.d_model, c.ffn(), rng) {
+      ffn_(c.d_model, c.ffn(), rng),
+      dropout_(float(c.dropout)) {
   register_module("norm_in", norm_in_);
   register_module("norm_out", norm_out_);
   register_module("norm_self", norm_self_);
@@ -141,11 +144,17 @@ Var VaeInOutBlock::edge_term(const Var& x, const InOutContext& edges, bool incom
   return reshape(attn.forward(q, tokens, incoming ? edges.in_mask : edges.out_mask), {B, N, C});
 }
 
-Var VaeInOutBlock::forward(const Var& x, const InOutContext& edges, const Tensor& node_mask) const {
-  Var h = add(x, edge_term(x, edges, /*incoming=*/true));
-  h = add(h, edge_term(h, edges, /*incoming=*/false));
-  h = add(h, self_.forward_self(norm_self_.forward(h), node_mask));
-  return add(h, ffn_.forward(norm_ffn_.forward(h)));
+Var VaeInOutBlock::drop(const Var& x, Rng* rng) const {
+  if (!training() || dropout_ == 0.f) return x;
+  CL_CHECK(rng, "VaeInOutBlock: dropout in training mode needs an Rng");
+  return dropout(x, dropout_, true, *rng);
+}
+
+Var VaeInOutBlock::forward(const Var& x, const InOutContext& edges, const Tensor& node_mask, Rng* rng) const {
+  Var h = add(x, drop(edge_term(x, edges, /*incoming=*/true), rng));
+  h = add(h, drop(edge_term(h, edges, /*incoming=*/false), rng));
+  h = add(h, drop(self_.forward_self(norm_self_.forward(h), node_mask), rng));
+  return add(h, drop(ffn_.forward(norm_ffn_.forward(h)), rng));
 }
 
 VaeEncoder::VaeEncoder(const VaeConfig& c, Rng& rng)
@@ -162,11 +171,12 @@ VaeEncoder::VaeEncoder(const VaeConfig& c, Rng& rng)
   register_module("logvar", logvar_);
 }
 
-VaePosterior VaeEncoder::forward(const VaeNodes& nodes, const Tensor& edge_tokens, const Tensor& edge_mask) const {
+VaePosterior VaeEncoder::forward(const VaeNodes& nodes, const Tensor& edge_tokens, const Tensor& edge_mask,
+                                 Rng* rng) const {
   const InOutContext ctx =
       make_in_out_context(edge_tokens, edge_mask, compact_edges_ ? EdgeKeys::Compact : EdgeKeys::Dense);
   Var x = embed_.forward(node_features(nodes));
-  for (size_t k = 0; k < blocks_.size(); ++k) x = blocks_[k].forward(x, ctx, nodes.node_mask);
+  for (size_t k = 0; k < blocks_.size(); ++k) x = blocks_[k].forward(x, ctx, nodes.node_mask, rng);
   x = norm_.forward(x);
   return {mu_.forward(x), logvar_.forward(x)};
 }
@@ -196,9 +206,9 @@ VaeDecoder::VaeDecoder(const VaeConfig& c, Rng& rng)
   register_module("heads", heads_);
 }
 
-VaeLogits VaeDecoder::forward(const Var& z, const VaeNodes& nodes) const {
+VaeLogits VaeDecoder::forward(const Var& z, const VaeNodes& nodes, Rng* rng) const {
   Var x = embed_.forward(concat({z, node_features(nodes)}, -1));
-  for (size_t k = 0; k < blocks_.size(); ++k) x = blocks_[k].forward(x, Var(), nodes.node_mask, {});
+  for (size_t k = 0; k < blocks_.size(); ++k) x = blocks_[k].forward(x, Var(), nodes.node_mask, {}, rng);
   x = norm_.forward(x);
   VaeLogits out;
   for (size_t c = 0; c < heads_.size(); ++c) out[c] = heads_[c].forward(x);
@@ -211,12 +221,12 @@ RelationVae::RelationVae(const VaeConfig& cfg, Rng& rng)
   register_module("decoder", decoder_);
 }
 
-VaePosterior RelationVae::encode(const VaeBatch& batch) const {
+VaePosterior RelationVae::encode(const VaeBatch& batch, Rng* rng) const {
   check_nodes(batch.nodes, cfg_);
   CL_CHECK(batch.edge_tokens.ndim() == 4 && batch.edge_tokens.size(3) == cfg_.edge_feat_dim(),
            "RelationVae::encode: edge tokens ", batch.edge_tokens.shape().str(), " must end in ",
            cfg_.edge_feat_dim());
-  return encoder_.forward(batch.nodes, batch.edge_tokens, batch.edge_mask);
+  return encoder_.forward(batch.nodes, batch.edge_tokens, batch.edge_mask, rng);
 }
 
 Var RelationVae::sample(const VaePosterior& post, Rng& rng) const {
@@ -225,11 +235,11 @@ Var RelationVae::sample(const VaePosterior& post, Rng& rng) const {
   return add(post.mu, mul(exp(scale(post.logvar, 0.5f)), Var(eps)));
 }
 
-VaeLogits RelationVae::decode(const Var& z, const VaeNodes& nodes) const {
+VaeLogits RelationVae::decode(const Var& z, const VaeNodes& nodes, Rng* rng) const {
   check_nodes(nodes, cfg_);
   CL_CHECK(z.shape() == Shape({nodes.node_mask.size(0), nodes.node_mask.size(1), cfg_.latent_dim}),
            "RelationVae::decode: latents ", z.shape().str(), " must be (B, N, ", cfg_.latent_dim, ")");
-  return decoder_.forward(z, nodes);
+  return decoder_.forward(z, nodes, rng);
 }
 
 Var latents_to_slots(const Var& z, const VaeBatch& batch, int n_slots) {

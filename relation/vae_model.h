@@ -68,8 +68,9 @@ InOutContext make_in_out_context(const Tensor& edge_tokens, const Tensor& edge_m
 class VaeInOutBlock : public nn::Module {
  public:
   VaeInOutBlock(const VaeConfig& cfg, Rng& rng);
-  // x: (B, N, C), node_mask: (B, N) -> (B, N, C)
-  Var forward(const Var& x, const InOutContext& edges, const Tensor& node_mask) const;
+  // x: (B, N, C), node_mask: (B, N) -> (B, N, C). rng: dropout draws (training
+  // mode with dropout > 0 only; may be null otherwise).
+  Var forward(const Var& x, const InOutContext& edges, const Tensor& node_mask, Rng* rng = nullptr) const;
   // The incoming (or outgoing) edge sub-layer's residual term alone: (B, N, C),
   // exactly 0 for a node without edges of that direction.
   Var edge_term(const Var& x, const InOutContext& edges, bool incoming) const;
@@ -79,13 +80,16 @@ class VaeInOutBlock : public nn::Module {
   nn::LayerNorm norm_in_, norm_out_, norm_self_, norm_ffn_;
   nn::MultiHeadAttention in_, out_, self_;
   nn::GegluFfn ffn_;
+  float dropout_;
+  Var drop(const Var& x, Rng* rng) const;
 };
 
 class VaeEncoder : public nn::Module {
  public:
   VaeEncoder(const VaeConfig& cfg, Rng& rng);
   // edge_tokens: (B, N, N, E), edge_mask: (B, N, N)
-  VaePosterior forward(const VaeNodes& nodes, const Tensor& edge_tokens, const Tensor& edge_mask) const;
+  VaePosterior forward(const VaeNodes& nodes, const Tensor& edge_tokens, const Tensor& edge_mask,
+                       Rng* rng = nullptr) const;
   std::string type_name() const override { return "VaeEncoder"; }
 
  private:
@@ -112,7 +116,7 @@ class VaeDecoder : public nn::Module {
  public:
   VaeDecoder(const VaeConfig& cfg, Rng& rng);
   // z: (B, N, latent_dim)
-  VaeLogits forward(const Var& z, const VaeNodes& nodes) const;
+  VaeLogits forward(const Var& z, const VaeNodes& nodes, Rng* rng = nullptr) const;
   std::string type_name() const override { return "VaeDecoder"; }
 
  private:
@@ -129,13 +133,14 @@ class RelationVae : public nn::Module {
   RelationVae(const VaeConfig& cfg, Rng& rng);
   const VaeConfig& config() const { return cfg_; }
 
-  VaePosterior encode(const VaeBatch& batch) const;
+  // rng: dropout draws, needed in training mode when dropout > 0.
+  VaePosterior encode(const VaeBatch& batch, Rng* rng = nullptr) const;
   // z = mu + exp(logvar / 2) * eps, eps ~ N(0, I) from rng (differentiable in mu, logvar).
   Var sample(const VaePosterior& post, Rng& rng) const;
   // The posterior mean (the latent used at inference and as the S3 target).
   Var mean(const VaePosterior& post) const { return post.mu; }
   // z: (B, N, latent_dim) -> logits per category.
-  VaeLogits decode(const Var& z, const VaeNodes& nodes) const;
+  VaeLogits decode(const Var& z, const VaeNodes& nodes, Rng* rng = nullptr) const;
   std::string type_name() const override { return "RelationVae"; }
 
  private:

@@ -317,3 +317,23 @@ TEST_CASE("vae: saved state reloads to identical outputs", "[vae]") {
   NoGradGuard ng;
   CHECK(max_rel_diff(b.encode(vb).mu.value(), a.encode(vb).mu.value()) == 0.0);
 }
+
+TEST_CASE("vae: dropout only in training mode; guidance gradients stay deterministic", "[vae]") {
+  VaeConfig cfg = tiny_config(bedroom().num_node_types(), 16);
+  cfg.dropout = 0.3;
+  Rng rng(81);
+  RelationVae vae(cfg, rng);
+  const VaeBatch vb = hand_batch(cfg);
+  NoGradGuard ng;
+  CHECK_THROWS_AS(vae.encode(vb), InternalError);  // training mode, dropout, no Rng
+  Rng d1(1), d2(2);
+  const Tensor a = vae.encode(vb, &d1).mu.value(), b = vae.encode(vb, &d2).mu.value();
+  CHECK(max_rel_diff(a, b) > 1e-3);  // different masks
+  const Tensor z = random_tensor({1, vb.N, cfg.latent_dim}, rng);
+  const Tensor g1 = relation_ce_latent_grad(vae, z, vb), g2 = relation_ce_latent_grad(vae, z, vb);
+  CHECK(max_rel_diff(g1, g2) == 0.0);
+  CHECK(vae.training());  // mode restored
+  vae.eval();
+  const Tensor e1 = vae.encode(vb).mu.value(), e2 = vae.encode(vb, &d1).mu.value();
+  CHECK(max_rel_diff(e1, e2) == 0.0);
+}
