@@ -48,18 +48,24 @@ uint64_t task_id(const std::string& task) {
   return static_cast<uint64_t>(std::find(n.begin(), n.end(), task) - n.begin());
 }
 
-// The EMA weights of the VAE trained by cotrain (preferred) or vae.
-std::string vae_weights(const std::string& out_dir, std::string* which) {
-  for (const char* t : {"cotrain", "vae"}) {
+// The EMA weights of the VAE whose latents `task` reads: relation_latent those of
+// cotrain (the recipe), else of vae (the no-co-training ablation); box, the
+// ablation's S4, only those of vae.
+std::string vae_weights(const std::string& out_dir, const std::string& task, std::string* which) {
+  const std::vector<std::string> from =
+      task == "box" ? std::vector<std::string>{"vae"} : std::vector<std::string>{"cotrain", "vae"};
+  std::string tried;
+  for (const auto& t : from) {
     std::string p = out_dir + "/" + t + "/model.ckpt";
     if (fs::exists(p)) {
       *which = t;
       return p;
     }
+    tried += (tried.empty() ? "" : ", ") + p;
   }
   throw InputError(SourceLoc{out_dir, 0, 0, "--stage"},
-                   "this stage reads the latents of the trained relation VAE, but neither " + out_dir +
-                       "/cotrain/model.ckpt nor " + out_dir + "/vae/model.ckpt exists: run --stage cotrain first");
+                   "stage " + task + " reads the latents of a trained relation VAE and found no weights (" + tried +
+                       "): run --stage " + from.front() + " first");
 }
 
 }  // namespace
@@ -100,7 +106,7 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
       task = cotrain.get();
     } else if (stage && stage->reads_latents()) {
       std::string which;
-      const std::string path = vae_weights(opt.out_dir, &which);
+      const std::string path = vae_weights(opt.out_dir, name, &which);
       Rng unused(0);
       frozen_vae =
           std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, unused);

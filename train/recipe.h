@@ -2,8 +2,9 @@
 // The training recipe (MODEL.md §5, §7): builds the task of each requested
 // stage and runs it through the one Trainer, in order, each in OUT/<task>/.
 // `all` = type, property, cotrain (relation VAE + box, 1 : 1), relation_latent;
-// relation_latent (and the no-co-training "box") read the latents of the frozen
-// encoder saved by cotrain (or "vae") in OUT/cotrain/model.ckpt (EMA weights).
+// relation_latent reads the latents of the frozen encoder saved by cotrain in
+// OUT/cotrain/model.ckpt (EMA weights; OUT/vae/model.ckpt if there is none); the
+// no-co-training ablation trains "vae", then "box" on OUT/vae/model.ckpt.
 #include <atomic>
 #include <chrono>
 #include <optional>
