@@ -137,7 +137,7 @@ Var VaeInOutBlock::edge_term(const Var& x, const InOutContext& edges, bool incom
   const Var& tokens = incoming ? edges.in_tokens : edges.out_tokens;
   CL_CHECK(tokens.shape().ndim() == 3 && tokens.size(0) == B * N,
            "VaeInOutBlock: edge tokens ", tokens.shape().str(), " do not fit x ", x.shape().str());
-  // Each node is one query over its own N edge tokens.
+  // Each node is one query (B·N queries of length 1) over its own K edge tokens.
   const nn::LayerNorm& norm = incoming ? norm_in_ : norm_out_;
   const nn::MultiHeadAttention& attn = incoming ? in_ : out_;
   Var q = reshape(norm.forward(x), {B * N, 1, C});
