@@ -27,7 +27,7 @@ ArgParser::ArgParser(std::string command, std::string description)
     : command_(std::move(command)), description_(std::move(description)) {}
 
 void ArgParser::flag(const std::string& name, bool* out, const std::string& help) {
-  opts_.push_back({name, "", help, Kind::Flag, out});
+  opts_.push_back({name, "", help, Kind::Flag, out, false, ""});
 }
 void ArgParser::option(const std::string& name, std::string* out, const std::string& metavar,
                        const std::string& help) {
@@ -45,7 +45,7 @@ void ArgParser::option(const std::string& name, double* out, const std::string& 
 }
 void ArgParser::option(const std::string& name, std::vector<std::string>* out,
                        const std::string& metavar, const std::string& help) {
-  opts_.push_back({name, metavar, help, Kind::List, out});
+  opts_.push_back({name, metavar, help, Kind::List, out, false, ""});
 }
 void ArgParser::positional(const std::string& name, std::string* out, const std::string& help,
                            bool required) {
