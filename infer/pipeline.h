@@ -1,0 +1,65 @@
+#pragma once
+// The cascaded sampler: S1 type -> S2 property -> S3 relation latent -> S4 box
+// (MODEL.md §1, §9), any contiguous subset, any sampler preset, batched.
+//  - Each stage runs the sampler over its noised fields on the slots that take
+//    part; everything known (building elements, kept attributes, latents from a
+//    graph) is held clean (diffusion/conditioning.h, HeldClean) and copied into the
+//    outputs exactly. Other fields are given (the previous stage's output) or zero
+//    placeholders, filled in for elements and kept objects as in training.
+//  - The floor-plan (and, for S4, relation-latent) context K/V are computed once per
+//    stage run (StageDenoiser::encode_context(input, true)).
+//  - After S1 the type one-hots are decoded by argmax (over the furniture classes and
+//    None: a slot never becomes a wall/door/window), None slots are dropped and the
+//    slots re-packed (elements, objects, padding). Feature codes are sampled only when
+//    S2 was trained with them, and are used only for retrieval. S3's output x std + mean
+//    is what S4 reads. Boxes are decoded with the checkpoint's normaliser.
+//  - A stage with nothing to generate (e.g. S1 and S2 of rearrangement) is skipped.
+//  - Sample k draws its noise from its own generator (seed, k), so a sample does not
+//    depend on the batch it was drawn in (up to float summation order).
+#include <cstdint>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "data/layout.h"
+#include "diffusion/sampler_config.h"
+#include "diffusion/stage_spec.h"
+#include "infer/model_set.h"
+#include "infer/scene_request.h"
+#include "relation/extract.h"
+
+namespace caslayout::infer {
+
+struct PipelineOptions {
+  diffusion::SamplerConfig sampler = diffusion::sampler_preset("unipc");
+  uint64_t seed = 0;
+  int batch = 16;
+  diffusion::StageId first = diffusion::StageId::Type;
+  diffusion::StageId last = diffusion::StageId::Box;
+  double guidance_weight = 1.0;  // completion: relation-CE guidance of S3 (Damped rule)
+  // Needed for completion guidance (the given objects' relations) only.
+  const relation::RelationExtractor* extractor = nullptr;
+  std::ostream* progress = nullptr;  // one line per batch
+};
+
+struct StageTiming {
+  diffusion::StageId stage = diffusion::StageId::Type;
+  double seconds = 0;   // wall time over all batches (network, sampler, decoding)
+  int runs = 0;         // batches in which the stage ran
+  int64_t scenes = 0;   // scenes it ran on
+};
+
+struct PipelineResult {
+  std::vector<data::Room> rooms;    // one per request, uid = request uid
+  std::vector<StageTiming> timings;  // stages that ran, in order
+  double seconds = 0;                // whole run
+  double guidance_loss_first = 0, guidance_loss_last = 0;  // completion diagnostics (last batch)
+};
+
+// Throws InputError when a request does not fit the models (more objects than free
+// slots, unknown classes, a graph that names missing elements) or a stage needed is
+// missing from the model set.
+PipelineResult run_pipeline(const ModelSet& models, const std::vector<SceneRequest>& requests,
+                            const PipelineOptions& opt);
+
+}  // namespace caslayout::infer
