@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "data/layout.h"
+#include "data/model_table.h"
 #include "data/vocab.h"
 
 namespace caslayout::infer {
@@ -22,15 +23,30 @@ struct OutputOptions {
   std::string model_table;      // "" = none; else a 3D-FUTURE model table used to set each object's jid
   int render_px = 256;          // side of the per-sample PNG
   bool floor = true;            // draw / export the floor polygon
+  // Extensions (defaults keep the behaviour above):
+  const data::ModelTable* models = nullptr;  // preloaded table; takes precedence over model_table
+  int sheet_max = 64;           // tiles per contact sheet; more samples give contact_sheet_000.png, _001, ...
+  bool progress = false;        // one line on stderr: files and bytes written
 };
 
 struct OutputReport {
   std::vector<std::string> files;  // every path written, in write order
+  int models_missing = 0;          // objects left without a jid by the model table (class has no model)
 };
 
-// Requires: every sample's labels are classes of `vocab`.
+// Files (docs/outputs.md), with <s> the sample uid made file-safe ("#" -> "_"):
+//   format "room":  <s>.json, <s>.png, <s>.obj + <s>.mtl | <s>.glb
+//   format "atiss": <s>/boxes.npz, <s>/room_mask.png, <s>/rendered_scene_<px>.png,
+//                   <s>/<s>.obj + .mtl | .glb, and dataset_stats.txt +
+//                   <room_type>_threed_front_splits.csv (every sample "test")
+//   contact_sheet.png (or contact_sheet_000.png ... past sheet_max samples)
+// With a model table, objects without a jid get the nearest model by size
+// within their class (objects that already carry a jid keep it).
 // Throws InputError for bad options (unknown format/mesh, render_px out of
-// range, empty out_dir) and for an out_dir that cannot be created or written.
+// range, empty out_dir), for a sample that cannot be written (a label outside
+// `vocab`, a NaN, no floor polygon with format "atiss") before anything is
+// written, and for an out_dir that cannot be created or written (then nothing
+// of this call is left behind).
 OutputReport write_samples(const std::vector<data::Room>& samples, const data::Vocab& vocab,
                            const OutputOptions& opt);
 
