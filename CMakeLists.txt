@@ -46,6 +46,23 @@ find_package(nlohmann_json 3.9 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_path(STB_INCLUDE_DIR stb_image.h PATHS /usr/include/stb REQUIRED)
 
+# Data-parallel training over MPI (docs/distributed.md). AUTO: on when CMake finds
+# MPI for C++ (the C API through the C++ compiler; the project enables no C);
+# the single-machine build never needs MPI.
+set(CASLAYOUT_MPI AUTO CACHE STRING "MPI data-parallel training: AUTO, ON or OFF")
+set_property(CACHE CASLAYOUT_MPI PROPERTY STRINGS AUTO ON OFF)
+set(CASLAYOUT_WITH_MPI OFF)
+if(CASLAYOUT_MPI STREQUAL "ON")
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  set(CASLAYOUT_WITH_MPI ON)
+elseif(NOT CASLAYOUT_MPI STREQUAL "OFF")
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(CASLAYOUT_WITH_MPI ON)
+  endif()
+endif()
+message(STATUS "caslayout: MPI data-parallel training ${CASLAYOUT_WITH_MPI} (CASLAYOUT_MPI=${CASLAYOUT_MPI})")
+
 # One static library per folder, linked only to lower layers. A folder with no
 # sources yet becomes an INTERFACE target so higher layers can already link it.
 function(caslayout_layer name)

@@ -17,7 +17,9 @@
 #include "cli/command.h"
 #include <omp.h>
 
+#include "core/error.h"
 #include "core/parallel.h"
+#include "train/distributed.h"
 #include "train/progress.h"
 #include "train/recipe.h"
 #include "train/train_config.h"
@@ -44,6 +46,7 @@ int run_train(const std::vector<std::string>& args) {
   // One thread by default: on the shared 2-core machine two OpenMP threads ran 1.2x
   // (passive waiting) to 20x (default spinning) slower than one (docs/training.md).
   int threads = 1;
+  double bucket_mb = 8;
   ArgParser p("train", "Train the CasLayout stages, the relation VAE and their co-training from a config.");
   p.option("--config", &config, "FILE", "training config, e.g. configs/train/bedroom_cpu.json (required)");
   p.option("--stage", &stage, "NAME",
@@ -54,15 +57,24 @@ int run_train(const std::vector<std::string>& args) {
   p.option("--max-minutes", &max_minutes, "M", "stop (with a checkpoint) after M minutes of wall time");
   p.option("--threads", &threads, "N", "worker threads, 0 = all cores (more than one pays only on an idle machine; docs/training.md)");
   p.option("--data", &data, "PATH", "rooms to train on instead of the config's data path");
+  p.option("--bucket-mb", &bucket_mb, "MB",
+           "under mpirun: gradient allreduce bucket size in MiB (default 8; docs/distributed.md)");
   p.flag("--overfit-batch", &overfit, "sanity check: the same batch and noise at every step (loss must fall)");
   p.epilog(
       "Writes OUT/<stage>/{step_*.ckpt, model.ckpt, log.jsonl}. Ctrl-C checkpoints and exits (status 130);\n"
       "rerun with --resume to continue. See docs/training.md.\n\n"
+      "Data parallel: mpirun -np N caslayout train ... splits every batch over N ranks (rank 0 logs and\n"
+      "writes; resume on any N; docs/distributed.md).\n\n"
       "example:\n  caslayout train --config configs/train/bedroom_cpu.json --stage type --max-minutes 10");
   if (!p.parse(args)) return 0;
   if (config.empty()) throw UsageError("train: --config FILE is required");
   if (max_minutes < 0) throw UsageError("train: --max-minutes expects a positive number of minutes");
   if (threads < 0) throw UsageError("train: --threads expects a positive count");
+  if (!(bucket_mb > 0)) throw UsageError("train: --bucket-mb expects a positive size");
+  // MPI only when an MPI launcher started us (docs/distributed.md); else one process.
+  train::Communicator& comm = train::Communicator::init_world();
+  comm.set_bucket_bytes(static_cast<size_t>(bucket_mb * 1048576.0));
+  const bool lead = comm.rank() == 0;
   set_num_threads(threads > 0 ? threads : omp_get_num_procs());
 
   train::TrainConfig cfg = train::load_train_config(config);
@@ -81,23 +93,31 @@ int run_train(const std::vector<std::string>& args) {
                   std::chrono::milliseconds(static_cast<int64_t>(max_minutes * 60000.0));
   g_stop = false;
   ro.stop = &g_stop;
-  ro.progress = &std::cerr;
+  ro.progress = lead ? &std::cerr : nullptr;  // rank 0 speaks for the job
   ro.progress_tty = isatty(STDERR_FILENO);
   std::filesystem::create_directories(ro.out_dir);
   auto prev = std::signal(SIGINT, on_sigint);
   std::vector<train::TaskSummary> sums;
   try {
     sums = train::run_recipe(cfg, ro);
-  } catch (...) {
+  } catch (const std::exception& e) {
     std::signal(SIGINT, prev);
-    throw;
+    if (!comm.distributed()) throw;
+    // An error on one rank must end the job: the others would wait in a collective forever.
+    std::cerr << "error (rank " << comm.rank() << " of " << comm.size() << "): " << e.what() << "\n";
+    comm.abort(dynamic_cast<const InputError*>(&e) ? 2 : 3);
   }
   std::signal(SIGINT, prev);
 
-  std::cerr << "\nsummary (" << ro.out_dir << ", " << num_threads() << " threads):\n";
+  if (lead)
+    std::cerr << "\nsummary (" << ro.out_dir << ", " << num_threads() << " threads"
+              << (comm.distributed() ? " x " + std::to_string(comm.size()) + " ranks" : "") << "):\n";
   int code = 0;
   for (const auto& s : sums) {
     const auto& r = s.result;
+    if (r.status == train::RunStatus::Interrupted) code = 130;
+    if (r.status == train::RunStatus::NonFinite) code = 1;
+    if (!lead) continue;
     std::ostringstream val;
     if (r.val_loss) val << std::setprecision(4) << *r.val_loss;
     else val << "-";
@@ -105,11 +125,7 @@ int run_train(const std::vector<std::string>& args) {
               << "  step " << r.step << "  train loss " << std::setprecision(4) << r.last_loss << "  val loss "
               << val.str() << "  " << std::fixed << std::setprecision(2) << r.it_per_s << " it/s  wall "
               << train::format_duration(s.wall_seconds) << std::defaultfloat << "\n";
-    if (r.status == train::RunStatus::Interrupted) code = 130;
-    if (r.status == train::RunStatus::NonFinite) {
-      std::cerr << "error: " << r.message << "\n";
-      code = 1;
-    }
+    if (r.status == train::RunStatus::NonFinite) std::cerr << "error: " << r.message << "\n";
     if (r.status == train::RunStatus::TimeLimit)
       std::cerr << "  time limit reached; continue with --resume\n";
   }

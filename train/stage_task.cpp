@@ -46,6 +46,10 @@ LossTerms StageTask::loss_with(const TrainBatch& batch, const TaskRandom& r, con
   lt.total = opt_.recon_weight == 1.0 ? add(eps, recon) : add(eps, scale(recon, static_cast<float>(opt_.recon_weight)));
   lt.terms = {{"loss_eps", eps}, {"loss_recon", recon}};
   lt.metrics = {{"valid_slots", static_cast<double>(st.valid_slots)}};
+  // What each term divides by (masked_mse above), for data-parallel weighting.
+  lt.term_counts = {static_cast<double>(st.valid_slots), static_cast<double>(st.arch_count)};
+  lt.term_coefs = {1.0, opt_.recon_weight};
+  lt.metric_additive = {true};
   return lt;
 }
 

@@ -34,6 +34,13 @@ struct LossTerms {
   Var total;                                            // backward() runs on this
   std::vector<std::pair<std::string, Var>> terms;       // "loss_eps", "loss_recon", ...
   std::vector<std::pair<std::string, double>> metrics;  // logged, not differentiated
+  // For data-parallel training (train/distributed.h), optional: per term the
+  // count its value is normalised by and its coefficient in total (total =
+  // Σ coef_k · term_k), so ranks weight their shares by count; without them
+  // ranks are weighted by their rows. metric_additive[m]: metric m is a count
+  // (summed over ranks), else a mean (weighted by rows).
+  std::vector<double> term_counts, term_coefs;
+  std::vector<bool> metric_additive;
 };
 
 // The generators of one step (train/seeds.h derives them from the run seed and step).

@@ -17,6 +17,7 @@
 #include "nn/ema.h"
 #include "nn/lr_schedule.h"
 #include "nn/param_buffer.h"
+#include "train/distributed.h"
 #include "train/progress.h"
 #include "train/seeds.h"
 
@@ -80,6 +81,17 @@ Trainer::Trainer(TrainTask& task, const TrainData& data, const TrainConfig& cfg,
 
 RunResult Trainer::run() {
   RunResult res;
+  // Data parallel (train/distributed.h): every rank runs this loop on its rows of
+  // the same global batch; rank 0 alone logs, validates and writes files.
+  Communicator& comm = Communicator::current();
+  const bool dist = comm.distributed(), lead = comm.rank() == 0;
+  if (dist && opt_.batch_size < comm.size())
+    throw InputError(SourceLoc{cfg_.source, 0, 0, "batch_size"},
+                     detail::cat("a batch of ", opt_.batch_size, " rooms cannot be split over ", comm.size(),
+                                 " ranks (each needs at least one room)"));
+  const ShardRange shard = shard_range(opt_.batch_size, comm.rank(), comm.size());
+  res.ranks = comm.size();
+  const CommStats comm0 = comm.stats();
   fs::create_directories(opt_.dir);
   nn::ParamBuffer params(task_.parameters(), cfg_.decay_matrices_only ? nn::decay_matrices_only : nn::decay_all);
   nn::AdamW adamw(params, cfg_.adamw);
@@ -93,7 +105,7 @@ RunResult Trainer::run() {
   ProgressLine progress(opt_.progress ? *opt_.progress : std::cerr, task_.name(), opt_.steps, opt_.progress_tty,
                         cfg_.progress_every);
   auto note = [&](const std::string& s) {
-    if (opt_.progress) progress.note(s);
+    if (opt_.progress && lead) progress.note(s);
   };
 
   // ---- resume ------------------------------------------------------------------
@@ -130,7 +142,11 @@ RunResult Trainer::run() {
     }
     note("resumed from " + latest + " at step " + std::to_string(step));
   }
-  JsonlLog log(opt_.dir + "/log.jsonl", log_keep);
+  std::optional<JsonlLog> log_file;
+  if (lead) log_file.emplace(opt_.dir + "/log.jsonl", log_keep);
+  auto log_write = [&](const nlohmann::json& rec) {
+    if (log_file) log_file->write(rec);
+  };
 
   // ---- checkpoints -----------------------------------------------------------------
   auto header = [&](bool completed) {
@@ -145,7 +161,8 @@ RunResult Trainer::run() {
                 {"streams", {{"data_order", 1}, {"augment", 2}, {"noise", 3}, {"dropout", 4}}}};
     m["batch_size"] = opt_.batch_size;
     m["overfit_one_batch"] = opt_.overfit_one_batch;
-    m["log_bytes"] = log.bytes();
+    m["log_bytes"] = log_file ? log_file->bytes() : int64_t{0};
+    m["data_parallel"] = {{"ranks", comm.size()}, {"note", "rank-independent: resume on any number of ranks"}};
     m["inference_weights"] = "ema";
     m["task_header"] = task_.header();
     m["data"] = opt_.header;
@@ -163,13 +180,22 @@ RunResult Trainer::run() {
   };
   auto checkpoint = [&](bool completed) {
     const std::string path = opt_.dir + "/" + step_name(step);
-    write_full(path, completed, nlohmann::json::object());
+    if (dist) {
+      // The replicas apply the same reduced gradient, so their parameters must agree bit for bit.
+      const double h = buffer_hash(params.values().data(), static_cast<size_t>(params.numel()));
+      double v[2] = {h, -h};
+      comm.max(v, 2);
+      CL_CHECK(v[0] == -v[1], "the ranks' parameters diverged by step ", step, " (MPI reductions differ between ranks)");
+    }
     res.checkpoint = path;
+    if (!lead) return;
+    write_full(path, completed, nlohmann::json::object());
     auto files = step_files(opt_.dir);
     for (size_t i = 0; i + static_cast<size_t>(cfg_.keep_checkpoints) < files.size(); ++i)
       std::remove(files[i].second.c_str());
   };
   auto write_inference = [&]() {
+    if (!lead) return;
     ema.swap();  // EMA weights into the live tensors for the save, swapped back below
     try {
       CheckpointWriter w;
@@ -185,8 +211,9 @@ RunResult Trainer::run() {
 
   // ---- validation (EMA weights, no grad, fixed draws) --------------------------------
   const int val_bs = cfg_.val_batch_size > 0 ? cfg_.val_batch_size : opt_.batch_size;
-  const int n_val = data_.num_rooms(Split::Val) ? data_.num_val_batches(val_bs, cfg_.val_batches) : 0;
-  if (cfg_.val_every > 0 && n_val == 0) note("no validation rooms: validation loss is not computed");
+  // Validation runs on rank 0 alone (the others wait in the next step's allreduce).
+  const int n_val = lead && data_.num_rooms(Split::Val) ? data_.num_val_batches(val_bs, cfg_.val_batches) : 0;
+  if (cfg_.val_every > 0 && n_val == 0 && lead) note("no validation rooms: validation loss is not computed");
   auto validate = [&]() -> double {
     ema.swap();
     task_.set_training(false);
@@ -215,7 +242,7 @@ RunResult Trainer::run() {
     std::ostringstream os;
     os << "val step " << step << ": loss " << total;
     for (const auto& [n, v] : terms) rec[n] = v, os << " " << n << " " << v;
-    log.write(rec);
+    log_write(rec);
     note(os.str() + " (EMA weights, " + std::to_string(n_val) + " batches)");
     res.val_loss = total;
     return total;
@@ -227,39 +254,83 @@ RunResult Trainer::run() {
   double train_s = 0;
   const int64_t first = step;
   std::optional<TrainBatch> fixed;
-  if (opt_.overfit_one_batch) fixed = data_.train_batch(0, opt_.batch_size);
+  if (opt_.overfit_one_batch) fixed = slice_batch(data_.train_batch(0, opt_.batch_size), shard.lo, shard.hi);
+  if (dist)
+    note(detail::cat("data parallel: ", comm.description(), ", ", shard.batch / comm.size(), "-", (shard.batch + comm.size() - 1) / comm.size(),
+                     " of ", shard.batch, " rooms per rank, ", params.numel() * 4, " gradient bytes per step in buckets of ",
+                     comm.bucket_bytes() >> 20, " MiB"));
   auto finish = [&](RunStatus s) {
+    comm.barrier();  // rank 0's files are complete before any rank moves on (the next task reads them)
+    const CommStats& cs = comm.stats();
+    res.comm_seconds = cs.grad_seconds + cs.small_seconds - comm0.grad_seconds - comm0.small_seconds;
+    res.grad_reduce_seconds = cs.grad_seconds - comm0.grad_seconds;
+    res.reduced_bytes_per_step = dist ? params.numel() * static_cast<int64_t>(sizeof(float)) : 0;
     res.status = s;
     res.step = step;
     res.steps_this_run = step - first;
     res.train_seconds = train_s;
     res.it_per_s = train_s > 0 ? res.steps_this_run / train_s : 0;
-    progress.finish();
+    if (dist && res.steps_this_run > 0)
+      note(detail::cat("allreduce: ", res.reduced_bytes_per_step, " B of gradients per step, ",
+                       1000.0 * res.grad_reduce_seconds / res.steps_this_run, " ms per step (",
+                       1000.0 * res.comm_seconds / res.steps_this_run, " ms with the small collectives; ",
+                       train_s > 0 ? 100.0 * res.comm_seconds / train_s : 0.0, "% of the step time)"));
+    if (lead) progress.finish();
     return res;
   };
   while (step < opt_.steps) {
-    if (opt_.stop && opt_.stop->load()) {
+    bool stop_now = opt_.stop && opt_.stop->load();
+    bool out_of_time = opt_.deadline && std::chrono::steady_clock::now() >= *opt_.deadline;
+    if (dist) {
+      // One rank's Ctrl-C or clock decides for all: a rank that stopped alone would
+      // leave the others blocked in the gradient allreduce.
+      double f[2] = {stop_now ? 1.0 : 0.0, out_of_time ? 1.0 : 0.0};
+      comm.max(f, 2);
+      stop_now = f[0] > 0, out_of_time = f[1] > 0;
+    }
+    if (stop_now) {
       checkpoint(false);
       note("interrupted: checkpoint " + res.checkpoint + " (continue with --resume)");
       return finish(RunStatus::Interrupted);
     }
-    if (opt_.deadline && std::chrono::steady_clock::now() >= *opt_.deadline) {
+    if (out_of_time) {
       checkpoint(false);
       note("time limit reached: checkpoint " + res.checkpoint + " (continue with --resume)");
       return finish(RunStatus::TimeLimit);
     }
     Stopwatch sw;
     const uint64_t draw = opt_.overfit_one_batch ? 0 : static_cast<uint64_t>(step);
+    // Every rank draws the global batch and the global noise and keeps its rows.
     TrainBatch batch = fixed ? *fixed : data_.train_batch(step, opt_.batch_size);
-    diffusion::SeededRandom noise(derive_seed(cfg_.seed, SeedStream::Noise, draw));
-    Rng rng(derive_seed(cfg_.seed, SeedStream::Dropout, draw));
+    if (!fixed && !shard.whole()) batch = slice_batch(batch, shard.lo, shard.hi);
+    diffusion::SeededRandom noise_all(derive_seed(cfg_.seed, SeedStream::Noise, draw));
+    RowShardRandom noise_rows(noise_all, shard);
+    diffusion::RandomSource& noise = shard.whole() ? static_cast<diffusion::RandomSource&>(noise_all) : noise_rows;
+    Rng rng = shard_rng(derive_seed(cfg_.seed, SeedStream::Dropout, draw), shard);
     params.zero_grad();
     LossTerms lt = task_.loss(batch, TaskRandom{noise, rng});
-    const double loss = lt.total.value()[0];
+    double loss = lt.total.value()[0];
     auto terms = values(lt);
+    auto metrics = lt.metrics;
+    std::optional<ShardLoss> shared;
+    if (dist) {
+      // The global loss first (one small allreduce of counts and weighted terms):
+      // it gives every rank the weights of its share and the same NaN-guard decision.
+      std::vector<double> v = loss_contribution(lt, shard);
+      comm.sum(v.data(), v.size());
+      shared = finish_loss(lt, shard, v);
+      loss = shared->loss, terms = shared->terms, metrics = shared->metrics;
+    }
     double gnorm = std::numeric_limits<double>::quiet_NaN();
     if (std::isfinite(loss)) {
-      lt.total.backward();
+      if (!dist) {
+        lt.total.backward();
+      } else {
+        Var obj = shard_objective(lt, *shared);
+        if (obj.defined()) obj.backward();
+        comm.sum_buckets(params.grads().data(), static_cast<size_t>(params.numel()));
+      }
+      // On the reduced gradient: identical on every rank, so all clip alike.
       gnorm = cfg_.grad_clip > 0 ? params.clip_grad_norm(cfg_.grad_clip) : params.grad_norm();
     }
     if (!std::isfinite(loss) || !std::isfinite(gnorm)) {
@@ -275,7 +346,7 @@ RunResult Trainer::run() {
       nlohmann::json tj = nlohmann::json::object();
       for (const auto& [n, v] : terms) tj[n] = std::to_string(v);
       extra["debug"]["terms"] = tj;
-      write_full(dbg, false, extra);
+      if (lead) write_full(dbg, false, extra);
       std::ostringstream os;
       os << "training stopped at step " << step + 1 << ": " << (std::isfinite(loss) ? "non-finite gradient" : "non-finite loss")
          << " (loss " << loss;
@@ -286,7 +357,7 @@ RunResult Trainer::run() {
       os << "; debug checkpoint (parameters before the step): " << dbg
          << ". Lower the learning rate, raise grad_clip or check these rooms.";
       res.message = os.str();
-      log.write({{"split", "error"}, {"step", step + 1}, {"message", res.message}});
+      log_write({{"split", "error"}, {"step", step + 1}, {"message", res.message}});
       note(res.message);
       return finish(RunStatus::NonFinite);
     }
@@ -298,13 +369,13 @@ RunResult Trainer::run() {
 
     nlohmann::json rec = {{"split", "train"}, {"step", step}, {"loss", loss}};
     for (const auto& [n, v] : terms) rec[n] = v;
-    for (const auto& [n, v] : lt.metrics) rec[n] = v;
+    for (const auto& [n, v] : metrics) rec[n] = v;
     rec["grad_norm"] = gnorm;
     rec["lr"] = cur_lr;
     rec["time_s"] = clock.seconds();
-    log.write(rec);
+    log_write(rec);
     res.last_loss = loss;
-    if (opt_.progress) progress.update(step, terms, loss, step - first, train_s);
+    if (opt_.progress && lead) progress.update(step, terms, loss, step - first, train_s);
     if (opt_.on_step) opt_.on_step(StepRecord{step, loss, terms, gnorm, cur_lr});
 
     const bool last = step == opt_.steps;

@@ -25,6 +25,12 @@
 //   count) reproduces the uninterrupted run's losses from step k on bit for bit:
 //   parameters, AdamW moments and EMA are restored exactly and every random draw
 //   depends only on (seed, step).
+//
+// Data parallel (train/distributed.h, docs/distributed.md): under mpirun every
+// rank runs this loop on its rows of the same global batch; gradients are summed
+// over the ranks with per-term count weights, so the trajectory is the
+// one-process one up to float rounding (and dropout masks); rank 0 alone logs,
+// validates and writes; checkpoints are rank-independent.
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -78,6 +84,11 @@ struct RunResult {
   std::optional<double> val_loss;  // the last validation loss
   std::string checkpoint;      // the last checkpoint written (or resumed from)
   std::string message;         // for NonFinite: what happened and where the debug checkpoint is
+  // Data parallel (train/distributed.h): ranks, the gradient bytes each rank
+  // reduced per step and the wall time spent in collectives in this run.
+  int ranks = 1;
+  int64_t reduced_bytes_per_step = 0;
+  double comm_seconds = 0, grad_reduce_seconds = 0;
 };
 
 class Trainer {
