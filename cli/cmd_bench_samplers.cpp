@@ -14,8 +14,10 @@
 #include <vector>
 
 #include "cli/args.h"
+#include "cli/bench_samplers_models.h"
 #include "cli/command.h"
 #include "cli/json_out.h"
+#include "core/parallel.h"
 #include "diffusion/sampler_bench.h"
 
 namespace caslayout::cli {
@@ -27,6 +29,9 @@ struct BenchSamplersOptions {
   int batch = 64, slots = 32, dims = 40;  // the state timed for the cost per step
   int repeats = 3;
   double forward_ms = 0;  // optional: express the cost as a share of a denoiser forward
+  int threads = 0;        // 0 = all cores
+  int seed = 1;
+  ModelsBenchOptions models;  // the trained-model mode (--models)
 };
 
 const char* kCommand = "bench samplers";
@@ -52,7 +57,28 @@ bool parse_options(const std::vector<std::string>& args, BenchSamplersOptions* o
   p.option("--forward-ms", &o->forward_ms, "MS",
            "time of one denoiser forward at this batch; if given, costs are also printed as a "
            "share of it");
-  p.epilog("example: caslayout bench samplers --gaussian --json samplers.json");
+  ModelsBenchOptions& m = o->models;
+  p.option("--models", &m.models_dir, "DIR",
+           "trained-model mode: a model set (models/<room> or a `caslayout train --out` directory); "
+           "generates layouts for the floor plans of --real with each sampler, times them and scores "
+           "them (the paper's \"time\" table)");
+  p.option("--real", &m.real, "PATH", "trained-model mode: rooms with splits (an ATISS tree)");
+  p.option("--floor-split", &m.floor_split, "SPLIT", "split whose floor plans are used");
+  p.option("--ref-split", &m.ref_split, "SPLIT", "split the generated rooms are scored against");
+  p.option("--samplers", &m.samplers, "LIST", "PRESET[:STEPS],... (presets: caslayout sample --help)");
+  p.option("--rooms", &m.rooms, "N", "floor plans used (0 = the whole split)");
+  p.option("--per-room", &m.per_room, "K", "samples per floor plan");
+  p.option("--scene-batch", &m.batch, "B", "batch of the batched run (throughput, metrics)");
+  p.option("--batch1-scenes", &m.batch1_scenes, "N", "scenes timed one at a time (0 = skip)");
+  p.option("--metrics", &m.metrics, "LIST", "metrics of caslayout eval (comma-separated, or all)");
+  p.option("--sca-seeds", &m.sca_seeds, "N", "SCA classifier seeds");
+  p.option("--out", &m.out_dir, "DIR", "keep the generated rooms: DIR/<sampler>.json (caslayout eval reads them)");
+  p.option("--seed", &o->seed, "S", "seed of the generated samples and of the metrics");
+  p.option("--threads", &o->threads, "N", "worker threads (0 = all cores)");
+  p.epilog(
+      "examples:\n  caslayout bench samplers --gaussian --json samplers.json\n"
+      "  caslayout bench samplers --models models/bedroom --real ../shared/data/ssr3dfront/bedroom "
+      "--json time.json");
   if (!p.parse(args)) return false;
   for (auto [name, v] : {std::pair<const char*, int>{"--batch", o->batch},
                          {"--slots", o->slots},
@@ -64,11 +90,12 @@ bool parse_options(const std::vector<std::string>& args, BenchSamplersOptions* o
   if (o->forward_ms < 0 || !std::isfinite(o->forward_ms))
     throw UsageError(
         "caslayout bench samplers: --forward-ms expects a positive number of milliseconds");
-  if (!o->gaussian)
+  m.seed = static_cast<uint64_t>(o->seed);
+  if (o->threads < 0) throw UsageError("caslayout bench samplers: --threads expects a count >= 0");
+  if (!o->gaussian && o->models.models_dir.empty())
     throw UsageError(
         "caslayout bench samplers: no mode selected; use --gaussian (closed-form Gaussian test bed "
-        "and cost per "
-        "step)");
+        "and cost per step) or --models DIR --real TREE (trained models)");
   return true;
 }
 
@@ -170,7 +197,9 @@ int run_bench_samplers(const std::vector<std::string>& args) {
   BenchSamplersOptions o;
   if (!parse_options(args, &o)) return 0;
   nlohmann::json out;
+  if (o.threads > 0) set_num_threads(o.threads);
   if (o.gaussian) out["gaussian"] = run_gaussian_mode(o, std::cout);
+  if (!o.models.models_dir.empty()) out["models"] = run_models_bench(o.models, std::cout);
   if (!o.json_path.empty()) {
     write_json_atomic(o.json_path, out);
     std::cerr << "bench samplers: wrote " << o.json_path << "\n";
