@@ -1,6 +1,7 @@
 #include "core/ops/matmul.h"
 
 #include "core/error.h"
+#include "core/ops/gemm_kernels.h"
 #include "core/parallel.h"
 
 namespace caslayout {
@@ -17,6 +18,11 @@ void gemm_block(bool ta, bool tb, int64_t r0, int64_t r1, int64_t c0, int64_t c1
                 float* C, int64_t ldc) {
   const int64_t m = r1 - r0, n = c1 - c0;
   if (m <= 0 || n <= 0) return;
+  if (gemm_kernels::available()) {
+    gemm_kernels::gemm(ta, tb, m, n, K, alpha, ta ? A + r0 : A + r0 * lda, lda, tb ? B + c0 * ldb : B + c0, ldb,
+                       beta, C + r0 * ldc + c0, ldc);
+    return;
+  }
   MMap c(C + r0 * ldc + c0, m, n, Stride(ldc));
   if (K == 0) {
     if (beta == 0.f) c.setZero();

@@ -1,7 +1,8 @@
 #pragma once
-// Matrix products on Eigen GEMM. Eigen's own threading is off
-// (EIGEN_DONT_PARALLELIZE); large products are split over threads by output rows
-// here, which measured faster than Eigen's OpenMP on this machine (PERF.md §2).
+// Matrix products. The serial kernel is core/ops/gemm_kernels (AVX-512, ~20-50%
+// faster than Eigen 3.4 on the model's shapes), Eigen's GEMM where that is not
+// compiled in; Eigen's own threading is off (EIGEN_DONT_PARALLELIZE). Large
+// products are split over threads by output rows or columns here (PERF.md §2).
 #include "core/var.h"
 
 namespace caslayout {
