@@ -40,7 +40,7 @@ std::string default_out(const std::string& config) {
 }
 
 int run_train(const std::vector<std::string>& args) {
-  std::string config, stage = "all", out, data;
+  std::string config, stage = "all", out, data, featcodes;
   bool resume = false, overfit = false;
   double max_minutes = 0;
   // One thread by default: on the shared 2-core machine two OpenMP threads ran 1.2x
@@ -57,6 +57,8 @@ int run_train(const std::vector<std::string>& args) {
   p.option("--max-minutes", &max_minutes, "M", "stop (with a checkpoint) after M minutes of wall time");
   p.option("--threads", &threads, "N", "worker threads, 0 = all cores (more than one pays only on an idle machine; docs/training.md)");
   p.option("--data", &data, "PATH", "rooms to train on instead of the config's data path");
+  p.option("--featcodes", &featcodes, "FILE",
+           "feature-code table (`caslayout data featcodes`) instead of the config's data.featcodes; none = no codes");
   p.option("--bucket-mb", &bucket_mb, "MB",
            "under mpirun: gradient allreduce bucket size in MiB (default 8; docs/distributed.md)");
   p.flag("--overfit-batch", &overfit, "sanity check: the same batch and noise at every step (loss must fall)");
@@ -78,10 +80,9 @@ int run_train(const std::vector<std::string>& args) {
   set_num_threads(threads > 0 ? threads : omp_get_num_procs());
 
   train::TrainConfig cfg = train::load_train_config(config);
-  if (!data.empty()) {
-    cfg.data_path = data;
-    cfg.resolved = train::train_config_to_json(cfg);
-  }
+  if (!data.empty()) cfg.data_path = data;
+  if (!featcodes.empty()) cfg.featcodes_path = featcodes == "none" ? "" : featcodes;
+  if (!data.empty() || !featcodes.empty()) cfg.resolved = train::train_config_to_json(cfg);
   train::RecipeOptions ro;
   ro.tasks = train::expand_stage_argument(stage);
   for (const auto& t : ro.tasks) cfg.stage(t);  // every requested stage has steps, before anything runs

@@ -53,9 +53,13 @@ double get_num(const JsonCursor& o, const char* key, double dflt, double lo, dou
 bool get_bool(const JsonCursor& o, const char* key, bool dflt) { return o.has(key) ? o.at(key).as_bool() : dflt; }
 
 void parse_data(const JsonCursor& d, const std::string& dir, TrainConfig& c) {
-  d.reject_unknown_keys({"path", "config", "train_split", "val_split", "filter", "augment", "augmentations"});
+  d.reject_unknown_keys({"path", "config", "featcodes", "train_split", "val_split", "filter", "augment", "augmentations"});
   if (d.has("path")) c.data_path = resolve(dir, d.at("path").as_string());
   if (d.has("config")) c.data_config_path = resolve(dir, d.at("config").as_string());
+  if (d.has("featcodes")) {
+    const std::string f = d.at("featcodes").as_string();
+    c.featcodes_path = f.empty() ? "" : resolve(dir, f);
+  }
   c.train_split = d.get_string("train_split", c.train_split);
   c.val_split = d.get_string("val_split", c.val_split);
   c.filter = d.get_string("filter", c.filter);
@@ -235,6 +239,7 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
       {"data",
        {{"path", c.data_path},
         {"config", c.data_config_path},
+        {"featcodes", c.featcodes_path},
         {"train_split", c.train_split},
         {"val_split", c.val_split},
         {"filter", c.filter},

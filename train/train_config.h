@@ -11,7 +11,7 @@
 //   {"format": "caslayout-train", "version": 1, "room_type": "bedroom",
 //    "model": "../models/bedroom_cpu128.json", "vae": {VaeConfig keys},
 //    "relations": "../relations/bedroom.json",
-//    "data": {"path", "config", "train_split", "val_split", "filter", "augment", "augmentations": {...}},
+//    "data": {"path", "config", "featcodes", "train_split", "val_split", "filter", "augment", "augmentations": {...}},
 //    "seed", "batch_size", "val_batch_size",
 //    "optimizer": {"lr", "beta1", "beta2", "eps", "weight_decay", "grad_clip", "decay"},
 //    "lr_schedule": {"shape", "warmup_steps", "min_lr", "decay_per_epoch"},
@@ -63,6 +63,7 @@ struct TrainConfig {
   // Data
   std::string data_path;
   std::string data_config_path;  // "" = the built-in config of the room type
+  std::string featcodes_path;    // feature-code table (data/featcodes.h); "" = none, S2 learns sizes only
   std::string train_split = "train", val_split = "val";
   std::string filter;            // "" or "atiss"
   bool augment = true;           // MODEL.md §8 (the G variant); false = CasLayout without augmentation

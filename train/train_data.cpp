@@ -10,6 +10,7 @@
 #include "data/normalize.h"
 #include "data/room_loader.h"
 #include "relation/relation_config.h"
+#include "train/feat_codes.h"
 #include "train/seeds.h"
 
 namespace caslayout::train {
@@ -102,6 +103,7 @@ TrainData::TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptio
   spec_.aug = cfg.augmentations;
   permute_ = cfg.augment && spec_.aug.permute_slots;
   spec_.aug.permute_slots = false;  // applied in make(), where the slot of each node is known
+  if (!cfg.featcodes_path.empty()) attach_feat_codes(cfg.featcodes_path, cfg.room_type, rooms_, 2, spec_, log);
 
   if (opt.graphs) {
     extractor_ = std::make_unique<relation::RelationExtractor>(relation::load_relation_config(cfg.relations_path));
