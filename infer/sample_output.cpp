@@ -86,7 +86,8 @@ std::string single_room_json(const data::Room& r) {
   nlohmann::json j = nlohmann::json::object();
   j["format"] = "caslayout-room";
   j["version"] = data::kRoomJsonVersion;
-  for (auto& [k, v] : data::room_to_json(r).items()) j[k] = v;
+  const nlohmann::json body = data::room_to_json(r);  // named: items() of a temporary would dangle
+  for (const auto& [k, v] : body.items()) j[k] = v;
   return j.dump(2) + "\n";
 }
 

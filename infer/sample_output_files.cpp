@@ -55,7 +55,10 @@ void write_tmp(const std::string& tmp, const std::string& final_path, const std:
   bool ok = bytes.empty() || std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
   ok = (std::fflush(f) == 0) && ok;
   ok = (std::fclose(f) == 0) && ok;
-  if (!ok) throw InputError(SourceLoc{final_path, 0, 0, ""}, "write failed (disk full?)");
+  if (!ok) {
+    std::remove(tmp.c_str());
+    throw InputError(SourceLoc{final_path, 0, 0, ""}, "write failed (disk full?)");
+  }
 }
 
 }  // namespace
@@ -79,8 +82,8 @@ std::vector<std::string> StagedFiles::commit(const std::string& root) const {
     for (const auto& f : files_) {
       std::string final_path = (fs::path(root) / f.rel).string();
       std::string tmp = final_path + ".tmp";
-      tmps.push_back(tmp);  // before the write: a partial temporary is removed too
-      write_tmp(tmp, final_path, f.bytes);
+      write_tmp(tmp, final_path, f.bytes);  // removes its own partial temporary on failure
+      tmps.push_back(tmp);
       finals.push_back(final_path);
     }
     for (size_t i = 0; i < finals.size(); ++i) {
