@@ -33,6 +33,17 @@ caslayout_tests(eval caslayout_eval)
 
 # CLI-level tests: exit codes and messages of the real binary.
 file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
+# mpi_*.sh run the binary under mpirun: registered only when the build has MPI
+# (CASLAYOUT_WITH_MPI), labelled mpi + slow (each mpirun start costs ~0.5 s).
+list(FILTER cli_tests EXCLUDE REGEX "/mpi_[^/]*\\.sh$")
+if(CASLAYOUT_WITH_MPI)
+  file(GLOB mpi_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/mpi_*.sh)
+  foreach(t ${mpi_tests})
+    get_filename_component(n ${t} NAME_WE)
+    add_test(NAME cli_${n} COMMAND bash ${t} $<TARGET_FILE:caslayout> ${PROJECT_SOURCE_DIR} ${MPIEXEC_EXECUTABLE})
+    set_tests_properties(cli_${n} PROPERTIES LABELS "mpi;slow" TIMEOUT 600)
+  endforeach()
+endif()
 foreach(t ${cli_tests})
   get_filename_component(n ${t} NAME_WE)
   add_test(NAME cli_${n} COMMAND bash ${t} $<TARGET_FILE:caslayout> ${PROJECT_SOURCE_DIR})
