@@ -107,7 +107,8 @@ std::vector<uint8_t> mesh_to_glb(const SceneMesh& m) {
   doc["materials"] = materials;
   doc["accessors"] = accessors;
   doc["bufferViews"] = {
-      {{"buffer", 0}, {"byteOffset", 0}, {"byteLength", pos_bytes}, {"target", kArrayBuffer}},
+      // byteStride is required when several vertex accessors share one view (glTF 2.0 §3.6.2.4).
+      {{"buffer", 0}, {"byteOffset", 0}, {"byteLength", pos_bytes}, {"byteStride", 12}, {"target", kArrayBuffer}},
       {{"buffer", 0}, {"byteOffset", pos_bytes}, {"byteLength", idx_bytes}, {"target", kElementArrayBuffer}}};
   doc["buffers"] = {{{"byteLength", bin.size()}}};
   if (m.parts.empty()) {

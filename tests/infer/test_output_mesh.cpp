@@ -65,6 +65,8 @@ std::vector<double> read_accessor(const Glb& g, size_t i) {
   REQUIRE(buf_len <= g.bin.size());
   const size_t v_off = view.value("byteOffset", 0), v_len = view.at("byteLength").get<size_t>();
   REQUIRE(v_off + v_len <= buf_len);
+  // A vertex view shared by several accessors must declare its stride (the Khronos validator's rule).
+  if (view.value("target", 0) == 34962) CHECK(view.value("byteStride", 0) == 12);
   const int ct = acc.at("componentType").get<int>();
   REQUIRE((ct == 5126 || ct == 5125));
   const size_t ncomp = acc.at("type") == "VEC3" ? 3 : 1;
