@@ -123,7 +123,7 @@ int run_fit(const std::vector<std::string>& args) {
   ArgParser p("vae fit", "Train the relation VAE alone on the sparse graphs of a split (a small, time-boxed loop).");
   std::string src, out, room_type = "bedroom", split = "train", eval_split = "val", rel_config;
   int steps = 3000, batch = 32, d_model = 128, heads = 4, enc_blocks = 4, dec_blocks = 4, seed = 1, threads = 0;
-  int n_max = 0, log_every = 25, eval_every = 500, ffn_hidden = 0, slot_code_dim = 32;
+  int n_max = 0, log_every = 25, eval_every = 500, ffn_hidden = 0, head_hidden = 0, slot_code_dim = 32;
   double lr = 1e-3, weight_decay = 0.02, max_minutes = 0, kl_weight = 1e-3, none_weight = 1.0, dropout = 0.0;
   bool no_rotate = false;
   p.positional("DATA", &src, "rooms: an ATISS tree (e.g. ssr3dfront/bedroom) or canonical room JSON");
@@ -142,6 +142,7 @@ int run_fit(const std::vector<std::string>& args) {
   p.option("--enc-blocks", &enc_blocks, "K", "in-out blocks of the encoder");
   p.option("--dec-blocks", &dec_blocks, "K", "self-attention blocks of the decoder");
   p.option("--ffn-hidden", &ffn_hidden, "W", "GEGLU hidden width (0 = 4 d)");
+  p.option("--head-hidden", &head_hidden, "W", "hidden width of each per-category pair MLP (0 = d)");
   p.option("--slot-code-dim", &slot_code_dim, "P", "width of the slot code");
   p.option("--n-max", &n_max, "N", "slots (slot-code period); 0 = max furniture + m_max of the data config");
   p.option("--dropout", &dropout, "P", "dropout on every residual sub-layer (training only)");
@@ -185,6 +186,7 @@ int run_fit(const std::vector<std::string>& args) {
   cfg.enc_blocks = enc_blocks;
   cfg.dec_blocks = dec_blocks;
   cfg.ffn_hidden = ffn_hidden;
+  cfg.head_hidden = head_hidden;
   cfg.slot_code_dim = slot_code_dim;
   cfg.kl_weight = kl_weight;
   cfg.dropout = dropout;
