@@ -78,6 +78,15 @@ Var MultiHeadAttention::forward(const Var& x, const Var& context, const Tensor& 
     CL_CHECK(context.node() == x.node(), "MultiHeadAttention: fused QKV is self-attention only");
     return forward_self(x, key_mask, attn_mask);
   }
+  if (cfg_.fusion == QkvFusion::Kv) {
+    // The fused K/V projection goes to the kernel as is (no split copies).
+    CL_CHECK(x.shape().ndim() == 3 && x.size(2) == cfg_.dim, "MultiHeadAttention: x ", x.shape().str(),
+             " must be (B, N, ", cfg_.dim, ")");
+    CL_CHECK(context.shape().ndim() == 3 && context.size(2) == cfg_.kv_dim && context.size(0) == x.size(0),
+             "MultiHeadAttention: context ", context.shape().str(), " must be (", x.size(0), ", M, ", cfg_.kv_dim,
+             ")");
+    return wo_->forward(attention_kv(wq_->forward(x), wkv_->forward(context), cfg_.heads, key_mask, attn_mask));
+  }
   return forward(x, compute_kv(context), key_mask, attn_mask);
 }
 
@@ -85,8 +94,8 @@ Var MultiHeadAttention::forward_self(const Var& x, const Tensor& key_mask, const
   if (cfg_.fusion != QkvFusion::Qkv) return forward(x, compute_kv(x), key_mask, attn_mask);
   CL_CHECK(x.shape().ndim() == 3 && x.size(2) == cfg_.dim, "MultiHeadAttention: x ", x.shape().str(),
            " must be (B, N, ", cfg_.dim, ")");
-  auto qkv = split(wqkv_->forward(x), {cfg_.dim, cfg_.dim, cfg_.dim}, -1);
-  return attend(qkv[0], qkv[1], qkv[2], key_mask, attn_mask);
+  // The fused projection goes to the kernel as is (no split copies).
+  return wo_->forward(attention_qkv(wqkv_->forward(x), cfg_.heads, key_mask, attn_mask));
 }
 
 std::string MultiHeadAttention::type_name() const {

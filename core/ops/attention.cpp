@@ -24,7 +24,9 @@ constexpr float kMaskedOffset = 1e30f;
 
 struct Dims {
   int64_t b, nq, nk, h, d, dv;
-  int64_t qc() const { return h * d; }   // channels of q and k
+  // Row strides (floats) of q, k, v: their channel counts, or those of the
+  // fused projection they sit in (attention_qkv / attention_kv).
+  int64_t lq = 0, lk = 0, lv = 0;
   int64_t vc() const { return h * dv; }  // channels of v and the output
 };
 
@@ -89,9 +91,9 @@ void masked_softmax_rows(float* s, const Dims& dm, const Masks& mk, int64_t b) {
 // Forward for one (b, h): P = softmax(Q·Kᵀ·scale) into p (Nq × Nk), O = P·V.
 void attention_forward_bh(float* out, float* p, const float* q, const float* k, const float* v,
                           const Dims& dm, const Masks& mk, int64_t b, int64_t h, float scale) {
-  ConstBlock qb(q + b * dm.nq * dm.qc() + h * dm.d, dm.nq, dm.d, Stride(dm.qc()));
-  ConstBlock kb(k + b * dm.nk * dm.qc() + h * dm.d, dm.nk, dm.d, Stride(dm.qc()));
-  ConstBlock vb(v + b * dm.nk * dm.vc() + h * dm.dv, dm.nk, dm.dv, Stride(dm.vc()));
+  ConstBlock qb(q + b * dm.nq * dm.lq + h * dm.d, dm.nq, dm.d, Stride(dm.lq));
+  ConstBlock kb(k + b * dm.nk * dm.lk + h * dm.d, dm.nk, dm.d, Stride(dm.lk));
+  ConstBlock vb(v + b * dm.nk * dm.lv + h * dm.dv, dm.nk, dm.dv, Stride(dm.lv));
   Block pb(p, dm.nq, dm.nk, Stride(dm.nk));
   Block ob(out + b * dm.nq * dm.vc() + h * dm.dv, dm.nq, dm.dv, Stride(dm.vc()));
   pb.noalias() = scale * (qb * kb.transpose());  // scalar on the left: folded into the GEMM, no temporary
@@ -109,11 +111,11 @@ void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, c
   ConstBlock pb(p, dm.nq, dm.nk, Stride(dm.nk));
   ConstBlock gb(dout + b * dm.nq * dm.vc() + h * dm.dv, dm.nq, dm.dv, Stride(dm.vc()));
   if (dv) {
-    Block dvb(dv + b * dm.nk * dm.vc() + h * dm.dv, dm.nk, dm.dv, Stride(dm.vc()));
+    Block dvb(dv + b * dm.nk * dm.lv + h * dm.dv, dm.nk, dm.dv, Stride(dm.lv));
     dvb.noalias() += pb.transpose() * gb;
   }
   if (!dq && !dk) return;
-  ConstBlock vb(v + b * dm.nk * dm.vc() + h * dm.dv, dm.nk, dm.dv, Stride(dm.vc()));
+  ConstBlock vb(v + b * dm.nk * dm.lv + h * dm.dv, dm.nk, dm.dv, Stride(dm.lv));
   float* ds = scratch(static_cast<size_t>(dm.nq * dm.nk));
   Block dsb(ds, dm.nq, dm.nk, Stride(dm.nk));
   dsb.noalias() = gb * vb.transpose();  // dP
@@ -125,13 +127,13 @@ void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, c
     for (int64_t j = 0; j < dm.nk; ++j) dr[j] = pr[j] * (dr[j] - dot) * scale;
   }
   if (dq) {
-    ConstBlock kb(k + b * dm.nk * dm.qc() + h * dm.d, dm.nk, dm.d, Stride(dm.qc()));
-    Block dqb(dq + b * dm.nq * dm.qc() + h * dm.d, dm.nq, dm.d, Stride(dm.qc()));
+    ConstBlock kb(k + b * dm.nk * dm.lk + h * dm.d, dm.nk, dm.d, Stride(dm.lk));
+    Block dqb(dq + b * dm.nq * dm.lq + h * dm.d, dm.nq, dm.d, Stride(dm.lq));
     dqb.noalias() += dsb * kb;
   }
   if (dk) {
-    ConstBlock qb(q + b * dm.nq * dm.qc() + h * dm.d, dm.nq, dm.d, Stride(dm.qc()));
-    Block dkb(dk + b * dm.nk * dm.qc() + h * dm.d, dm.nk, dm.d, Stride(dm.qc()));
+    ConstBlock qb(q + b * dm.nq * dm.lq + h * dm.d, dm.nq, dm.d, Stride(dm.lq));
+    Block dkb(dk + b * dm.nk * dm.lk + h * dm.d, dm.nk, dm.d, Stride(dm.lk));
     dkb.noalias() += dsb.transpose() * qb;
   }
 }
@@ -140,6 +142,95 @@ void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, c
 int64_t bh_grain(const Dims& dm) {
   const int64_t work = dm.nq * dm.nk * (dm.d + dm.dv);
   return std::max<int64_t>(1, 65536 / std::max<int64_t>(work, 1));
+}
+
+}  // namespace
+
+namespace {
+
+Masks check_masks(const Dims& dm, const Tensor& key_mask, const Tensor& attn_mask) {
+  Masks mk;
+  if (key_mask.defined()) {
+    CL_CHECK(key_mask.shape() == (Shape{dm.b, dm.nk}), "attention: key_mask ", key_mask.shape().str(),
+             ", expected ", Shape{dm.b, dm.nk}.str());
+    mk.key = key_mask.data();
+  }
+  if (attn_mask.defined()) {
+    if (attn_mask.shape() == (Shape{dm.nq, dm.nk})) {
+      mk.attn_bstride = 0;
+    } else {
+      CL_CHECK(attn_mask.shape() == (Shape{dm.b, dm.nq, dm.nk}), "attention: attn_mask ",
+               attn_mask.shape().str(), ", expected ", Shape{dm.nq, dm.nk}.str(), " or ",
+               Shape{dm.b, dm.nq, dm.nk}.str());
+      mk.attn_bstride = dm.nq * dm.nk;
+    }
+    mk.attn = attn_mask.data();
+  }
+  return mk;
+}
+
+// Where q, k and v live: a tensor (the Var's value, kept alive by the closure)
+// and the channel offset of each inside its row. The three may share one Var
+// (fused projections), so the backward writes their gradients side by side.
+struct Operands {
+  std::vector<Var> inputs;  // distinct Vars, in order
+  int qi, ki, vi;           // index into inputs
+  int64_t qoff, koff, voff; // channel offsets
+};
+
+Var attention_core(const Operands& ops, const Dims& dm, const Masks& mk) {
+  const float scale = 1.f / std::sqrt(static_cast<float>(dm.d));
+  const int64_t pairs = dm.b * dm.h, pn = dm.nq * dm.nk;
+  Tensor out(Shape{dm.b, dm.nq, dm.vc()});
+  bool any_grad = false;
+  for (const Var& v : ops.inputs) any_grad = any_grad || v.requires_grad();
+  const bool keep_p = grad_enabled() && any_grad;
+  // With grad, P for every (b, h) is kept for the backward; without, each
+  // thread reuses one Nq×Nk scratch block.
+  Tensor probs = keep_p ? Tensor(Shape{dm.b, dm.h, dm.nq, dm.nk}) : Tensor();
+  if (dm.nk == 0) {
+    // No keys at all: like a fully masked row, the output is 0 and so are the grads.
+    out.zero();
+    return make_result("attention", out, ops.inputs, [](const Tensor&, GradInputs&) {});
+  }
+  std::vector<Tensor> vals;
+  for (const Var& v : ops.inputs) vals.push_back(v.value());
+  const float* qp = vals[static_cast<size_t>(ops.qi)].data() + ops.qoff;
+  const float* kp = vals[static_cast<size_t>(ops.ki)].data() + ops.koff;
+  const float* vp = vals[static_cast<size_t>(ops.vi)].data() + ops.voff;
+  {
+    float* op = out.data();
+    float* pp = keep_p ? probs.data() : nullptr;
+    parallel_for(pairs, bh_grain(dm), [&](int64_t begin, int64_t end) {
+      float* local = pp ? nullptr : scratch(static_cast<size_t>(pn));
+      for (int64_t i = begin; i < end; ++i)
+        attention_forward_bh(op, pp ? pp + i * pn : local, qp, kp, vp, dm, mk, i / dm.h, i % dm.h, scale);
+    });
+  }
+  if (!keep_p) return make_result("attention", out, ops.inputs, nullptr);
+
+  const int qi = ops.qi, ki = ops.ki, vi = ops.vi;
+  const int64_t qoff = ops.qoff, koff = ops.koff, voff = ops.voff;
+  return make_result("attention", out, ops.inputs,
+                     [vals, qi, ki, vi, qoff, koff, voff, probs, dm, scale](const Tensor& dy, GradInputs& in) {
+                       float* gq = in.grad_or_null(qi);
+                       float* gk = in.grad_or_null(ki);
+                       float* gv = in.grad_or_null(vi);
+                       float* dq = gq ? gq + qoff : nullptr;
+                       float* dk = gk ? gk + koff : nullptr;
+                       float* dv = gv ? gv + voff : nullptr;
+                       const float* q = vals[static_cast<size_t>(qi)].data() + qoff;
+                       const float* k = vals[static_cast<size_t>(ki)].data() + koff;
+                       const float* v = vals[static_cast<size_t>(vi)].data() + voff;
+                       const int64_t n = dm.b * dm.h, pn2 = dm.nq * dm.nk;
+                       const float* pp = probs.data();
+                       const float* g = dy.data();
+                       parallel_for(n, bh_grain(dm), [&](int64_t begin, int64_t end) {
+                         for (int64_t i = begin; i < end; ++i)
+                           attention_backward_bh(dq, dk, dv, g, pp + i * pn2, q, k, v, dm, i / dm.h, i % dm.h,
+                                                 scale);
+                       });
+                     });
 }
 
 }  // namespace
@@ -163,66 +254,38 @@ Var attention(const Var& q, const Var& k, const Var& v, int heads, const Tensor&
   dm.d = qv.size(2) / heads;
   dm.dv = vv.size(2) / heads;
   CL_CHECK(dm.d > 0 && dm.dv > 0, "attention: empty head dim");
-  Masks mk;
-  if (key_mask.defined()) {
-    CL_CHECK(key_mask.shape() == (Shape{dm.b, dm.nk}), "attention: key_mask ", key_mask.shape().str(),
-             ", expected ", Shape{dm.b, dm.nk}.str());
-    mk.key = key_mask.data();
-  }
-  if (attn_mask.defined()) {
-    if (attn_mask.shape() == (Shape{dm.nq, dm.nk})) {
-      mk.attn_bstride = 0;
-    } else {
-      CL_CHECK(attn_mask.shape() == (Shape{dm.b, dm.nq, dm.nk}), "attention: attn_mask ",
-               attn_mask.shape().str(), ", expected ", Shape{dm.nq, dm.nk}.str(), " or ",
-               Shape{dm.b, dm.nq, dm.nk}.str());
-      mk.attn_bstride = dm.nq * dm.nk;
-    }
-    mk.attn = attn_mask.data();
-  }
+  dm.lq = dm.lk = qv.size(2);
+  dm.lv = vv.size(2);
+  const Masks mk = check_masks(dm, key_mask, attn_mask);
+  return attention_core(Operands{{q, k, v}, 0, 1, 2, 0, 0, 0}, dm, mk);
+}
 
-  const float scale = 1.f / std::sqrt(static_cast<float>(dm.d));
-  const int64_t pairs = dm.b * dm.h, pn = dm.nq * dm.nk;
-  Tensor out(Shape{dm.b, dm.nq, dm.vc()});
-  const bool keep_p = grad_enabled() && (q.requires_grad() || k.requires_grad() || v.requires_grad());
-  // With grad, P for every (b, h) is kept for the backward; without, each
-  // thread reuses one Nq×Nk scratch block.
-  Tensor probs = keep_p ? Tensor(Shape{dm.b, dm.h, dm.nq, dm.nk}) : Tensor();
-  if (dm.nk == 0) {
-    // No keys at all: like a fully masked row, the output is 0 and so are the grads.
-    out.zero();
-    return make_result("attention", out, {q, k, v}, [](const Tensor&, GradInputs&) {});
-  }
-  {
-    const float* qp = qv.data();
-    const float* kp = kv.data();
-    const float* vp = vv.data();
-    float* op = out.data();
-    float* pp = keep_p ? probs.data() : nullptr;
-    parallel_for(pairs, bh_grain(dm), [&](int64_t begin, int64_t end) {
-      float* local = pp ? nullptr : scratch(static_cast<size_t>(pn));
-      for (int64_t i = begin; i < end; ++i)
-        attention_forward_bh(op, pp ? pp + i * pn : local, qp, kp, vp, dm, mk, i / dm.h, i % dm.h,
-                             scale);
-    });
-  }
-  if (!keep_p) return make_result("attention", out, {q, k, v}, nullptr);
+Var attention_qkv(const Var& qkv, int heads, const Tensor& key_mask, const Tensor& attn_mask) {
+  const Tensor& t = qkv.value();
+  CL_CHECK(t.ndim() == 3 && t.size(2) % 3 == 0, "attention_qkv: qkv must be (B, N, 3·C), got ", t.shape().str());
+  CL_CHECK(heads > 0, "attention_qkv: heads must be positive, got ", heads);
+  const int64_t c = t.size(2) / 3;
+  CL_CHECK(c > 0 && c % heads == 0, "attention_qkv: ", heads, " heads do not divide ", c, " channels");
+  Dims dm{t.size(0), t.size(1), t.size(1), heads, c / heads, c / heads};
+  dm.lq = dm.lk = dm.lv = 3 * c;
+  const Masks mk = check_masks(dm, key_mask, attn_mask);
+  return attention_core(Operands{{qkv}, 0, 0, 0, 0, c, 2 * c}, dm, mk);
+}
 
-  Tensor qs = qv, ks = kv, vs = vv;
-  return make_result("attention", out, {q, k, v},
-                     [qs, ks, vs, probs, dm, scale](const Tensor& dy, GradInputs& in) {
-                       float* dq = in.grad_or_null(0);
-                       float* dk = in.grad_or_null(1);
-                       float* dv = in.grad_or_null(2);
-                       const int64_t n = dm.b * dm.h, pn2 = dm.nq * dm.nk;
-                       const float* pp = probs.data();
-                       const float* g = dy.data();
-                       parallel_for(n, bh_grain(dm), [&](int64_t begin, int64_t end) {
-                         for (int64_t i = begin; i < end; ++i)
-                           attention_backward_bh(dq, dk, dv, g, pp + i * pn2, qs.data(), ks.data(),
-                                                 vs.data(), dm, i / dm.h, i % dm.h, scale);
-                       });
-                     });
+Var attention_kv(const Var& q, const Var& kv, int heads, const Tensor& key_mask, const Tensor& attn_mask) {
+  const Tensor& qt = q.value();
+  const Tensor& kt = kv.value();
+  CL_CHECK(qt.ndim() == 3 && kt.ndim() == 3 && kt.size(0) == qt.size(0) && kt.size(2) == 2 * qt.size(2),
+           "attention_kv: q ", qt.shape().str(), " and kv ", kt.shape().str(),
+           " must be (B, Nq, C) and (B, Nk, 2·C)");
+  CL_CHECK(heads > 0, "attention_kv: heads must be positive, got ", heads);
+  const int64_t c = qt.size(2);
+  CL_CHECK(c > 0 && c % heads == 0, "attention_kv: ", heads, " heads do not divide ", c, " channels");
+  Dims dm{qt.size(0), qt.size(1), kt.size(1), heads, c / heads, c / heads};
+  dm.lq = c;
+  dm.lk = dm.lv = 2 * c;
+  const Masks mk = check_masks(dm, key_mask, attn_mask);
+  return attention_core(Operands{{q, kv}, 0, 1, 1, 0, 0, c}, dm, mk);
 }
 
 }  // namespace caslayout

@@ -23,4 +23,12 @@ namespace caslayout {
 Var attention(const Var& q, const Var& k, const Var& v, int heads, const Tensor& key_mask = Tensor(),
               const Tensor& attn_mask = Tensor());
 
+// The same on fused projections, without splitting them into copies (the
+// gradients land side by side in the fused tensor's gradient):
+// qkv: (B, N, 3·C) = [q | k | v] along channels -> self-attention (B, N, C).
+Var attention_qkv(const Var& qkv, int heads, const Tensor& key_mask = Tensor(), const Tensor& attn_mask = Tensor());
+// q: (B, Nq, C), kv: (B, Nk, 2·C) = [k | v] along channels -> (B, Nq, C).
+Var attention_kv(const Var& q, const Var& kv, int heads, const Tensor& key_mask = Tensor(),
+                 const Tensor& attn_mask = Tensor());
+
 }  // namespace caslayout

@@ -17,9 +17,10 @@ namespace caslayout::gemm_kernels {
 // otherwise gemm() below must not be called (matmul.cpp keeps Eigen).
 bool available();
 
-// C (M×N, ldc) = α·op(A)·op(B) + β·C, row-major, op(X) = Xᵀ when the flag is set:
-// A is (M×K) or, transposed, (K×M) with leading dim lda; B is (K×N) or (N×K).
+// C (M×N, ldc) = α·op(A)·op(B) + β·C [+ bias on every row], row-major, op(X) = Xᵀ
+// when the flag is set: A is (M×K) or, transposed, (K×M) with leading dim lda;
+// B is (K×N) or (N×K); bias: N floats or null (fused: no extra pass over C).
 void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
-          const float* B, int64_t ldb, float beta, float* C, int64_t ldc);
+          const float* B, int64_t ldb, float beta, float* C, int64_t ldc, const float* bias = nullptr);
 
 }  // namespace caslayout::gemm_kernels

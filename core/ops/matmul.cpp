@@ -12,18 +12,26 @@ using Stride = Eigen::OuterStride<>;
 using CMap = Eigen::Map<const RowMatrix, 0, Stride>;
 using MMap = Eigen::Map<RowMatrix, 0, Stride>;
 
-// C[r0:r1, c0:c1] = alpha op(A)[r0:r1, :] op(B)[:, c0:c1] + beta C[...], single-threaded.
+// C[r0:r1, c0:c1] = alpha op(A)[r0:r1, :] op(B)[:, c0:c1] + beta C[...] [+ bias[c0:c1]
+// on every row], single-threaded.
 void gemm_block(bool ta, bool tb, int64_t r0, int64_t r1, int64_t c0, int64_t c1, int64_t K,
                 float alpha, const float* A, int64_t lda, const float* B, int64_t ldb, float beta,
-                float* C, int64_t ldc) {
+                float* C, int64_t ldc, const float* bias) {
   const int64_t m = r1 - r0, n = c1 - c0;
   if (m <= 0 || n <= 0) return;
   if (gemm_kernels::available()) {
     gemm_kernels::gemm(ta, tb, m, n, K, alpha, ta ? A + r0 : A + r0 * lda, lda, tb ? B + c0 * ldb : B + c0, ldb,
-                       beta, C + r0 * ldc + c0, ldc);
+                       beta, C + r0 * ldc + c0, ldc, bias ? bias + c0 : nullptr);
     return;
   }
   MMap c(C + r0 * ldc + c0, m, n, Stride(ldc));
+  if (bias) {
+    // Eigen fallback: bias first, then accumulate the product onto it.
+    Eigen::Map<const Eigen::RowVectorXf> bv(bias + c0, n);
+    if (beta == 0.f) c.rowwise() = bv;
+    else c = (beta * c).rowwise() + bv;
+    beta = 1.f;
+  }
   if (K == 0) {
     if (beta == 0.f) c.setZero();
     else c *= beta;
@@ -49,11 +57,17 @@ void gemm_block(bool ta, bool tb, int64_t r0, int64_t r1, int64_t c0, int64_t c1
 void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
           int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc,
           bool allow_threads) {
+  gemm_bias(trans_a, trans_b, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, nullptr, allow_threads);
+}
+
+void gemm_bias(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
+               int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc, const float* bias,
+               bool allow_threads) {
   const int threads = allow_threads ? num_threads() : 1;
   // Below ~1 MFLOP a fork/join costs more than it saves.
   const bool split = threads > 1 && !omp_in_parallel() && 2.0 * M * N * K >= 1.0e6;
   if (!split) {
-    gemm_block(trans_a, trans_b, 0, M, 0, N, K, alpha, A, lda, B, ldb, beta, C, ldc);
+    gemm_block(trans_a, trans_b, 0, M, 0, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
     return;
   }
   // Split the larger output dim so each thread gets one big, cache-friendly GEMM.
@@ -63,14 +77,15 @@ void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alp
 #pragma omp parallel num_threads(parts)
   {
     const int64_t t = omp_get_thread_num();
-    // Chunk boundaries rounded to 16 rows/cols keep SIMD panels whole.
+    // Chunk boundaries rounded to 16 rows / 32 columns keep register tiles whole.
+    const int64_t q = by_rows ? 16 : 32;
     auto edge = [&](int64_t i) {
       int64_t e = extent * i / parts;
-      return i == parts ? extent : std::min(extent, (e + 15) / 16 * 16);
+      return i == parts ? extent : std::min(extent, (e + q - 1) / q * q);
     };
     const int64_t b = edge(t), e = edge(t + 1);
-    if (by_rows) gemm_block(trans_a, trans_b, b, e, 0, N, K, alpha, A, lda, B, ldb, beta, C, ldc);
-    else gemm_block(trans_a, trans_b, 0, M, b, e, K, alpha, A, lda, B, ldb, beta, C, ldc);
+    if (by_rows) gemm_block(trans_a, trans_b, b, e, 0, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
+    else gemm_block(trans_a, trans_b, 0, M, b, e, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
   }
 }
 
@@ -158,18 +173,9 @@ Var linear(const Var& x, const Var& w, const Var& bias) {
   Shape so = sx;
   so.at(-1) = out_f;
   Tensor y(so);
-  float* py = y.data();
-  float beta = 0.f;
-  if (has_bias) {
-    const float* pb = bias.value().data();
-    parallel_for(M, std::max<int64_t>(1, (int64_t{1} << 16) / std::max<int64_t>(out_f, 1)),
-                 [&](int64_t lo, int64_t hi) {
-      for (int64_t r = lo; r < hi; ++r)
-        std::copy(pb, pb + out_f, py + r * out_f);
-    });
-    beta = 1.f;
-  }
-  gemm(false, true, M, out_f, in_f, 1.f, x.value().data(), in_f, w.value().data(), in_f, beta, py, out_f);
+  // The bias is added in the GEMM's epilogue (no separate pass over y).
+  gemm_bias(false, true, M, out_f, in_f, 1.f, x.value().data(), in_f, w.value().data(), in_f, 0.f, y.data(), out_f,
+            has_bias ? bias.value().data() : nullptr);
   Tensor xv = x.value(), wv = w.value();
   std::vector<Var> inputs{x, w};
   if (has_bias) inputs.push_back(bias);

@@ -20,5 +20,9 @@ Var linear(const Var& x, const Var& w, const Var& bias = Var());
 void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
           int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc,
           bool allow_threads = true);
+// The same plus bias (N floats) added to every row of C, fused into the kernel.
+void gemm_bias(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
+               int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc, const float* bias,
+               bool allow_threads = true);
 
 }  // namespace caslayout

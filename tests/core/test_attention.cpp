@@ -144,6 +144,42 @@ TEST_CASE("fused attention: finite-difference gradients with masks", "[grad]") {
   }
 }
 
+TEST_CASE("attention on fused projections equals attention on the split parts, values and gradients",
+          "[core][grad]") {
+  Tensor km = mask_of({2, 5}, "11010 11111");
+  // Self-attention from one (B, N, 3C) tensor.
+  Var qkv = rv({2, 5, 12}, 21);
+  auto parts = split(qkv, {4, 4, 4}, -1);
+  Tensor seed = rv({2, 5, 4}, 22).value();
+  Var fused = attention_qkv(qkv, 2, km);
+  Var ref = attention(parts[0], parts[1], parts[2], 2, km);
+  REQUIRE(max_rel_diff(fused.value(), ref.value()) < 1e-6);
+  fused.backward(seed);
+  Tensor g_fused = qkv.grad().clone();
+  qkv.zero_grad();
+  ref.backward(seed);
+  REQUIRE(max_rel_diff(g_fused, qkv.grad()) < 1e-6);
+  // Cross-attention with k and v from one (B, Nk, 2C) tensor.
+  Var q = rv({2, 3, 4}, 23), kv = rv({2, 5, 8}, 24);
+  auto kvp = split(kv, {4, 4}, -1);
+  Var f2 = attention_kv(q, kv, 2, km), r2 = attention(q, kvp[0], kvp[1], 2, km);
+  REQUIRE(max_rel_diff(f2.value(), r2.value()) < 1e-6);
+  Tensor seed2 = rv({2, 3, 4}, 25).value();
+  f2.backward(seed2);
+  Tensor gq = q.grad().clone(), gkv = kv.grad().clone();
+  q.zero_grad();
+  kv.zero_grad();
+  r2.backward(seed2);
+  REQUIRE(max_rel_diff(gq, q.grad()) < 1e-6);
+  REQUIRE(max_rel_diff(gkv, kv.grad()) < 1e-6);
+  auto rep = grad_check("attention_qkv", [&](std::vector<Var>& in) { return attention_qkv(in[0], 2, km); },
+                        {rv({2, 5, 12}, 26)});
+  INFO(rep.text);
+  REQUIRE(rep.ok);
+  REQUIRE_THROWS_AS(attention_qkv(rv({2, 5, 10}, 1), 2), InternalError);
+  REQUIRE_THROWS_AS(attention_kv(q, rv({2, 5, 6}, 1), 2), InternalError);
+}
+
 TEST_CASE("attention: masked keys get zero weight; all-masked queries output 0", "[core]") {
   const int64_t b = 2, nq = 3, nk = 4, heads = 2, d = 2;
   Var q = rv({b, nq, heads * d}, 21), k = rv({b, nk, heads * d}, 22), v = rv({b, nk, heads * d}, 23);
