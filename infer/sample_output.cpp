@@ -15,6 +15,7 @@
 #include "infer/contact_sheet.h"
 #include "infer/mesh_export.h"
 #include "infer/sample_output_files.h"
+#include "infer/sample_output_models.h"
 
 namespace caslayout::infer {
 
@@ -114,22 +115,22 @@ OutputReport write_samples(const std::vector<data::Room>& samples_in, const data
   OutputReport rep;
 
   std::vector<data::Room> samples = samples_in;
-  if (opt.models || !opt.model_table.empty()) {
-    std::unique_ptr<data::ModelTable> loaded;
-    const data::ModelTable* table = opt.models;
-    if (!table) {
-      loaded = std::make_unique<data::ModelTable>(data::load_model_table(opt.model_table, vocab));
-      table = loaded.get();
-    }
-    if (table->room_type != vocab.room_type)
-      throw InputError(SourceLoc{table->source, 0, 0, "--model-table"},
-                       "the model table was loaded for " + table->room_type + ", the samples are " + vocab.room_type);
-    for (auto& r : samples)
-      for (auto& o : r.objects)
-        if (o.jid.empty()) {
-          o.jid = data::nearest_model_by_size(*table, o.label, o.obb);
-          rep.models_missing += o.jid.empty();
-        }
+  if (opt.featcodes || opt.models || !opt.model_table.empty()) {
+    ModelLibrary lib;
+    if (opt.featcodes) lib.featcodes = opt.featcodes;
+    else if (opt.models) lib.sizes = opt.models;
+    else load_model_library(opt.model_table, vocab, &lib);
+    const std::string rt = lib.featcodes ? lib.featcodes->room_type : lib.sizes->room_type;
+    if (rt != vocab.room_type)
+      throw InputError(SourceLoc{"", 0, 0, "--model-table"},
+                       "the model table is for " + rt + ", the samples are " + vocab.room_type);
+    if (opt.feat_codes && opt.feat_codes->size() != samples.size())
+      throw InputError(SourceLoc{"", 0, 0, "feat_codes"},
+                       detail::cat("feature codes for ", opt.feat_codes->size(), " samples, expected ", samples.size()));
+    RetrievalCounts n = assign_model_ids(&samples, lib, opt.feat_codes);
+    rep.models_missing = n.missing;
+    rep.models_by_code = n.by_code;
+    rep.models_by_size = n.by_size;
   }
 
   const auto stems = sample_stems(samples);

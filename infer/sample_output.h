@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "data/featcodes.h"
 #include "data/layout.h"
 #include "data/model_table.h"
 #include "data/vocab.h"
@@ -20,11 +21,16 @@ struct OutputOptions {
   bool png = true;              // top-down render per sample
   bool contact_sheet = true;    // grid of the renders, uid under each
   std::string mesh = "obj";     // "", "obj", "glb"
-  std::string model_table;      // "" = none; else a 3D-FUTURE model table used to set each object's jid
+  std::string model_table;      // "" = none; a feature-code table (.json, data/featcodes.h) or the
+                                // Models.csv tables (folder or Models.csv) used to set each object's jid
   int render_px = 256;          // side of the per-sample PNG
   bool floor = true;            // draw / export the floor polygon
   // Extensions (defaults keep the behaviour above):
-  const data::ModelTable* models = nullptr;  // preloaded table; takes precedence over model_table
+  const data::ModelTable* models = nullptr;         // preloaded size table; precedes model_table
+  const data::FeatCodeTable* featcodes = nullptr;   // preloaded feature-code table; precedes both
+  // [sample][object] -> the object's feature codes from stage 2 (empty = none);
+  // only a feature-code table uses them.
+  const std::vector<std::vector<std::vector<int>>>* feat_codes = nullptr;
   int sheet_max = 64;           // tiles per contact sheet; more samples give contact_sheet_000.png, _001, ...
   bool progress = false;        // one line on stderr: files and bytes written
 };
@@ -32,6 +38,7 @@ struct OutputOptions {
 struct OutputReport {
   std::vector<std::string> files;  // every path written, in write order
   int models_missing = 0;          // objects left without a jid by the model table (class has no model)
+  int models_by_code = 0, models_by_size = 0;  // how the others were retrieved
 };
 
 // Files (docs/outputs.md), with <s> the sample uid made file-safe ("#" -> "_"):
@@ -40,8 +47,9 @@ struct OutputReport {
 //                   <s>/<s>.obj + .mtl | .glb, and dataset_stats.txt +
 //                   <room_type>_threed_front_splits.csv (every sample "test")
 //   contact_sheet.png (or contact_sheet_000.png ... past sheet_max samples)
-// With a model table, objects without a jid get the nearest model by size
-// within their class (objects that already carry a jid keep it).
+// With a model table, objects without a jid get the model with the nearest
+// feature code within their class (a feature-code table and codes given), else
+// the nearest size within the class; objects that already carry a jid keep it.
 // Throws InputError for bad options (unknown format/mesh, render_px out of
 // range, empty out_dir), for a sample that cannot be written (a label outside
 // `vocab`, a NaN, no floor polygon with format "atiss") before anything is

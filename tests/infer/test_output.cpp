@@ -272,3 +272,48 @@ TEST_CASE("model retrieval: nearest size within the class, existing jids kept", 
     for (const auto& o : r.objects) missing += o.jid.empty() && !t.by_class.count(o.label);
   CHECK(rep.models_missing == missing);
 }
+
+TEST_CASE("model retrieval with a feature-code table: codes first, else size", "[infer][output][models]") {
+  const data::Vocab& vocab = data::builtin_vocab("bedroom");
+  const std::string path = test::source_dir() + "/samples/featcodes/bedroom.json";
+  data::FeatCodeTable t = data::load_featcodes(path);
+  // Pick a bed model; an object with its codes but another model's size still lands in its cell.
+  const data::FeatModel* bed = nullptr;
+  for (const auto& m : t.models)
+    if (m.label == "double_bed") {
+      bed = &m;
+      break;
+    }
+  REQUIRE(bed);
+  data::Room r = test::l_bedroom("codes#0");
+  for (auto& o : r.objects) o.jid.clear();
+  r.objects[0].obb.hx = bed->half_size[0] * 1.1;  // not the model's own size
+  std::vector<std::vector<std::vector<int>>> codes = {{bed->codes, {}, {}, {}}};
+  OutputOptions opt;
+  opt.out_dir = test::scratch_dir("output_featcodes");
+  opt.model_table = path;
+  opt.feat_codes = &codes;
+  opt.png = opt.contact_sheet = false;
+  opt.mesh = "";
+  OutputReport rep = write_samples({r}, vocab, opt);
+  CHECK(rep.models_by_code == 1);
+  CHECK(rep.models_by_size + rep.models_missing == 3);
+  auto back = data::read_rooms_file(opt.out_dir + "/codes_0.json")[0];
+  const data::FeatModel* got = t.find(back.objects[0].jid);
+  REQUIRE(got);
+  CHECK(got->label == "double_bed");
+  CHECK(got->codes == bed->codes);
+  for (size_t k = 1; k < back.objects.size(); ++k) {
+    const auto& o = r.objects[k];
+    data::Retrieval want = data::retrieve_model(t, o.label, {o.obb.hx, o.obb.hy, o.obb.hz}, {});
+    CHECK(back.objects[k].jid == (want.model ? want.model->jid : std::string()));
+  }
+  // A table of another room type is refused before anything is written.
+  opt.out_dir = test::scratch_dir("output_featcodes_bad") + "/out";
+  opt.model_table = test::source_dir() + "/samples/featcodes/livingroom.json";
+  opt.feat_codes = nullptr;
+  if (fs::exists(opt.model_table)) {
+    CHECK_THROWS_WITH(write_samples({r}, vocab, opt), Catch::Contains("livingroom"));
+    CHECK_FALSE(fs::exists(opt.out_dir));
+  }
+}
