@@ -3,6 +3,7 @@
 // sheets, bad options and unwritable folders that leave nothing behind.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -315,5 +316,34 @@ TEST_CASE("model retrieval with a feature-code table: codes first, else size", "
   if (fs::exists(opt.model_table)) {
     CHECK_THROWS_WITH(write_samples({r}, vocab, opt), Catch::Contains("livingroom"));
     CHECK_FALSE(fs::exists(opt.out_dir));
+  }
+}
+
+TEST_CASE("write_samples timing: 64 real bedrooms per format", "[infer][output][bench]") {
+  const data::Vocab& vocab = data::builtin_vocab("bedroom");
+  auto rooms = test::sample_rooms("bedroom", 64);
+  for (auto& r : rooms) r.uid += "#0";
+  struct Case {
+    const char* name;
+    std::string format, mesh;
+    bool png, sheet;
+  };
+  for (const Case& c : {Case{"json only", "room", "", false, false}, Case{"json+png", "room", "", true, false},
+                        Case{"json+png+sheet+obj", "room", "obj", true, true},
+                        Case{"json+png+sheet+glb", "room", "glb", true, true},
+                        Case{"atiss+png+sheet+obj", "atiss", "obj", true, true}}) {
+    OutputOptions opt;
+    opt.out_dir = test::scratch_dir("output_bench");
+    opt.format = c.format;
+    opt.mesh = c.mesh;
+    opt.png = c.png;
+    opt.contact_sheet = c.sheet;
+    auto t0 = std::chrono::steady_clock::now();
+    OutputReport rep = write_samples(rooms, vocab, opt);
+    double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    uint64_t bytes = 0;
+    for (const auto& f : rep.files) bytes += fs::file_size(f);
+    WARN(c.name << ": " << rep.files.size() << " files, " << bytes / 1024 << " KiB, " << ms << " ms ("
+                << ms / rooms.size() << " ms per sample)");
   }
 }
