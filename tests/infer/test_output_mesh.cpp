@@ -251,7 +251,9 @@ TEST_CASE("GLB: valid container, accessors in range with exact min/max", "[infer
   data::Room empty;
   empty.uid = "empty";
   empty.room_type = "bedroom";
-  Glb e = parse_glb(mesh_to_glb(room_box_mesh(empty, data::builtin_vocab("bedroom"))));
+  const auto empty_bytes = mesh_to_glb(room_box_mesh(empty, data::builtin_vocab("bedroom")));
+  data::write_file_atomic(test::scratch_dir("mesh_empty") + "/empty.glb", empty_bytes);  // for external validators
+  Glb e = parse_glb(empty_bytes);
   CHECK(e.bin.empty());
   CHECK_FALSE(e.doc.contains("buffers"));
 }
