@@ -98,6 +98,9 @@ int run_train(const std::vector<std::string>& args) {
   ro.progress_tty = isatty(STDERR_FILENO);
   std::filesystem::create_directories(ro.out_dir);
   auto prev = std::signal(SIGINT, on_sigint);
+  // Under mpirun, Ctrl-C kills the job; mpirun forwards SIGUSR1 and Slurm sends
+  // SIGTERM before its time limit: both stop at the next step with a checkpoint.
+  if (comm.distributed()) std::signal(SIGUSR1, on_sigint), std::signal(SIGTERM, on_sigint);
   std::vector<train::TaskSummary> sums;
   try {
     sums = train::run_recipe(cfg, ro);

@@ -3,8 +3,8 @@
 # with dropout off: 2 and 3 ranks (3 splits the batch of 4 unevenly: 2 + 1 + 1)
 # follow the one-process loss trajectory within float rounding; a run checkpointed
 # on 2 ranks resumes on 3 and still matches; rank 0 alone writes the log; the
-# recipe's later stages read what rank 0 wrote; bad splits and time limits end
-# every rank. Registered by tests/CMakeLists.txt only when CMake found MPI.
+# recipe's later stages read what rank 0 wrote; time limits, SIGUSR1 and bad
+# splits end every rank. Registered by tests/CMakeLists.txt only when CMake found MPI.
 # Args: <caslayout> <srcdir> <mpirun>
 set -u
 bin="$1"
@@ -86,6 +86,20 @@ timeout 120 "$mpirun" --oversubscribe -np 2 "$bin" train --config "$tmp/long.jso
 [[ $rc -eq 0 ]] || { cat "$tmp/err6"; fail "time limit on 2 ranks exits 0 (got $rc)"; }
 grep -q "time limit" "$tmp/err6" || fail "says the time limit was reached"
 ls "$tmp/long/type/"step_*.ckpt >/dev/null 2>&1 || fail "time limit writes a checkpoint"
+
+# SIGUSR1 to mpirun (forwarded to every rank; Ctrl-C would kill the job): checkpoint, exit 130.
+"$mpirun" --oversubscribe -np 2 "$bin" train --config "$tmp/long.json" --stage type --out "$tmp/sig" --threads 1 \
+  2>"$tmp/err7" &
+pid=$!
+for _ in $(seq 1 600); do
+  [[ -f "$tmp/sig/type/log.jsonl" ]] && [[ $(grep -c train "$tmp/sig/type/log.jsonl") -ge 3 ]] && break
+  sleep 0.1
+done
+kill -USR1 "$pid"
+wait "$pid"; rc=$?
+[[ $rc -eq 130 ]] || { cat "$tmp/err7"; fail "SIGUSR1 under mpirun exits 130 (got $rc)"; }
+ls "$tmp/sig/type/"step_*.ckpt >/dev/null 2>&1 || fail "SIGUSR1 writes a checkpoint"
+grep -q "interrupted" "$tmp/err7" || fail "says it was interrupted"
 
 # More ranks than rooms per batch: exit 2 on every rank, the reason named, no hang.
 out="$(timeout 120 "$mpirun" --oversubscribe -np 5 "$bin" train --config "$cfg" --stage type --out "$tmp/five" \
