@@ -3,6 +3,9 @@
 // flags and JSON keys, so ../shared/reference/compare_denoiser.py can run both
 // side by side: forward (infer.<B>), training step (train.<B>: forward + MSE +
 // backward + AdamW) and a 15-step DDIM loop (sample.<B>_cache<0|1>).
+#include <time.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -35,6 +38,41 @@ std::vector<int64_t> parse_batches(const std::string& s, const std::string& flag
     out.push_back(v);
   }
   return out;
+}
+
+// time_median plus the process CPU time per run: on this shared machine wall
+// times swing with the other jobs, while CPU time at --threads 1 stays a stable
+// measure of the work itself (at 2 threads it includes OpenMP's spin-waits).
+struct BenchTiming {
+  TimingResult wall;
+  double cpu_median_s = 0;
+};
+
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+template <typename F>
+BenchTiming time_bench(F&& f, int warmup, int repeats, double budget_s) {
+  std::vector<double> cpu;
+  auto timed = [&] {
+    const double c0 = process_cpu_s();
+    f();
+    cpu.push_back(process_cpu_s() - c0);
+  };
+  BenchTiming r;
+  r.wall = time_median(timed, warmup, repeats, budget_s);
+  cpu.erase(cpu.begin(), cpu.begin() + std::min<size_t>(cpu.size(), static_cast<size_t>(warmup)));
+  std::sort(cpu.begin(), cpu.end());
+  r.cpu_median_s = cpu.empty() ? 0 : cpu[cpu.size() / 2];
+  return r;
+}
+
+nlohmann::json timing_json(const BenchTiming& r) {
+  return {{"median_s", r.wall.median_s}, {"min_s", r.wall.min_s}, {"n", r.wall.repeats},
+          {"cpu_median_s", r.cpu_median_s}};
 }
 
 // ᾱ(t) of the cosine schedule used by the reference (t in [0, 1]).
@@ -127,11 +165,11 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
     Var x(normal({B, n, feat}, rng)), ctx(normal({B, ctx_tokens, d}, rng));
     Tensor t(Shape{B});
     for (int64_t i = 0; i < B; ++i) t[i] = rng.uniform();
-    auto r = time_median([&] { NoGradGuard ng; model.forward(x, t, ctx); }, 5, quick ? 20 : 50, quick ? 0.5 : 2.0);
-    std::printf("[infer] batch %4lld: median %8.3f ms (min %.3f, n=%d)\n", static_cast<long long>(B),
-                r.median_s * 1e3, r.min_s * 1e3, r.repeats);
+    auto r = time_bench([&] { NoGradGuard ng; model.forward(x, t, ctx); }, 5, quick ? 20 : 50, quick ? 0.5 : 2.0);
+    std::printf("[infer] batch %4lld: median %8.3f ms (min %.3f, n=%d; cpu %.3f ms)\n", static_cast<long long>(B),
+                r.wall.median_s * 1e3, r.wall.min_s * 1e3, r.wall.repeats, r.cpu_median_s * 1e3);
     std::fflush(stdout);
-    res["infer"][std::to_string(B)] = {{"median_s", r.median_s}, {"min_s", r.min_s}, {"n", r.repeats}};
+    res["infer"][std::to_string(B)] = timing_json(r);
   }
 
   // (ii) training step
@@ -158,11 +196,11 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
       opt.step();
     };
     const int iters = (B >= 256) ? (quick ? 5 : 10) : (quick ? 10 : 30);
-    auto r = time_median(step, 2, iters, 0.0);
-    std::printf("[train] batch %4lld: median %8.1f ms/step (min %.1f, n=%d)\n", static_cast<long long>(B),
-                r.median_s * 1e3, r.min_s * 1e3, r.repeats);
+    auto r = time_bench(step, 2, iters, 0.0);
+    std::printf("[train] batch %4lld: median %8.1f ms/step (min %.1f, n=%d; cpu %.1f ms)\n", static_cast<long long>(B),
+                r.wall.median_s * 1e3, r.wall.min_s * 1e3, r.wall.repeats, r.cpu_median_s * 1e3);
     std::fflush(stdout);
-    res["train"][std::to_string(B)] = {{"median_s", r.median_s}, {"min_s", r.min_s}, {"n", r.repeats}};
+    res["train"][std::to_string(B)] = timing_json(r);
   }
 
   // (iii) sampling loop
@@ -170,13 +208,15 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
   for (int64_t B : sb) {
     Var ctx(normal({B, ctx_tokens, d}, rng));
     for (bool cache : {false, true}) {
-      auto r = time_median([&] { ddim_sample(model, ctx, steps, feat, n, cache, rng); }, 2,
-                           quick ? 5 : (B >= 32 ? 9 : 15), quick ? 0.5 : 2.0);
-      std::printf("[sample] batch %4lld %d steps ctx-KV-cache=%s: median %8.2f ms/loop (%.3f ms/scene)\n",
-                  static_cast<long long>(B), steps, cache ? "on " : "off", r.median_s * 1e3, r.median_s / B * 1e3);
+      auto r = time_bench([&] { ddim_sample(model, ctx, steps, feat, n, cache, rng); }, 2,
+                          quick ? 5 : (B >= 32 ? 9 : 15), quick ? 0.5 : 2.0);
+      std::printf("[sample] batch %4lld %d steps ctx-KV-cache=%s: median %8.2f ms/loop (%.3f ms/scene; cpu %.2f ms)\n",
+                  static_cast<long long>(B), steps, cache ? "on " : "off", r.wall.median_s * 1e3,
+                  r.wall.median_s / B * 1e3, r.cpu_median_s * 1e3);
       std::fflush(stdout);
-      res["sample"][std::to_string(B) + "_cache" + (cache ? "1" : "0")] = {
-          {"median_s", r.median_s}, {"min_s", r.min_s}, {"n", r.repeats}, {"per_scene_s", r.median_s / B}};
+      nlohmann::json j = timing_json(r);
+      j["per_scene_s"] = r.wall.median_s / B;
+      res["sample"][std::to_string(B) + "_cache" + (cache ? "1" : "0")] = j;
     }
   }
   PoolStats ps = pool_stats();
