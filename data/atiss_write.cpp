@@ -10,6 +10,7 @@
 #include "data/data_config.h"
 #include "data/image_io.h"
 #include "data/npz_io.h"
+#include "data/npz_write.h"
 #include "data/polygon.h"
 #include "data/raster.h"
 #include "data/triangulate.h"
@@ -116,7 +117,7 @@ AtissRoomFiles atiss_room_files(const Room& room, const AtissWriteOptions& opt) 
       {"caslayout_element_angles", make_npy_f4({E, 1}, el_a)},
   };
   AtissRoomFiles out;
-  out.boxes_npz = write_npz(arrays);
+  out.boxes_npz = opt.compress ? write_npz_compressed(arrays) : write_npz(arrays);
   Image img;
   img.width = img.height = mask_size;
   img.channels = 1;

@@ -4,7 +4,7 @@
 // tree files around a set of rooms (dataset_stats.txt, a split CSV), so that
 // ATISS/DiffuScene tools and our own `data import` read generated rooms.
 //
-// boxes.npz (np.savez layout, stored members) holds every key of DATA.md §2.2:
+// boxes.npz (np.savez_compressed layout by default) holds every key of DATA.md §2.2:
 // uids, jids, scene_id, scene_uid, scene_type, json_path, room_layout,
 // floor_plan_vertices / faces / centroid, class_labels, translations, sizes,
 // angles. The floor mesh is the triangulated floor polygon at height 0 with
@@ -29,6 +29,7 @@ struct AtissWriteOptions {
   int mask_size = 0;                      // room_mask.png side; 0: the data config's render_size (256)
   double mask_extent = 0;                 // metres; 0: the data config's (3.1 bedroom, 6.2 living/dining)
   std::string scene_id;                   // room instance id (the split CSV's key); "": the room uid
+  bool compress = true;                   // np.savez_compressed (deflate) like ATISS; false: np.savez (stored)
 };
 
 struct AtissRoomFiles {

@@ -215,3 +215,20 @@ TEST_CASE("the ATISS writer refuses rooms it cannot represent", "[data][atiss_wr
   nan.objects[1].obb.cx = NAN;
   CHECK_THROWS_WITH(atiss_room_files(nan), Catch::Contains("non-finite"));
 }
+
+TEST_CASE("compressed and stored boxes.npz hold the same arrays", "[data][atiss_write]") {
+  Room r = l_room();
+  AtissWriteOptions stored;
+  stored.compress = false;
+  const auto a = atiss_room_files(r).boxes_npz, b = atiss_room_files(r, stored).boxes_npz;
+  CHECK(a.size() * 4 < b.size());  // the 256x256 room_layout compresses well
+  NpzFile za = parse_npz(a, "compressed.npz"), zb = parse_npz(b, "stored.npz");
+  CHECK(za.order == zb.order);
+  for (const auto& k : zb.order) {
+    INFO(k);
+    CHECK(za.get(k).descr == zb.get(k).descr);
+    CHECK(za.get(k).shape == zb.get(k).shape);
+    CHECK(za.get(k).data == zb.get(k).data);
+  }
+  CHECK(atiss_room_files(r).boxes_npz == a);  // byte-reproducible
+}
