@@ -148,6 +148,22 @@ TEST_CASE("room_box_mesh: one outward box per object, walls, openings and a floo
   CHECK(hi[1] == Approx(0.9));
   CHECK(lo[2] == Approx(-0.65));
   CHECK(hi[2] == Approx(1.45));
+  // Walls lie outside the room edge (inner face on it); doors stick out 1 cm on both faces.
+  // wall00 and door00 are on the edge Y = -1.5 whose inside is +Y; export z = Y.
+  auto z_range = [&](const std::string& name) {
+    for (const auto& p : m.parts)
+      if (p.name == name) {
+        float zlo = 1e9f, zhi = -1e9f;
+        for (const auto& q : p.positions) zlo = std::min(zlo, q[2]), zhi = std::max(zhi, q[2]);
+        return std::pair<float, float>{zlo, zhi};
+      }
+    FAIL("no part " << name);
+    return std::pair<float, float>{0, 0};
+  };
+  CHECK(z_range("wall00").first == Approx(-1.6));
+  CHECK(z_range("wall00").second == Approx(-1.5));
+  CHECK(z_range("door00").first == Approx(-1.61));
+  CHECK(z_range("door00").second == Approx(-1.49));
   // The bed's colour is its METRICS.md palette entry.
   CHECK(m.materials[bed->material].rgb == data::palette_color(v.class_index("double_bed"), v.num_classes()));
   // Without walls or floor only the boxes are left.
