@@ -20,6 +20,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "train/distributed.h"
+#include "train/export_models.h"
 #include "train/progress.h"
 #include "train/recipe.h"
 #include "train/train_config.h"
@@ -136,6 +137,31 @@ int run_train(const std::vector<std::string>& args) {
   return code;
 }
 
+int run_export(const std::vector<std::string>& args) {
+  std::string from, to;
+  bool f32 = false;
+  ArgParser p("train export",
+              "Copy the inference files (<stage>/model.ckpt) of a training run into a model-set folder, with\n"
+              "half-precision tensors unless --f32 (the headers are kept, so the copy loads like the original).");
+  p.option("--from", &from, "DIR", "a `caslayout train --out` directory (required)");
+  p.option("--to", &to, "DIR", "model-set folder to write, e.g. models/bedroom (required)");
+  p.flag("--f32", &f32, "keep float32 tensors");
+  p.epilog("example:\n  caslayout train export --from runs/bedroom_cpu --to models/bedroom");
+  if (!p.parse(args)) return 0;
+  if (from.empty() || to.empty()) throw UsageError("train export: --from DIR and --to DIR are required");
+  size_t total = 0;
+  for (const auto& f : train::export_model_set(from, to, !f32)) {
+    total += f.bytes;
+    std::cerr << "  " << std::left << std::setw(16) << f.task << std::right << " " << f.tensors << " tensors, "
+              << std::fixed << std::setprecision(2) << f.bytes / 1048576.0 << " MiB, max |error| "
+              << std::scientific << std::setprecision(2) << f.max_abs_error << std::defaultfloat << " -> " << f.path
+              << "\n";
+  }
+  std::cerr << "model set: " << std::fixed << std::setprecision(2) << total / 1048576.0 << " MiB in " << to << "\n";
+  return 0;
+}
+
 }  // namespace
+CL_COMMAND("train export", "copy a run's inference files into a model-set folder (half precision)", run_export);
 CL_COMMAND("train", "train the stage networks, the relation VAE and their co-training (docs/training.md)", run_train);
 }  // namespace caslayout::cli

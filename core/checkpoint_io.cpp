@@ -7,8 +7,10 @@
 #include <algorithm>
 #include <array>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <sstream>
+#include <vector>
 #if defined(__SSE4_2__)
 #include <nmmintrin.h>
 #endif
@@ -58,9 +60,56 @@ uint64_t get_u64(const unsigned char* p) {
 
 std::string errno_text() { return std::strerror(errno); }
 
-// Bytes of a tensor with `shape`; shapes reaching this point come from our own
-// Shape type, so the product cannot overflow for any tensor that exists.
-uint64_t bytes_of(const Shape& s) { return static_cast<uint64_t>(s.numel()) * sizeof(float); }
+// Stored bytes of a tensor with `shape`; shapes reaching this point come from our
+// own Shape type, so the product cannot overflow for any tensor that exists.
+uint64_t stored_bytes(const Shape& s, bool half) { return static_cast<uint64_t>(s.numel()) * (half ? 2 : 4); }
+
+// IEEE binary16 <-> binary32, round to nearest even (subnormals kept).
+uint16_t to_half(float f) {
+  uint32_t x;
+  std::memcpy(&x, &f, 4);
+  const uint32_t sign = (x >> 16) & 0x8000u;
+  const uint32_t ax = x & 0x7fffffffu;
+  if (ax >= 0x7f800000u) return static_cast<uint16_t>(sign | 0x7c00u | (ax > 0x7f800000u ? 0x200u : 0));
+  if (ax >= 0x477ff000u) return static_cast<uint16_t>(sign | 0x7c00u);  // rounds beyond 65504
+  if (ax < 0x38800000u) {  // below the smallest normal half: a subnormal (or 0)
+    if (ax < 0x33000000u) return static_cast<uint16_t>(sign);
+    const uint32_t mant = (ax & 0x7fffffu) | 0x800000u;
+    const int shift = 126 - static_cast<int>(ax >> 23);  // 14..24
+    uint32_t h = mant >> shift;
+    const uint32_t rem = mant & ((1u << shift) - 1), half = 1u << (shift - 1);
+    if (rem > half || (rem == half && (h & 1))) ++h;
+    return static_cast<uint16_t>(sign | h);
+  }
+  uint32_t h = ((ax - 0x38000000u) >> 13);
+  const uint32_t rem = ax & 0x1fffu;
+  if (rem > 0x1000u || (rem == 0x1000u && (h & 1))) ++h;
+  return static_cast<uint16_t>(sign | h);
+}
+
+float from_half(uint16_t h) {
+  const uint32_t sign = (h & 0x8000u) << 16;
+  uint32_t exp = (h >> 10) & 0x1f, mant = h & 0x3ffu, x;
+  if (exp == 0x1f) {
+    x = sign | 0x7f800000u | (mant << 13);
+  } else if (exp == 0) {
+    if (mant == 0) {
+      x = sign;
+    } else {  // subnormal: normalise
+      int e = -1;
+      do {
+        ++e;
+        mant <<= 1;
+      } while (!(mant & 0x400u));
+      x = sign | ((112 - e) << 23) | ((mant & 0x3ffu) << 13);
+    }
+  } else {
+    x = sign | ((exp + 112) << 23) | (mant << 13);
+  }
+  float f;
+  std::memcpy(&f, &x, 4);
+  return f;
+}
 
 std::string shape_text(const Shape& s) { return s.str(); }
 
@@ -132,14 +181,28 @@ void CheckpointWriter::write(const std::string& path) const {
   require_little_endian();
   json index = json::array();
   uint64_t offset = 0;
+  // Half storage: the converted copies, written below in the same order.
+  std::vector<std::vector<uint16_t>> halves;
   for (const auto& [name, t] : tensors_) {
     json shape = json::array();
     for (int d = 0; d < t.ndim(); ++d) shape.push_back(t.size(d));
-    const uint64_t n = bytes_of(t.shape());
-    index.push_back({{"name", name},
-                     {"shape", shape},
-                     {"offset", offset},
-                     {"crc32c", crc32c(t.data(), static_cast<size_t>(n))}});
+    const uint64_t n = stored_bytes(t.shape(), half_);
+    const void* bytes = t.data();
+    if (half_) {
+      std::vector<uint16_t> h(static_cast<size_t>(t.numel()));
+      const float* src = t.data();
+      for (size_t i = 0; i < h.size(); ++i) {
+        h[i] = to_half(src[i]);
+        if ((h[i] & 0x7c00u) == 0x7c00u && std::isfinite(src[i]))
+          fail(path, name, "tensor '" + name + "' holds " + std::to_string(src[i]) + ", beyond the half range");
+      }
+      halves.push_back(std::move(h));
+      bytes = halves.back().data();
+    }
+    json entry = {{"name", name}, {"shape", shape}, {"offset", offset},
+                  {"crc32c", crc32c(bytes, static_cast<size_t>(n))}};
+    if (half_) entry["dtype"] = "f16";
+    index.push_back(std::move(entry));
     offset += n;
   }
   json head = {{"meta", meta_}, {"data_bytes", offset}, {"tensors", index}};
@@ -155,10 +218,12 @@ void CheckpointWriter::write(const std::string& path) const {
   FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) fail(path, "", "cannot create " + tmp + ": " + errno_text());
   bool ok = std::fwrite(pre.data(), 1, pre.size(), f) == pre.size();
-  for (const auto& [name, t] : tensors_) {
+  for (size_t i = 0; i < tensors_.size(); ++i) {
     if (!ok) break;
-    const size_t n = static_cast<size_t>(bytes_of(t.shape()));
-    ok = n == 0 || std::fwrite(t.data(), 1, n, f) == n;
+    const Tensor& t = tensors_[i].second;
+    const size_t n = static_cast<size_t>(stored_bytes(t.shape(), half_));
+    const void* bytes = half_ ? static_cast<const void*>(halves[i].data()) : static_cast<const void*>(t.data());
+    ok = n == 0 || std::fwrite(bytes, 1, n, f) == n;
   }
   ok = ok && std::fflush(f) == 0 && ::fsync(fileno(f)) == 0;
   const std::string why = ok ? "" : errno_text();
@@ -246,6 +311,12 @@ CheckpointReader::CheckpointReader(const std::string& path) : path_(path) {
       CheckpointEntry e;
       e.name = t["name"].get<std::string>();
       const std::string tn = "tensor '" + e.name + "'";
+      if (t.contains("dtype")) {
+        if (!t["dtype"].is_string() || (t["dtype"] != "f16" && t["dtype"] != "f32"))
+          fail(path, e.name, tn + ": dtype must be \"f32\" or \"f16\", got " + t["dtype"].dump() + " (corrupted header)");
+        e.half = t["dtype"] == "f16";
+      }
+      const uint64_t elem = e.half ? 2 : 4;
       if (!t.contains("shape") || !t["shape"].is_array() || t["shape"].size() > kMaxDims)
         fail(path, e.name, tn + ": shape must be an array of at most " + std::to_string(kMaxDims) +
                                " dims (corrupted header)");
@@ -256,7 +327,7 @@ CheckpointReader::CheckpointReader(const std::string& path) : path_(path) {
         const uint64_t dv = d.get<uint64_t>();
         e.shape.push_back(static_cast<int64_t>(dv));
         // Compared by division before multiplying: no overflow on hostile sizes.
-        const uint64_t cap = data_bytes_ / sizeof(float);
+        const uint64_t cap = data_bytes_ / elem;
         const bool too_big = dv != 0 && numel > cap / dv;
         numel = too_big ? cap + 1 : numel * dv;
         if (numel > cap)
@@ -264,10 +335,10 @@ CheckpointReader::CheckpointReader(const std::string& path) : path_(path) {
                                  std::to_string(data_bytes_) + "-byte data section (corrupted header)");
       }
       if (!t.contains("offset") || !t["offset"].is_number_unsigned() ||
-          t["offset"].get<uint64_t>() % sizeof(float) != 0)
-        fail(path, e.name, tn + ": offset missing or not a multiple of 4 (corrupted header)");
+          t["offset"].get<uint64_t>() % elem != 0)
+        fail(path, e.name, tn + ": offset missing or not a multiple of " + std::to_string(elem) + " (corrupted header)");
       e.offset = t["offset"].get<uint64_t>();
-      if (e.offset > data_bytes_ || numel * sizeof(float) > data_bytes_ - e.offset)
+      if (e.offset > data_bytes_ || numel * elem > data_bytes_ - e.offset)
         fail(path, e.name, tn + " at offset " + std::to_string(e.offset) + " overruns the " +
                                std::to_string(data_bytes_) + "-byte data section (corrupted header)");
       if (!t.contains("crc32c") || !t["crc32c"].is_number_unsigned() ||
@@ -285,7 +356,7 @@ CheckpointReader::CheckpointReader(const std::string& path) : path_(path) {
     for (size_t i = 1; i < by_offset.size(); ++i) {
       const CheckpointEntry& a = *by_offset[i - 1];
       const CheckpointEntry& b = *by_offset[i];
-      if (bytes_of(a.shape) > 0 && a.offset + bytes_of(a.shape) > b.offset)
+      if (stored_bytes(a.shape, a.half) > 0 && a.offset + stored_bytes(a.shape, a.half) > b.offset)
         fail(path, b.name, "tensor '" + b.name + "' overlaps tensor '" + a.name + "' (corrupted header)");
     }
     {
@@ -301,10 +372,10 @@ CheckpointReader::CheckpointReader(const std::string& path) : path_(path) {
       const uint64_t have = size > data_start_ ? size - data_start_ : 0;
       std::string victim, detail;
       for (const CheckpointEntry* e : by_offset)
-        if (e->offset + bytes_of(e->shape) > have) {
+        if (e->offset + stored_bytes(e->shape, e->half) > have) {
           victim = e->name;
           detail = "; tensor '" + e->name + "' " + shape_text(e->shape) + " needs data bytes [" +
-                   std::to_string(e->offset) + ", " + std::to_string(e->offset + bytes_of(e->shape)) +
+                   std::to_string(e->offset) + ", " + std::to_string(e->offset + stored_bytes(e->shape, e->half)) +
                    ") but only " + std::to_string(have) + " are present";
           break;
         }
@@ -374,13 +445,16 @@ void CheckpointReader::check_matches(const std::vector<ExpectedTensor>& expected
 }
 
 void CheckpointReader::read_entry(const CheckpointEntry& e, float* dst) const {
-  const uint64_t n = bytes_of(e.shape);
+  const uint64_t n = stored_bytes(e.shape, e.half);
+  std::vector<uint16_t> h(e.half ? static_cast<size_t>(e.shape.numel()) : 0);
+  void* buf = e.half ? static_cast<void*>(h.data()) : static_cast<void*>(dst);
   if (n > 0) {
     if (::fseeko(file_, static_cast<off_t>(data_start_ + e.offset), SEEK_SET) != 0 ||
-        std::fread(dst, 1, static_cast<size_t>(n), file_) != n)
+        std::fread(buf, 1, static_cast<size_t>(n), file_) != n)
       fail(path_, e.name, "cannot read tensor '" + e.name + "' (file truncated while open?)");
   }
-  const uint32_t got = crc32c(dst, static_cast<size_t>(n));
+  const uint32_t got = crc32c(buf, static_cast<size_t>(n));
+  for (size_t i = 0; i < h.size(); ++i) dst[i] = from_half(h[i]);
   if (got != e.crc32c) {
     std::ostringstream os;
     os << "tensor '" << e.name << "' " << shape_text(e.shape) << " is corrupted (checksum " << std::hex

@@ -10,7 +10,10 @@
 //   L bytes      JSON: {"meta": {...}, "data_bytes": D,
 //                       "tensors": [{"name", "shape", "offset", "crc32c"}, ...]}
 //   zero padding to a multiple of 64 bytes
-//   D bytes      raw little-endian f32 data; "offset" is relative to its start
+//   D bytes      raw little-endian f32 data; "offset" is relative to its start.
+//                A tensor entry with "dtype": "f16" holds IEEE half floats
+//                instead (CheckpointWriter::set_half: inference files half the
+//                size); readers convert back to f32, absent "dtype" means f32.
 //
 // Requires: names are unique; each tensor has 0..4 dims.
 // Ensures: write() is atomic (FILE.tmp, fsync, rename), so a crash leaves either
@@ -43,19 +46,25 @@ class CheckpointWriter {
   // The tensor's current contents are written at write() time.
   void add(const std::string& name, const Tensor& t);
   bool contains(const std::string& name) const;
+  // Store every tensor as IEEE half (round to nearest even; values beyond
+  // ±65504 become ±inf, which the writer refuses). For inference files only:
+  // training state must stay f32 to resume bit-exactly.
+  void set_half(bool on) { half_ = on; }
   // Writes `path` atomically. IO failures are InputErrors naming the path.
   void write(const std::string& path) const;
 
  private:
   nlohmann::json meta_ = nlohmann::json::object();
   std::vector<std::pair<std::string, Tensor>> tensors_;
+  bool half_ = false;
 };
 
 struct CheckpointEntry {
   std::string name;
   Shape shape;
   uint64_t offset = 0;  // bytes from the start of the data section
-  uint32_t crc32c = 0;
+  uint32_t crc32c = 0;  // of the stored bytes
+  bool half = false;    // stored as IEEE half
 };
 
 // What a loader expects to find: a name and the shape its model needs.
