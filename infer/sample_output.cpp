@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "data/atiss_write.h"
+#include "data/file_util.h"
 #include "data/image_io.h"
 #include "data/render.h"
 #include "data/room_json.h"
@@ -21,7 +22,7 @@ namespace caslayout::infer {
 
 namespace {
 
-void check_options(const OutputOptions& opt) {
+void check_flags(const OutputOptions& opt) {
   if (opt.out_dir.empty()) throw InputError(SourceLoc{"", 0, 0, "--out"}, "expected an output folder, got \"\"");
   if (opt.format != "room" && opt.format != "atiss")
     throw InputError(SourceLoc{"", 0, 0, "--format"}, "expected \"room\" or \"atiss\", got \"" + opt.format + "\"");
@@ -108,9 +109,22 @@ void stage_mesh(const data::Room& r, const data::Vocab& vocab, const OutputOptio
 
 }  // namespace
 
+void check_output_options(const OutputOptions& opt) {
+  check_flags(opt);
+  if (!opt.model_table.empty()) {
+    const std::string& p = opt.model_table;
+    if (p.size() > 5 && p.compare(p.size() - 5, 5, ".json") == 0) {
+      if (!data::path_exists(p) || data::is_directory(p))
+        throw InputError(SourceLoc{p, 0, 0, "--model-table"}, "no such feature-code table file");
+    } else {
+      data::model_table_files(p);  // throws naming the missing CSV
+    }
+  }
+}
+
 OutputReport write_samples(const std::vector<data::Room>& samples_in, const data::Vocab& vocab,
                            const OutputOptions& opt) {
-  check_options(opt);
+  check_output_options(opt);
   for (size_t i = 0; i < samples_in.size(); ++i) check_sample(samples_in[i], i, vocab);
   OutputReport rep;
 

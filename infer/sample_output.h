@@ -55,6 +55,11 @@ struct OutputReport {
 // `vocab`, a NaN, no floor polygon with format "atiss") before anything is
 // written, and for an out_dir that cannot be created or written (then nothing
 // of this call is left behind).
+// The option checks write_samples starts with, for callers that want bad
+// flags refused before sampling: format, mesh, render_px, sheet_max, out_dir
+// not empty, and a model_table path that names existing table files.
+void check_output_options(const OutputOptions& opt);
+
 OutputReport write_samples(const std::vector<data::Room>& samples, const data::Vocab& vocab,
                            const OutputOptions& opt);
 

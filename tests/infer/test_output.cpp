@@ -194,6 +194,17 @@ TEST_CASE("write_samples: bad options and bad samples give InputError and write 
   attempt(atiss, no_floor, "floor polygon");
   OutputOptions empty_dir;
   CHECK_THROWS_AS(write_samples(rooms, vocab, empty_dir), InputError);
+  // The same checks are available before sampling.
+  OutputOptions early;
+  early.out_dir = "x";
+  CHECK_NOTHROW(check_output_options(early));
+  early.mesh = "ply";
+  CHECK_THROWS_WITH(check_output_options(early), Catch::Contains("--mesh"));
+  early.mesh = "glb";
+  early.model_table = root + "/missing.json";
+  CHECK_THROWS_WITH(check_output_options(early), Catch::Contains("missing.json"));
+  early.model_table = test::source_dir() + "/samples/3dfront_raw";
+  CHECK_NOTHROW(check_output_options(early));
 }
 
 TEST_CASE("write_samples: an unwritable output leaves nothing behind", "[infer][output]") {
