@@ -1,6 +1,7 @@
 #include "train/trainer.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -82,7 +83,8 @@ Trainer::Trainer(TrainTask& task, const TrainData& data, const TrainConfig& cfg,
 RunResult Trainer::run() {
   RunResult res;
   // Data parallel (train/distributed.h): every rank runs this loop on its rows of
-  // the same global batch; rank 0 alone logs, validates and writes files.
+  // the same global batch and its share of the val batches; rank 0 alone logs and
+  // writes files.
   Communicator& comm = Communicator::current();
   const bool dist = comm.distributed(), lead = comm.rank() == 0;
   if (dist && opt_.batch_size < comm.size())
@@ -211,9 +213,8 @@ RunResult Trainer::run() {
 
   // ---- validation (EMA weights, no grad, fixed draws) --------------------------------
   const int val_bs = cfg_.val_batch_size > 0 ? cfg_.val_batch_size : opt_.batch_size;
-  // Validation runs on rank 0 alone (the others wait in the next step's allreduce).
-  const int n_val = lead && data_.num_rooms(Split::Val) ? data_.num_val_batches(val_bs, cfg_.val_batches) : 0;
-  if (cfg_.val_every > 0 && n_val == 0 && lead) note("no validation rooms: validation loss is not computed");
+  const int n_val = data_.num_rooms(Split::Val) ? data_.num_val_batches(val_bs, cfg_.val_batches) : 0;
+  if (cfg_.val_every > 0 && n_val == 0) note("no validation rooms: validation loss is not computed");
   auto validate = [&]() -> double {
     ema.swap();
     task_.set_training(false);
@@ -221,7 +222,9 @@ RunResult Trainer::run() {
     std::vector<std::pair<std::string, double>> terms;
     try {
       NoGradGuard ng;
-      for (int i = 0; i < n_val; ++i) {
+      // Data parallel: whole val batches are dealt out (batch i to rank i mod N), so
+      // each batch's loss is the one-process value and only the mean is reduced.
+      for (int i = comm.rank(); i < n_val; i += comm.size()) {
         TrainBatch b = data_.val_batch(i, val_bs);
         diffusion::SeededRandom noise(derive_seed(cfg_.seed, SeedStream::ValNoise, static_cast<uint64_t>(i)));
         Rng rng(derive_seed(cfg_.seed, SeedStream::ValDropout, static_cast<uint64_t>(i)));
@@ -238,6 +241,17 @@ RunResult Trainer::run() {
     }
     task_.set_training(true);
     ema.swap();
+    if (dist) {
+      // Rank 0 always holds batch 0, hence the term names; ranks without a batch add zeros.
+      double k = static_cast<double>(terms.size());
+      comm.max(&k, 1);
+      terms.resize(static_cast<size_t>(k), {"", 0.0});
+      std::vector<double> v = {total};
+      for (const auto& t : terms) v.push_back(t.second);
+      comm.sum(v.data(), v.size());
+      total = v[0];
+      for (size_t j = 0; j < terms.size(); ++j) terms[j].second = v[1 + j];
+    }
     nlohmann::json rec = {{"split", "val"}, {"step", step}, {"loss", total}};
     std::ostringstream os;
     os << "val step " << step << ": loss " << total;
@@ -278,15 +292,21 @@ RunResult Trainer::run() {
     if (lead) progress.finish();
     return res;
   };
+  auto local_stop = [&]() { return opt_.stop && opt_.stop->load(); };
+  auto local_deadline = [&]() { return opt_.deadline && std::chrono::steady_clock::now() >= *opt_.deadline; };
+  // Data parallel: one rank's signal or clock decides for all (a rank that stopped
+  // alone would leave the others blocked in the gradient allreduce). The flags ride
+  // on each step's loss allreduce; only the first step asks separately.
+  std::optional<std::array<double, 2>> agreed;
   while (step < opt_.steps) {
-    bool stop_now = opt_.stop && opt_.stop->load();
-    bool out_of_time = opt_.deadline && std::chrono::steady_clock::now() >= *opt_.deadline;
+    bool stop_now = local_stop(), out_of_time = local_deadline();
     if (dist) {
-      // One rank's Ctrl-C or clock decides for all: a rank that stopped alone would
-      // leave the others blocked in the gradient allreduce.
-      double f[2] = {stop_now ? 1.0 : 0.0, out_of_time ? 1.0 : 0.0};
-      comm.max(f, 2);
-      stop_now = f[0] > 0, out_of_time = f[1] > 0;
+      if (!agreed) {
+        agreed = std::array<double, 2>{stop_now ? 1.0 : 0.0, out_of_time ? 1.0 : 0.0};
+        comm.max(agreed->data(), 2);
+      }
+      stop_now = (*agreed)[0] > 0, out_of_time = (*agreed)[1] > 0;
+      agreed.reset();
     }
     if (stop_now) {
       checkpoint(false);
@@ -317,7 +337,11 @@ RunResult Trainer::run() {
       // The global loss first (one small allreduce of counts and weighted terms):
       // it gives every rank the weights of its share and the same NaN-guard decision.
       std::vector<double> v = loss_contribution(lt, shard);
+      v.push_back(local_stop() ? 1.0 : 0.0);
+      v.push_back(local_deadline() ? 1.0 : 0.0);
       comm.sum(v.data(), v.size());
+      agreed = std::array<double, 2>{v[v.size() - 2], v[v.size() - 1]};  // for the next step's stop check
+      v.resize(v.size() - 2);
       shared = finish_loss(lt, shard, v);
       loss = shared->loss, terms = shared->terms, metrics = shared->metrics;
     }

@@ -29,8 +29,9 @@
 // Data parallel (train/distributed.h, docs/distributed.md): under mpirun every
 // rank runs this loop on its rows of the same global batch; gradients are summed
 // over the ranks with per-term count weights, so the trajectory is the
-// one-process one up to float rounding (and dropout masks); rank 0 alone logs,
-// validates and writes; checkpoints are rank-independent.
+// one-process one up to float rounding (and dropout masks); validation batches
+// are dealt out over the ranks; rank 0 alone logs and writes; checkpoints are
+// rank-independent.
 #include <atomic>
 #include <chrono>
 #include <cstdint>

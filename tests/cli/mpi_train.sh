@@ -20,8 +20,9 @@ mpi() { "$mpirun" --oversubscribe -np "$@"; }
 
 # Dropout off: the one thing whose draws a shard does not reproduce (docs/distributed.md).
 sed -e 's/"dropout": 0.1/"dropout": 0.0/' "$src/tests/fixtures/train/tiny_model.json" >"$tmp/model.json"
+# All val batches (7 rooms: 2 batches of at most 4), dealt out: one per rank on 2 ranks, 1 + 1 + 0 on 3.
 sed -e "s#\"tiny_model.json\"#\"$tmp/model.json\"#" -e "s#\"../../../#\"$src/#g" \
-    "$src/tests/fixtures/train/tiny_train.json" >"$tmp/cfg.json"
+    -e 's/"val_batches": 1/"val_batches": 3/' "$src/tests/fixtures/train/tiny_train.json" >"$tmp/cfg.json"
 cfg="$tmp/cfg.json"
 
 "$bin" train --config "$cfg" --stage type --out "$tmp/one" --threads 1 2>"$tmp/err1" || { cat "$tmp/err1"; fail "one process"; }
@@ -58,10 +59,13 @@ EOF
 }
 compare "$tmp/one/type/log.jsonl" "$tmp/two/type/log.jsonl" 1 "2 ranks vs 1 process"
 compare "$tmp/one/type/log.jsonl" "$tmp/three/type/log.jsonl" 1 "3 ranks (2+1+1 rooms) vs 1 process"
-# Validation on rank 0 with the full val set: the same number as one process.
+# Validation dealt out over the ranks: the same numbers as one process (2 and 3 ranks).
+grep -q "2 batches" "$tmp/err2" || fail "validates on both val batches"
 v1=$(grep '"split":"val"' "$tmp/one/type/log.jsonl" | tail -1 | python3 -c 'import json,sys; print(json.load(sys.stdin)["loss"])')
 v2=$(grep '"split":"val"' "$tmp/two/type/log.jsonl" | tail -1 | python3 -c 'import json,sys; print(json.load(sys.stdin)["loss"])')
-python3 -c "import sys; a,b=$v1,$v2; sys.exit(abs(a-b) > 1e-4*abs(a))" || fail "val loss $v2 vs $v1"
+v3=$(grep '"split":"val"' "$tmp/three/type/log.jsonl" | tail -1 | python3 -c 'import json,sys; print(json.load(sys.stdin)["loss"])')
+python3 -c "import sys; a,b=$v1,$v2; sys.exit(abs(a-b) > 1e-4*abs(a))" || fail "val loss $v2 on 2 ranks vs $v1"
+python3 -c "import sys; a,b=$v1,$v3; sys.exit(abs(a-b) > 1e-4*abs(a))" || fail "val loss $v3 on 3 ranks vs $v1"
 
 # Resume with a different number of ranks: the step-20 checkpoint of the 2-rank run on 3 ranks.
 mkdir -p "$tmp/re"
