@@ -1,6 +1,7 @@
 #include "cli/bench_reference_denoiser.h"
 
 #include "core/ops/elementwise.h"
+#include "core/parallel.h"
 #include "core/ops/shape_ops.h"
 #include "nn/positional.h"
 
@@ -66,11 +67,11 @@ std::vector<nn::KvCache> RefDenoiser::context_kv(const Var& ctx) const {
 Var RefDenoiser::forward(const Var& x, const Tensor& t, const Var& ctx,
                          const std::vector<nn::KvCache>* kvs) const {
   const int64_t B = x.size(0), N = x.size(1);
+  SerialRegion serial(B * N <= cfg_.serial_tokens);
   Tensor t1000(t.shape());
   for (int64_t i = 0; i < t.numel(); ++i) t1000[i] = 1000.f * t[i];
   Var te = temb2_.forward(silu(temb1_.forward(Var(nn::timestep_embedding(t1000, cfg_.d)))));  // (B, d)
   Var h = add(inp_.forward(x), reshape(te, {B, 1, cfg_.d}));  // broadcast over the N tokens
-  (void)N;
   for (size_t i = 0; i < blocks_.size(); ++i) h = blocks_[i].forward(h, ctx, kvs ? &(*kvs)[i] : nullptr);
   return outp_.forward(ln_f_.forward(h));
 }

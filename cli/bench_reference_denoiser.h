@@ -20,6 +20,9 @@ namespace caslayout::cli {
 struct RefDenoiserConfig {
   int64_t feat = 32, d = 256, blocks = 5, ffn_mult = 4;
   int heads = 8;
+  // A forward over at most this many scene tokens (B·N) runs on one thread
+  // (SerialRegion): below it one fork/join per op costs more than it saves.
+  int64_t serial_tokens = 0;
 };
 
 class RefBlock : public nn::Module {

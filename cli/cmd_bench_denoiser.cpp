@@ -131,6 +131,9 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
   p.option("--ffn", &ffn, "X", "feed-forward width multiplier");
   p.option("--steps", &steps, "S", "sampling steps");
   p.option("--threads", &threads, "T", "threads");
+  int serial_tokens = 0;
+  p.option("--serial-tokens", &serial_tokens, "N",
+           "forwards over at most N scene tokens (batch x n) run on one thread (0: never)");
   p.option("--infer-batches", &infer_b, "LIST", "batch sizes of the forward measurement");
   p.option("--train-batches", &train_b, "LIST", "batch sizes of the training-step measurement");
   p.option("--sample-batches", &sample_b, "LIST", "batch sizes of the sampling measurement");
@@ -145,7 +148,9 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
   auto ib = parse_batches(infer_b, "--infer-batches"), tb = parse_batches(train_b, "--train-batches"),
        sb = parse_batches(sample_b, "--sample-batches");
   set_num_threads(threads);
+  if (serial_tokens < 0) throw UsageError("caslayout bench denoiser: --serial-tokens must be >= 0");
   cfg.d = d, cfg.heads = heads, cfg.blocks = blocks, cfg.feat = feat, cfg.ffn_mult = ffn;
+  cfg.serial_tokens = serial_tokens;
 
   Rng rng(0);
   RefDenoiser model(cfg, rng);
@@ -208,13 +213,25 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
   for (int64_t B : sb) {
     Var ctx(normal({B, ctx_tokens, d}, rng));
     for (bool cache : {false, true}) {
-      auto r = time_bench([&] { ddim_sample(model, ctx, steps, feat, n, cache, rng); }, 2,
-                          quick ? 5 : (B >= 32 ? 9 : 15), quick ? 0.5 : 2.0);
-      std::printf("[sample] batch %4lld %d steps ctx-KV-cache=%s: median %8.2f ms/loop (%.3f ms/scene; cpu %.2f ms)\n",
+      // Fresh pool memory mapped after the first run: a steady-state sampling
+      // loop must map none (PERF.md §5.2).
+      int runs = 0;
+      uint64_t fresh_after_first = 0;
+      auto r = time_bench(
+          [&] {
+            ddim_sample(model, ctx, steps, feat, n, cache, rng);
+            if (++runs == 1) fresh_after_first = pool_stats().fresh_bytes;
+          },
+          2, quick ? 5 : (B >= 32 ? 9 : 15), quick ? 0.5 : 2.0);
+      const uint64_t steady_fresh = pool_stats().fresh_bytes - fresh_after_first;
+      std::printf("[sample] batch %4lld %d steps ctx-KV-cache=%s: median %8.2f ms/loop (%.3f ms/scene; cpu %.2f ms; "
+                  "%llu bytes mapped after run 1 of %d)\n",
                   static_cast<long long>(B), steps, cache ? "on " : "off", r.wall.median_s * 1e3,
-                  r.wall.median_s / B * 1e3, r.cpu_median_s * 1e3);
+                  r.wall.median_s / B * 1e3, r.cpu_median_s * 1e3, static_cast<unsigned long long>(steady_fresh),
+                  runs);
       std::fflush(stdout);
       nlohmann::json j = timing_json(r);
+      j["fresh_bytes_after_first_run"] = steady_fresh;
       j["per_scene_s"] = r.wall.median_s / B;
       res["sample"][std::to_string(B) + "_cache" + (cache ? "1" : "0")] = j;
     }

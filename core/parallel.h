@@ -8,8 +8,25 @@
 
 namespace caslayout {
 
+// Threads parallel loops and GEMMs may use: the set_num_threads value, or 1
+// inside a SerialRegion on this thread.
 int num_threads();
 void set_num_threads(int n);
+
+// While alive (and enabled), every parallel_for and gemm started on this thread
+// runs serially. For work too small to amortise one fork/join per op, e.g. a
+// batch-1 denoiser forward: ~45 parallel regions of a few µs of work each,
+// where one descheduled worker on the shared machine stalls the whole op.
+class SerialRegion {
+ public:
+  explicit SerialRegion(bool enable = true);
+  ~SerialRegion();
+  SerialRegion(const SerialRegion&) = delete;
+  SerialRegion& operator=(const SerialRegion&) = delete;
+
+ private:
+  bool prev_;
+};
 
 // Calls f(begin, end) on contiguous, static chunks of [0, n), one per thread.
 // Work below `grain` items (or any call from inside a parallel region) runs

@@ -33,6 +33,18 @@ Tensor* GradInputs::grad_tensor_or_null(int i) {
   return &n->grad;
 }
 
+float* GradInputs::grad_for_write(int i, bool* fresh) {
+  CL_CHECK(i >= 0 && i < n_, "GradInputs: input ", i, " of ", n_);
+  Node* n = nodes_[i];
+  *fresh = false;
+  if (!n->requires_grad) return nullptr;
+  if (!n->grad.defined()) {
+    n->grad = Tensor(n->value.shape());
+    *fresh = true;
+  }
+  return n->grad.data();
+}
+
 bool GradInputs::needs_grad(int i) const { return nodes_[i]->requires_grad; }
 const Tensor& GradInputs::value(int i) const { return nodes_[i]->value; }
 

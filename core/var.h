@@ -27,6 +27,10 @@ class GradInputs {
   // when that input needs no gradient: kernels skip work for null outputs.
   float* grad_or_null(int i);
   Tensor* grad_tensor_or_null(int i);
+  // As grad_or_null, but a gradient buffer created here is left uninitialised
+  // and *fresh is set: the caller must then WRITE every element (=, not +=).
+  // Saves the zero fill and one read pass for the common first accumulation.
+  float* grad_for_write(int i, bool* fresh);
   bool needs_grad(int i) const;
   const Tensor& value(int i) const;
 

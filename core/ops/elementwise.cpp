@@ -58,16 +58,19 @@ void bcast_apply(const Bcast& bc, const float* a, const float* b, float* out, F 
                });
 }
 
-// dst (shape `to`) += reduction of src (shape `from`, a broadcast of `to`).
-void sum_to_add(const Tensor& src, const Shape& to, float* dst) {
+// dst (shape `to`) += reduction of src (shape `from`, a broadcast of `to`);
+// with assign, dst = that reduction (dst may hold garbage).
+void sum_to_add(const Tensor& src, const Shape& to, float* dst, bool assign = false) {
   const Shape& from = src.shape();
   if (from == to) {
     const float* s = src.data();
     parallel_for(src.numel(), kGrain, [&](int64_t lo, int64_t hi) {
-      for (int64_t i = lo; i < hi; ++i) dst[i] += s[i];
+      if (assign) std::copy(s + lo, s + hi, dst + lo);
+      else for (int64_t i = lo; i < hi; ++i) dst[i] += s[i];
     });
     return;
   }
+  if (assign) std::fill_n(dst, to.numel(), 0.f);
   Bcast bc = make_bcast(from, to, to);  // sa = strides of `to` inside `from`'s index space
   const float* s = src.data();
   int64_t n0 = bc.dims[0], n1 = bc.dims[1], n2 = bc.dims[2], n3 = bc.dims[3];
@@ -99,12 +102,13 @@ Tensor map_unary(const Tensor& x, F f) {
   return y;
 }
 
-// Backward of a unary op: dx += dy * g(x, y).
+// Backward of a unary op: dx += dy * g(x, y) (dx = ... when assign).
 template <typename G>
-void unary_backward(const Tensor& dy, const Tensor& x, const Tensor& y, float* dx, G g) {
+void unary_backward(const Tensor& dy, const Tensor& x, const Tensor& y, float* dx, G g, bool assign) {
   const float *pdy = dy.data(), *px = x.data(), *py = y.data();
   parallel_for(dy.numel(), kGrain, [&](int64_t lo, int64_t hi) {
-    for (int64_t i = lo; i < hi; ++i) dx[i] += pdy[i] * g(px[i], py[i]);
+    if (assign) for (int64_t i = lo; i < hi; ++i) dx[i] = pdy[i] * g(px[i], py[i]);
+    else for (int64_t i = lo; i < hi; ++i) dx[i] += pdy[i] * g(px[i], py[i]);
   });
 }
 
@@ -114,7 +118,8 @@ Var unary_op(const char* name, const Var& x, F f, G g) {
   Tensor y = map_unary(x.value(), f);
   Tensor xv = x.value();
   return make_result(name, y, {x}, [xv, y, g](const Tensor& dy, GradInputs& in) {
-    if (float* dx = in.grad_or_null(0)) unary_backward(dy, xv, y, dx, g);
+    bool fresh = false;
+    if (float* dx = in.grad_for_write(0, &fresh)) unary_backward(dy, xv, y, dx, g, fresh);
   });
 }
 
@@ -142,8 +147,9 @@ Var add(const Var& a, const Var& b) {
               [](float u, float v) { return u + v; });
   Shape sa = a.shape(), sb = b.shape();
   return make_result("add", y, {a, b}, [sa, sb](const Tensor& dy, GradInputs& in) {
-    if (float* da = in.grad_or_null(0)) sum_to_add(dy, sa, da);
-    if (float* db = in.grad_or_null(1)) sum_to_add(dy, sb, db);
+    bool fresh = false;
+    if (float* da = in.grad_for_write(0, &fresh)) sum_to_add(dy, sa, da, fresh);
+    if (float* db = in.grad_for_write(1, &fresh)) sum_to_add(dy, sb, db, fresh);
   });
 }
 
@@ -283,14 +289,16 @@ Var gelu(const Var& x) {
     VecMap(py + lo, hi - lo) = 0.5f * xs * (1.f + (xs * kInvSqrt2).erf());
   });
   return make_result("gelu", y, {x}, [xv](const Tensor& dy, GradInputs& in) {
-    float* dx = in.grad_or_null(0);
+    bool fresh = false;
+    float* dx = in.grad_for_write(0, &fresh);
     if (!dx) return;
     const float *px2 = xv.data(), *pdy = dy.data();
     parallel_for(xv.numel(), kGrain, [&](int64_t lo, int64_t hi) {
       ConstVecMap xs(px2 + lo, hi - lo), g(pdy + lo, hi - lo);
       // d/dx [x Φ(x)] = Φ(x) + x φ(x)
-      VecMap(dx + lo, hi - lo) += g * (0.5f * (1.f + (xs * kInvSqrt2).erf()) +
-                                       xs * kInvSqrt2Pi * (-0.5f * xs.square()).exp());
+      auto d = g * (0.5f * (1.f + (xs * kInvSqrt2).erf()) + xs * kInvSqrt2Pi * (-0.5f * xs.square()).exp());
+      if (fresh) VecMap(dx + lo, hi - lo) = d;
+      else VecMap(dx + lo, hi - lo) += d;
     });
   });
 }

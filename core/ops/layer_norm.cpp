@@ -53,7 +53,7 @@ void layer_norm_forward(float* y, float* mean, float* rstd, const float* x, cons
 // dgamma += Σ_r dy·x̂, dbeta += Σ_r dy. Any gradient pointer may be null.
 // The parameter gradients are split over column ranges (each thread owns its
 // columns), so the result does not depend on the thread count.
-void layer_norm_backward(float* dx, float* dgamma, float* dbeta, const float* dy, const float* x,
+void layer_norm_backward(float* dx, bool dx_assign, float* dgamma, float* dbeta, const float* dy, const float* x,
                          const float* mean, const float* rstd, const float* gamma, int64_t rows,
                          int64_t c) {
   if (dx) {
@@ -76,9 +76,16 @@ void layer_norm_backward(float* dx, float* dgamma, float* dbeta, const float* dy
         sg *= inv_c;
         sgx *= inv_c;
         float* dr = dx + r * c;
-        for (int64_t j = 0; j < c; ++j) {
-          const float g = gamma ? gr[j] * gamma[j] : gr[j];
-          dr[j] += rs * (g - sg - (xr[j] - mu) * rs * sgx);
+        if (dx_assign) {
+          for (int64_t j = 0; j < c; ++j) {
+            const float g = gamma ? gr[j] * gamma[j] : gr[j];
+            dr[j] = rs * (g - sg - (xr[j] - mu) * rs * sgx);
+          }
+        } else {
+          for (int64_t j = 0; j < c; ++j) {
+            const float g = gamma ? gr[j] * gamma[j] : gr[j];
+            dr[j] += rs * (g - sg - (xr[j] - mu) * rs * sgx);
+          }
         }
       }
     });
@@ -128,7 +135,9 @@ Var layer_norm(const Var& x, const Var& gamma, const Var& beta, float eps) {
   Tensor xs = xv;  // the input value, kept for x̂ in the backward
   return make_result("layer_norm", y, inputs,
                      [xs, gv, mean, rstd, gi, bi, rows, c](const Tensor& dy, GradInputs& in) {
-                       layer_norm_backward(in.grad_or_null(0), gi >= 0 ? in.grad_or_null(gi) : nullptr,
+                       bool fresh = false;
+                       float* dx = in.grad_for_write(0, &fresh);
+                       layer_norm_backward(dx, fresh, gi >= 0 ? in.grad_or_null(gi) : nullptr,
                                            bi >= 0 ? in.grad_or_null(bi) : nullptr, dy.data(),
                                            xs.data(), mean.data(), rstd.data(),
                                            gv.defined() ? gv.data() : nullptr, rows, c);

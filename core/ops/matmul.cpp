@@ -70,8 +70,10 @@ void gemm_bias(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, floa
     gemm_block(trans_a, trans_b, 0, M, 0, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
     return;
   }
-  // Split the larger output dim so each thread gets one big, cache-friendly GEMM.
-  const bool by_rows = M >= N || M >= 256;
+  // Split the larger output dim: each thread packs its share of one operand and
+  // all of the other (rows: all of B, K×N; columns: all of A, M×K), so the
+  // duplicated packing is the smaller one.
+  const bool by_rows = M >= N;
   const int64_t extent = by_rows ? M : N;
   const int parts = static_cast<int>(std::min<int64_t>(threads, extent));
 #pragma omp parallel num_threads(parts)
@@ -182,8 +184,9 @@ Var linear(const Var& x, const Var& w, const Var& bias) {
   return make_result("linear", y, inputs, [xv, wv, M, in_f, out_f, has_bias](const Tensor& dy,
                                                                               GradInputs& in) {
     const float* g = dy.data();
-    if (float* dx = in.grad_or_null(0))  // dx += dy W
-      gemm(false, false, M, in_f, out_f, 1.f, g, out_f, wv.data(), in_f, 1.f, dx, in_f);
+    bool fresh = false;
+    if (float* dx = in.grad_for_write(0, &fresh))  // dx += dy W (= on a fresh buffer)
+      gemm(false, false, M, in_f, out_f, 1.f, g, out_f, wv.data(), in_f, fresh ? 0.f : 1.f, dx, in_f);
     if (float* dw = in.grad_or_null(1))  // dW += dy^T x, split over output rows
       gemm(true, false, out_f, in_f, M, 1.f, g, out_f, xv.data(), in_f, 1.f, dw, in_f);
     if (has_bias) {
