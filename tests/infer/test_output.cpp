@@ -357,4 +357,18 @@ TEST_CASE("write_samples timing: 64 real bedrooms per format", "[infer][output][
     WARN(c.name << ": " << rep.files.size() << " files, " << bytes / 1024 << " KiB, " << ms << " ms ("
                 << ms / rooms.size() << " ms per sample)");
   }
+  // Where the PNG time goes: the render or the encoder.
+  double render_ms = 0, encode_ms = 0;
+  for (const auto& r : rooms) {
+    auto t0 = std::chrono::steady_clock::now();
+    data::Image img = data::render_room(r, vocab);
+    auto t1 = std::chrono::steady_clock::now();
+    auto bytes = data::encode_png(img);
+    auto t2 = std::chrono::steady_clock::now();
+    render_ms += std::chrono::duration<double, std::milli>(t1 - t0).count();
+    encode_ms += std::chrono::duration<double, std::milli>(t2 - t1).count();
+    CHECK(!bytes.empty());
+  }
+  WARN("per 256 px sample: render " << render_ms / rooms.size() << " ms, encode_png " << encode_ms / rooms.size()
+                                    << " ms");
 }
