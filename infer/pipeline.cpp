@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 #include "core/error.h"
@@ -211,6 +213,10 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
 
   diffusion::SamplerConfig cfg = cx.opt.sampler;
   cfg.prediction = sm.prediction;
+  // Every field lives in [-1, 1] (one-hots, min-max scaled boxes, cos/sin) or is
+  // standardised (S3 latents): clipping x0̂ keeps the early, high-noise estimates
+  // (x0̂ = (x_t - σ ε̂)/α with α ~ 0.006 at n = 999) from blowing up the trajectory.
+  if (cx.opt.clip_x0) cfg.clip_x0 = true, cfg.clip_range = s3 ? cx.opt.latent_clip : 1.0;
   diffusion::Sampler<float> sampler(*sm.schedule, cfg, numel);
   std::vector<uint64_t> seeds;
   for (SceneState* sc : scenes) seeds.push_back(mix64(sc->seed ^ (0x51ED2700ull + static_cast<uint64_t>(spec.id))));

@@ -36,6 +36,10 @@ struct PipelineOptions {
   int batch = 16;
   diffusion::StageId first = diffusion::StageId::Type;
   diffusion::StageId last = diffusion::StageId::Box;
+  // Clip x0̂ after every network evaluation: to [-1, 1] (every field but the latents is
+  // scaled there) and the standardised S3 latents to [-latent_clip, latent_clip].
+  bool clip_x0 = true;
+  double latent_clip = 5.0;
   double guidance_weight = 1.0;  // completion: relation-CE guidance of S3 (Damped rule)
   // Needed for completion guidance (the given objects' relations) only.
   const relation::RelationExtractor* extractor = nullptr;

@@ -1,0 +1,326 @@
+// caslayout sample generate|rearrange|complete|graph|edit: the cascaded sampler
+// (infer/pipeline.h) on floor plans, rooms or relation graphs; outputs through
+// infer/sample_output.h. Everything is read and sampled before anything is
+// written, so a bad input leaves no files behind (exit 2).
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "cli/args.h"
+#include "cli/command.h"
+#include "cli/json_out.h"
+#include "core/parallel.h"
+#include "data/augment.h"
+#include "infer/floor_plan_input.h"
+#include "infer/model_set.h"
+#include "infer/pipeline.h"
+#include "infer/sample_output.h"
+#include "infer/tasks.h"
+#include "relation/compliance.h"
+#include "relation/graph_json.h"
+#include "relation/relation_config.h"
+
+namespace caslayout::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using diffusion::StageId;
+using infer::Task;
+
+std::vector<std::string> config_search_dirs() {
+  std::vector<std::string> dirs = {"."};
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    dirs.push_back(exe.parent_path().string());
+    dirs.push_back(exe.parent_path().parent_path().string());
+  }
+  return dirs;
+}
+
+StageId parse_stage(const std::string& flag, const std::string& name) {
+  for (StageId id : diffusion::all_stages())
+    if (name == diffusion::stage_name(id)) return id;
+  throw UsageError(flag + ": unknown stage \"" + name + "\" (expected type, property, relation_latent or box)");
+}
+
+std::string ms_text(double s) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(2) << s * 1000.0 << " ms";
+  return os.str();
+}
+
+struct Flags {
+  std::string models, room, out = "out/samples", sampler = "unipc", split, format = "room", mesh = "obj";
+  std::string model_table, relations, graph, first_stage, last_stage, compliance_json;
+  int n = 1, steps = 0, seed = 0, batch = 16, threads = 1, limit = 0, keep_objects = -1, render_px = 256;
+  double guidance = 1.0;
+  bool no_floor_plan = false, no_png = false, no_sheet = false, graph_from_room = false, no_complete = false;
+  bool add = false, quiet = false, no_clip = false;
+  std::vector<std::string> keeps;
+};
+
+const char* task_help(Task t) {
+  switch (t) {
+    case Task::Generate:
+      return "Generate layouts for floor plans (a canonical room JSON, an ATISS room folder or tree, a polygon JSON "
+             "with optional doors and windows) or without one (--no-floor-plan): stages type -> property -> "
+             "relation_latent -> box.";
+    case Task::Rearrange:
+      return "Rearrange the objects of rooms: their classes and sizes are kept exactly, positions and orientations "
+             "are sampled (stages relation_latent -> box).";
+    case Task::Complete:
+      return "Complete partial rooms: the room's objects (or its first --keep-objects) are kept exactly; further "
+             "objects are predicted and placed, with relation-latent gradient guidance towards the kept objects' "
+             "relations.";
+    case Task::Graph:
+      return "Generate from a relation graph (the LLM/VLM JSON form, see docs/relations.md): the graph's objects "
+             "are kept, their relation latents come from the VAE encoder of the graph, and missing objects are "
+             "added unless --no-complete.";
+    case Task::Edit:
+      return "Edit rooms: the attributes chosen with --keep are kept exactly, everything else is regenerated "
+             "(the object count is kept unless --add).";
+  }
+  return "";
+}
+
+int run_task(Task task, const std::vector<std::string>& args) {
+  const std::string cmd = std::string("sample ") + infer::task_name(task);
+  ArgParser p(cmd, task_help(task));
+  Flags f;
+  p.option("--models", &f.models, "DIR", "model set: the output folder of `caslayout train` (type/, property/, ...)");
+  p.option("--room", &f.room, "PATH",
+           "floor plan(s): polygon JSON, canonical room JSON, ATISS room folder or ATISS tree");
+  p.option("--split", &f.split, "SPLIT", "with an ATISS tree: rooms of this split only (train, val, test)");
+  p.option("--limit", &f.limit, "N", "at most N rooms (0 = all)");
+  if (task == Task::Generate || task == Task::Graph || task == Task::Rearrange)
+    p.flag("--no-floor-plan", &f.no_floor_plan, "sample without a floor plan (no walls, doors or windows)");
+  p.option("--n", &f.n, "N", "samples per room");
+  p.option("--out", &f.out, "DIR", "output folder");
+  p.option("--sampler", &f.sampler, "NAME", "sampler preset: ddpm, ddim, dpm++2m (dpmpp2m), dpm++3m (dpmpp3m), unipc");
+  p.option("--steps", &f.steps, "N", "sampler steps (0 = the preset's: ddpm 1000, ddim 50, dpm++ 25, unipc 15)");
+  p.option("--seed", &f.seed, "S", "random seed (sample k of a run always gets the same noise)");
+  p.option("--batch", &f.batch, "B", "scenes per network batch");
+  p.option("--threads", &f.threads, "T", "worker threads (0 = all cores)");
+  p.option("--first-stage", &f.first_stage, "STAGE", "run the cascade from this stage (type, property, relation_latent, box)");
+  p.option("--last-stage", &f.last_stage, "STAGE", "... up to this stage");
+  p.option("--format", &f.format, "FMT", "room (canonical JSON per sample) or atiss (ATISS room folders)");
+  p.option("--mesh", &f.mesh, "KIND", "box mesh per sample: obj, glb or none");
+  p.flag("--no-png", &f.no_png, "no top-down PNG per sample");
+  p.flag("--no-contact-sheet", &f.no_sheet, "no contact sheet");
+  p.option("--render-px", &f.render_px, "PX", "side of the per-sample PNG");
+  p.option("--model-table", &f.model_table, "FILE", "3D-FUTURE model table: set each object's model id");
+  p.option("--relations", &f.relations, "FILE", "relation config (default: configs/relations/<room type>.json)");
+  p.flag("--no-clip", &f.no_clip, "do not clip x0 estimates to the data range (see docs/inference.md)");
+  p.flag("--quiet", &f.quiet, "no progress lines");
+  if (task == Task::Complete) {
+    p.option("--keep-objects", &f.keep_objects, "K", "keep the first K objects of each room (-1 = all)");
+    p.option("--guidance", &f.guidance, "W", "weight of the relation-latent gradient guidance (0 = off)");
+  }
+  if (task == Task::Graph) {
+    p.option("--graph", &f.graph, "FILE", "relation graph JSON (object_list, element_list, relationships)");
+    p.flag("--graph-from-room", &f.graph_from_room,
+           "use each room's own sparse relation graph (extracted), e.g. to measure compliance on real rooms");
+    p.flag("--no-complete", &f.no_complete, "do not add objects the graph does not list");
+    p.option("--compliance-json", &f.compliance_json, "FILE", "write the per-category compliance as JSON");
+  }
+  if (task == Task::Edit) {
+    p.option("--keep", &f.keeps, "SEL=ATTRS",
+             "keep attributes (type, size, position, rotation, box, all) of objects SEL (index, class or all); "
+             "repeatable");
+    p.flag("--add", &f.add, "let the type stage add objects in free slots");
+  }
+  p.epilog("Examples:\n  caslayout sample " + std::string(infer::task_name(task)) +
+           " --models runs/bedroom_cpu --room samples/ssr3dfront/bedroom --split test --limit 4 --n 2 --out out/\n"
+           "Outputs: <uid>.json, <uid>.png, <uid>.obj per sample (uid \"<room uid>#<k>\", '#' written as '_'), "
+           "contact_sheet.png. See docs/inference.md.");
+  if (!p.parse(args)) return 0;
+
+  if (f.models.empty()) throw UsageError("--models DIR is required (the output folder of `caslayout train`)");
+  if (f.n <= 0) throw UsageError("--n expects a positive number of samples");
+  if (f.batch <= 0) throw UsageError("--batch expects a positive number");
+  if (f.steps < 0) throw UsageError("--steps expects a positive number (or 0 for the preset's)");
+  if (f.threads < 0) throw UsageError("--threads expects 0 (all cores) or a positive number");
+  if (f.room.empty() && !f.no_floor_plan)
+    throw UsageError("--room PATH is required" + std::string(task == Task::Generate || task == Task::Graph
+                                                                 ? " (or --no-floor-plan)"
+                                                                 : ""));
+  if (task == Task::Graph && f.graph.empty() == !f.graph_from_room)
+    throw UsageError("give exactly one of --graph FILE and --graph-from-room");
+  if (task == Task::Graph && f.graph_from_room && f.room.empty())
+    throw UsageError("--graph-from-room needs --room");
+  if (task == Task::Edit && f.keeps.empty()) throw UsageError("edit needs at least one --keep SEL=ATTRS");
+  if (f.mesh == "none") f.mesh = "";
+  set_num_threads(f.threads);
+
+  diffusion::SamplerConfig sc;
+  {
+    std::string name = f.sampler;
+    if (name == "dpmpp2m") name = "dpm++2m";
+    if (name == "dpmpp3m") name = "dpm++3m";
+    try {
+      sc = diffusion::sampler_preset(name);
+    } catch (const InputError& e) {
+      throw UsageError(std::string("--sampler: ") + e.what());
+    }
+    if (f.steps > 0) sc.num_steps = f.steps;
+  }
+
+  infer::PipelineOptions po;
+  po.sampler = sc;
+  po.seed = static_cast<uint64_t>(static_cast<uint32_t>(f.seed));
+  po.batch = f.batch;
+  po.clip_x0 = !f.no_clip;
+  po.first = f.first_stage.empty() ? infer::task_first_stage(task) : parse_stage("--first-stage", f.first_stage);
+  po.last = f.last_stage.empty() ? StageId::Box : parse_stage("--last-stage", f.last_stage);
+  if (static_cast<int>(po.first) > static_cast<int>(po.last))
+    throw UsageError("--first-stage comes after --last-stage");
+  po.guidance_weight = task == Task::Complete ? f.guidance : 0.0;
+  if (po.guidance_weight < 0) throw UsageError("--guidance expects a weight >= 0");
+
+  infer::OutputOptions oo;
+  oo.out_dir = f.out;
+  oo.format = f.format;
+  oo.png = !f.no_png;
+  oo.contact_sheet = !f.no_sheet;
+  oo.mesh = f.mesh;
+  oo.model_table = f.model_table;
+  oo.render_px = f.render_px;
+  oo.floor = !f.no_floor_plan;
+  oo.progress = !f.quiet;
+  infer::check_output_options(oo);  // bad output flags fail before any sampling
+
+  // Models: the stages the run needs must be there.
+  infer::LoadModelsOptions lo;
+  for (StageId id : diffusion::all_stages())
+    if (static_cast<int>(id) >= static_cast<int>(po.first) && static_cast<int>(id) <= static_cast<int>(po.last))
+      lo.required.push_back(id);
+  lo.require_vae = task == Task::Graph || (task == Task::Complete && po.guidance_weight > 0);
+  std::unique_ptr<infer::ModelSet> models = infer::ModelSet::load(f.models, lo);
+  if (!f.quiet)
+    for (const auto& line : models->describe()) std::cerr << "models: " << line << "\n";
+
+  // Rooms.
+  infer::TaskInput ti;
+  ti.task = task;
+  ti.floor_plan = !f.no_floor_plan;
+  ti.samples_per_room = f.n;
+  ti.keep_objects = f.keep_objects;
+  ti.complete_graph = !f.no_complete;
+  ti.add_objects = f.add;
+  for (const auto& k : f.keeps) ti.keeps.push_back(infer::parse_edit_keep(k));
+  if (!f.room.empty()) {
+    infer::RoomInputOptions ri{models->room_type(), f.split, f.limit};
+    ti.rooms = infer::read_room_input(f.room, ri);
+  } else {
+    data::Room r;
+    r.uid = "no_floor_plan";
+    r.room_type = models->room_type();
+    ti.rooms.push_back(r);
+  }
+  // Rooms the slots cannot hold are skipped (as training drops them), with a note.
+  if (task != Task::Generate) {
+    std::vector<data::Room> fit;
+    int skipped = 0;
+    for (auto& r : ti.rooms) {
+      data::Room t = r;
+      if (ti.floor_plan) data::reduce_elements(t, models->m_max());
+      const int m = ti.floor_plan ? static_cast<int>(t.elements.size()) : 0;
+      if (m + static_cast<int>(r.objects.size()) > models->n_max()) {
+        ++skipped;
+        if (ti.rooms.size() == 1) break;
+        continue;
+      }
+      if (ti.floor_plan) r = t;
+      fit.push_back(r);
+    }
+    if (skipped && ti.rooms.size() == 1)
+      throw InputError(SourceLoc{f.room, 0, 0, "room " + ti.rooms[0].uid},
+                       std::to_string(ti.rooms[0].objects.size()) + " objects do not fit the models' " +
+                           std::to_string(models->n_max()) + " slots");
+    if (skipped) std::cerr << "sample: " << skipped << " rooms skipped (more objects than the models' slots)\n";
+    ti.rooms = std::move(fit);
+  }
+
+  std::unique_ptr<relation::RelationExtractor> extractor;
+  if (task == Task::Complete || task == Task::Graph) {
+    extractor = std::make_unique<relation::RelationExtractor>(
+        relation::resolve_relation_config(models->room_type(), f.relations, config_search_dirs()));
+    po.extractor = extractor.get();
+  }
+  if (task == Task::Graph) {
+    if (f.graph_from_room) {
+      ti.graphs = infer::graphs_from_rooms(ti.rooms, *extractor);
+    } else {
+      relation::GraphJsonResult gr = relation::read_graph_json(f.graph, extractor->rules());
+      for (const auto& w : gr.warnings) std::cerr << "warning: " << w << "\n";
+      gr.graph.room_type = models->room_type();
+      ti.graphs.push_back(std::make_shared<relation::RelationGraph>(std::move(gr.graph)));
+    }
+  }
+  std::vector<infer::SceneRequest> requests = infer::make_requests(ti);
+  if (!f.quiet)
+    std::cerr << "sample " << infer::task_name(task) << ": " << requests.size() << " scenes (" << ti.rooms.size()
+              << " rooms x " << f.n << "), " << diffusion::describe(sc) << ", batch " << f.batch << ", seed " << f.seed
+              << "\n";
+  if (!f.quiet) po.progress = &std::cerr;
+
+  infer::PipelineResult res = infer::run_pipeline(*models, requests, po);
+
+  // Compliance of graph-conditioned samples with their input graphs.
+  nlohmann::json compliance_json;
+  if (task == Task::Graph) {
+    relation::ComplianceReport total;
+    for (size_t k = 0; k < requests.size(); ++k)
+      total.add(relation::score_compliance(*requests[k].graph, res.rooms[k], *extractor));
+    std::cerr << "compliance with the input graphs (" << requests.size() << " samples):\n";
+    for (int r = 0; r < relation::kNumReportRows; ++r) {
+      const auto& rc = total.rows[static_cast<size_t>(r)];
+      std::cerr << "  " << std::left << std::setw(22) << relation::report_row_name(static_cast<relation::ReportRow>(r))
+                << std::right << std::setw(7) << rc.satisfied << " / " << std::setw(6) << rc.total << "  "
+                << std::fixed << std::setprecision(1) << 100.0 * rc.rate() << "%\n";
+      compliance_json[relation::report_row_name(static_cast<relation::ReportRow>(r))] = {
+          {"satisfied", rc.satisfied}, {"total", rc.total}, {"rate", rc.rate()}};
+    }
+    const auto o = total.overall();
+    std::cerr << "  " << std::left << std::setw(22) << "overall" << std::right << std::setw(7) << o.satisfied << " / "
+              << std::setw(6) << o.total << "  " << std::fixed << std::setprecision(1) << 100.0 * o.rate() << "%\n";
+    compliance_json["overall"] = {{"satisfied", o.satisfied}, {"total", o.total}, {"rate", o.rate()}};
+  }
+
+  infer::OutputReport rep = infer::write_samples(res.rooms, models->vocab(), oo);
+  if (!f.compliance_json.empty()) write_json_atomic(f.compliance_json, compliance_json);
+
+  const double scenes = static_cast<double>(requests.size());
+  size_t objects = 0;
+  for (const auto& r : res.rooms) objects += r.objects.size();
+  std::cerr << "sample: " << std::fixed << std::setprecision(2) << objects / scenes << " objects per scene\n";
+  std::cerr << "sample " << infer::task_name(task) << ": " << requests.size() << " scenes in " << std::fixed
+            << std::setprecision(2) << res.seconds << " s (" << ms_text(res.seconds / scenes) << " per scene); "
+            << rep.files.size() << " files in " << f.out << "\n";
+  for (const auto& t : res.timings)
+    std::cerr << "  stage " << std::left << std::setw(16) << diffusion::stage_name(t.stage) << std::right
+              << std::setw(12) << ms_text(t.seconds) << " total, " << ms_text(t.seconds / std::max<int64_t>(1, t.scenes))
+              << " per scene, " << ms_text(t.seconds / std::max(1, t.runs)) << " per batch of up to " << f.batch << "\n";
+  if (task == Task::Complete && po.guidance_weight > 0 && res.guidance_loss_first > 0)
+    std::cerr << "  guidance: relation CE of the kept objects " << std::setprecision(4) << res.guidance_loss_first
+              << " (first step) -> " << res.guidance_loss_last << " (last step, last batch)\n";
+  return 0;
+}
+
+int run_generate(const std::vector<std::string>& a) { return run_task(Task::Generate, a); }
+int run_rearrange(const std::vector<std::string>& a) { return run_task(Task::Rearrange, a); }
+int run_complete(const std::vector<std::string>& a) { return run_task(Task::Complete, a); }
+int run_graph(const std::vector<std::string>& a) { return run_task(Task::Graph, a); }
+int run_edit(const std::vector<std::string>& a) { return run_task(Task::Edit, a); }
+
+}  // namespace
+
+CL_COMMAND("sample generate", "sample layouts for floor plans (or none) with the cascaded models", run_generate);
+CL_COMMAND("sample rearrange", "new arrangements of given objects (classes and sizes kept)", run_rearrange);
+CL_COMMAND("sample complete", "complete partial layouts (given objects kept, more added)", run_complete);
+CL_COMMAND("sample graph", "layouts from a relation graph (LLM/VLM JSON form)", run_graph);
+CL_COMMAND("sample edit", "regenerate chosen attributes of a layout, keep the rest", run_edit);
+
+}  // namespace caslayout::cli
