@@ -131,7 +131,7 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
   p.option("--ffn", &ffn, "X", "feed-forward width multiplier");
   p.option("--steps", &steps, "S", "sampling steps");
   p.option("--threads", &threads, "T", "threads");
-  int serial_tokens = 0;
+  int serial_tokens = 32;  // batch 1 at n = 32: one thread (measured: docs/performance.md)
   p.option("--serial-tokens", &serial_tokens, "N",
            "forwards over at most N scene tokens (batch x n) run on one thread (0: never)");
   p.option("--infer-batches", &infer_b, "LIST", "batch sizes of the forward measurement");
