@@ -6,6 +6,7 @@
 #include "core/ops/elementwise.h"
 #include "core/ops/matmul.h"
 #include "core/ops/reduce.h"
+#include "core/parallel.h"
 #include "core/rng.h"
 #include "core/var.h"
 
@@ -69,6 +70,42 @@ TEST_CASE("backward accumulates over reuse and across calls; no-grad builds no g
   z.backward();
   REQUIRE(x.grad()[0] == Approx(2 * 3.f * 2 + 2.f));  // d(2x²+2x)/dx = 4x + 2 = 14
   REQUIRE_THROWS_AS(Var(Tensor::zeros({2}), true).backward(), InternalError);
+}
+
+TEST_CASE("first gradient writes assign, later ones add; a shared input gets both", "[core]") {
+  // add(x, x) and a chain through linear + layer-norm-free ops: the fresh
+  // (uninitialised) buffer path must equal the accumulate path.
+  Var x(Tensor::from({2, 3}, {0.5f, -1.f, 2.f, 0.25f, 1.5f, -0.75f}), true);
+  Var w(Tensor::from({3, 3}, {1, 2, 0, -1, 0.5f, 1, 0, 1, -2}), true);
+  Var y = sum_all(gelu(add(linear(x, w), linear(x, w))));
+  y.backward();
+  Tensor g1 = x.grad().clone();
+  x.zero_grad();
+  w.zero_grad();
+  Var y2 = sum_all(gelu(scale(linear(x, w), 2.f)));
+  y2.backward();
+  for (int64_t i = 0; i < 6; ++i) REQUIRE(g1[i] == Approx(x.grad()[i]).epsilon(1e-6));
+  // GradInputs::grad_for_write reports a fresh buffer only once.
+  Var a(Tensor::full({4}, 1.f), true);
+  Var b = add(a, a);
+  b.backward(Tensor::full({4}, 2.f));
+  for (int64_t i = 0; i < 4; ++i) REQUIRE(a.grad()[i] == 4.f);
+}
+
+TEST_CASE("SerialRegion makes parallel loops and GEMMs serial on this thread, and nests", "[core]") {
+  const int before = num_threads();
+  {
+    SerialRegion outer;
+    REQUIRE(num_threads() == 1);
+    {
+      SerialRegion inner(false);  // disabled inside an enabled one: still serial
+      REQUIRE(num_threads() == 1);
+    }
+    REQUIRE(num_threads() == 1);
+  }
+  REQUIRE(num_threads() == before);
+  SerialRegion off(false);
+  REQUIRE(num_threads() == before);
 }
 
 TEST_CASE("rng is deterministic, restorable and splits into independent streams", "[core]") {
