@@ -23,7 +23,7 @@ fi
 for room in "${rooms[@]}"; do
   models="$root/models/$room"
   [[ -d "$models" ]] || { echo "quickstart: no model set $models" >&2; exit 2; }
-  echo "== $room: 8 floor plans of the bundled test split, 2 samples each (UniPC, 15 steps)"
+  echo "== $room: up to 8 floor plans of the bundled test split, 2 samples each (UniPC, 15 steps)"
   "$bin" sample generate --models "$models" --room "$root/samples/ssr3dfront/$room" --split test \
     --limit 8 --n 2 --sampler unipc --steps 15 --seed 1 --out "$root/out/$room"
 done
