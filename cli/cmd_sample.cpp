@@ -278,10 +278,16 @@ int run_task(Task task, const std::vector<std::string>& args) {
     for (int r = 0; r < relation::kNumReportRows; ++r) {
       const auto& rc = total.rows[static_cast<size_t>(r)];
       std::cerr << "  " << std::left << std::setw(22) << relation::report_row_name(static_cast<relation::ReportRow>(r))
-                << std::right << std::setw(7) << rc.satisfied << " / " << std::setw(6) << rc.total << "  "
-                << std::fixed << std::setprecision(1) << 100.0 * rc.rate() << "%\n";
+                << std::right << std::setw(7) << rc.satisfied << " / " << std::setw(6) << rc.total << "  ";
+      // A category the input graphs never use has no rate (not 100%).
+      if (rc.total > 0)
+        std::cerr << std::fixed << std::setprecision(1) << 100.0 * rc.rate() << "%\n";
+      else
+        std::cerr << "n/a\n";
       compliance_json[relation::report_row_name(static_cast<relation::ReportRow>(r))] = {
-          {"satisfied", rc.satisfied}, {"total", rc.total}, {"rate", rc.rate()}};
+          {"satisfied", rc.satisfied},
+          {"total", rc.total},
+          {"rate", rc.total > 0 ? nlohmann::json(rc.rate()) : nlohmann::json(nullptr)}};
     }
     const auto o = total.overall();
     std::cerr << "  " << std::left << std::setw(22) << "overall" << std::right << std::setw(7) << o.satisfied << " / "
