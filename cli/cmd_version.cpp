@@ -5,6 +5,7 @@
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include "train/distributed.h"
 
 namespace caslayout::cli {
 namespace {
@@ -14,7 +15,11 @@ int run_version(const std::vector<std::string>& args) {
   std::cout << "caslayout " << CASLAYOUT_VERSION << "\n"
             << "  eigen " << EIGEN_WORLD_VERSION << '.' << EIGEN_MAJOR_VERSION << '.'
             << EIGEN_MINOR_VERSION << ", simd: " << Eigen::SimdInstructionSetsInUse() << "\n"
-            << "  openmp threads available: " << omp_get_max_threads() << "\n";
+            << "  openmp threads available: " << omp_get_max_threads() << "\n"
+            << "  mpi data-parallel training: "
+            << (train::Communicator::built_with_mpi() ? "built in (mpirun -np N caslayout train ...)"
+                                                      : "not built (install libopenmpi-dev and rebuild)")
+            << "\n";
   return 0;
 }
 }  // namespace
