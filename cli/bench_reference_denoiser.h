@@ -1,5 +1,5 @@
 #pragma once
-// The PyTorch reference denoiser of ../shared/reference/ref_denoiser.py, rebuilt
+// The PyTorch reference denoiser (ref_denoiser.py, the team's PERF.md anchor; not in this repo), rebuilt
 // from caslayout's own layers with the same shapes and FLOPs, for
 // `caslayout bench denoiser` (a side-by-side speed anchor, not a CasLayout stage):
 //   x_t (B, N, F) -> Linear(F, d) + temb(t) -> blocks × [x += SelfAttn(LN x) (fused QKV);

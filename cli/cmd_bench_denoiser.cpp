@@ -1,6 +1,6 @@
 // `caslayout bench denoiser`: the PyTorch reference denoiser's workload
-// (../shared/reference/ref_denoiser.py) on caslayout's own layers, with the same
-// flags and JSON keys, so ../shared/reference/compare_denoiser.py can run both
+// (ref_denoiser.py, outside this repo) on caslayout's own layers, with the same
+// flags and JSON keys, so the comparison script compare_denoiser.py can run both
 // side by side: forward (infer.<B>), training step (train.<B>: forward + MSE +
 // backward + AdamW) and a 15-step DDIM loop (sample.<B>_cache<0|1>).
 #include <time.h>
@@ -118,10 +118,10 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
   bool quick = false;
   std::string json_path, infer_b = "1,64", train_b = "64,256", sample_b = "1,64";
   ArgParser p("bench denoiser",
-              "Times the PyTorch reference denoiser's architecture (../shared/reference/ref_denoiser.py)\n"
+              "Times the PyTorch reference denoiser's architecture (ref_denoiser.py; docs/performance.md)\n"
               "built from caslayout's own layers: forward, training step (forward + MSE + backward + AdamW)\n"
               "and a DDIM sampling loop with and without cached context K/V. Same flags and JSON keys as the\n"
-              "reference, for ../shared/reference/compare_denoiser.py --ours \"build/caslayout bench denoiser\".");
+              "reference, for compare_denoiser.py --ours \"build/caslayout bench denoiser\" (docs/performance.md).");
   p.option("--d", &d, "D", "model width");
   p.option("--heads", &heads, "H", "attention heads");
   p.option("--blocks", &blocks, "K", "transformer blocks");

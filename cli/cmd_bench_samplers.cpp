@@ -77,7 +77,7 @@ bool parse_options(const std::vector<std::string>& args, BenchSamplersOptions* o
   p.option("--threads", &o->threads, "N", "worker threads (0 = all cores)");
   p.epilog(
       "examples:\n  caslayout bench samplers --gaussian --json samplers.json\n"
-      "  caslayout bench samplers --models models/bedroom --real ../shared/data/ssr3dfront/bedroom "
+      "  caslayout bench samplers --models models/bedroom --real samples/ssr3dfront/bedroom "
       "--json time.json");
   if (!p.parse(args)) return false;
   for (auto [name, v] : {std::pair<const char*, int>{"--batch", o->batch},

@@ -44,8 +44,9 @@ int run_featcodes(const std::vector<std::string>& args) {
   p.flag("--all-models", &all_models, "keep every model whose category maps to a class, not only those in --rooms");
   p.epilog(
       "Example:\n"
-      "  caslayout data featcodes --tables ../shared/data/3dfront_raw --rooms ../shared/data/ssr3dfront/bedroom \\\n"
-      "      --room-type bedroom --out samples/featcodes/bedroom.json");
+      "  caslayout data featcodes --tables samples/3dfront_raw --rooms samples/ssr3dfront/bedroom \\\n"
+      "      --room-type bedroom --out bedroom_codes.json\n"
+      "(samples/featcodes/ was built from the full 3D-FUTURE tables the same way: docs/featcodes.md)");
   if (!p.parse(args)) return 0;
 
   FeatCodeTable t;

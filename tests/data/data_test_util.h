@@ -1,6 +1,6 @@
 #pragma once
 // Shared helpers of the data tests: paths of the embedded samples and a
-// per-test scratch directory. Tests read only the repository (never /work/shared).
+// per-test scratch directory. Tests read only the repository, never data outside it.
 #include <filesystem>
 #include <string>
 
