@@ -5,10 +5,10 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <sstream>
 
+#include "cli/json_out.h"
 #include "core/error.h"
 #include "data/room_json.h"
 #include "data/room_loader.h"
@@ -26,8 +26,8 @@ struct SamplerRun {
   diffusion::SamplerConfig config;
 };
 
-// "ddpm:1000,ddim:50,dpm++2m:25,unipc:15" -> presets with their step counts.
-// "dpmpp2m" is accepted for "dpm++2m" (shells and file names dislike '+').
+// "ddpm:1000,ddim:50,dpm++2m:25,unipc:15" -> presets with their step counts
+// (sampler_preset also takes "dpmpp2m" for "dpm++2m").
 std::vector<SamplerRun> parse_sampler_list(const std::string& text) {
   std::vector<SamplerRun> out;
   std::stringstream ss(text);
@@ -35,8 +35,7 @@ std::vector<SamplerRun> parse_sampler_list(const std::string& text) {
   while (std::getline(ss, item, ',')) {
     if (item.empty()) continue;
     const size_t colon = item.find(':');
-    std::string name = item.substr(0, colon);
-    for (size_t p; (p = name.find("pp")) != std::string::npos;) name.replace(p, 2, "++");
+    const std::string name = item.substr(0, colon);
     SamplerRun r;
     try {
       r.config = diffusion::sampler_preset(name);
@@ -96,21 +95,6 @@ std::string pad(const std::string& s, size_t w) {
   size_t n = 0;
   for (unsigned char c : s) n += (c & 0xC0) != 0x80;
   return s + std::string(n < w ? w - n : 0, ' ');
-}
-
-void write_rooms_atomic(const std::string& path, const std::vector<data::Room>& rooms, const std::string& type) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
-    if (!os) throw InputError(SourceLoc{path, 0, 0, ""}, "cannot open for writing");
-    os << data::rooms_to_document(rooms, type);
-    os.flush();
-    if (!os) throw InputError(SourceLoc{path, 0, 0, ""}, "write failed (disk full?)");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw InputError(SourceLoc{path, 0, 0, ""}, "cannot rename the temporary file into place");
-  }
 }
 
 }  // namespace
@@ -179,7 +163,7 @@ nlohmann::json run_models_bench(const ModelsBenchOptions& o, std::ostream& os) {
     for (const auto& t : rb.timings)
       stages_bb.push_back({{"stage", diffusion::stage_name(t.stage)},
                            {"ms_per_scene", 1000.0 * t.seconds / static_cast<double>(requests.size())}});
-    if (!o.out_dir.empty()) write_rooms_atomic(o.out_dir + "/" + run.label + ".json", rb.rooms, models->room_type());
+    if (!o.out_dir.empty()) write_text_atomic(o.out_dir + "/" + run.label + ".json", data::rooms_to_document(rb.rooms, models->room_type()));
 
     eval::EvalInputs in;
     in.real = &reference;

@@ -10,6 +10,7 @@
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include "cli/config_search.h"
 #include "cli/json_out.h"
 #include "data/vocab.h"
 #include "eval/evaluate.h"
@@ -23,19 +24,6 @@ namespace caslayout::cli {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Where configs/relations/<type>.json may live: the working directory, then the
-// binary's folder and its parent (build trees sit inside the source tree).
-std::vector<std::string> config_search_dirs() {
-  std::vector<std::string> dirs = {"."};
-  std::error_code ec;
-  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    dirs.push_back(exe.parent_path().string());
-    dirs.push_back(exe.parent_path().parent_path().string());
-  }
-  return dirs;
-}
 
 int run_eval(const std::vector<std::string>& args) {
   std::string real_text, gen_text, metrics_text = "all", json_path, room_type, graphs, rel_config;

@@ -10,6 +10,7 @@
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include "cli/config_search.h"
 #include "data/room_loader.h"
 #include "relation/compliance.h"
 #include "relation/entropy.h"
@@ -27,19 +28,6 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// Where configs/relations/<type>.json may live: the working directory, then the
-// binary's folder and its parent (build trees sit inside the source tree).
-std::vector<std::string> config_search_dirs() {
-  std::vector<std::string> dirs = {"."};
-  std::error_code ec;
-  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    dirs.push_back(exe.parent_path().string());
-    dirs.push_back(exe.parent_path().parent_path().string());
-  }
-  return dirs;
 }
 
 // Flags shared by the commands that read rooms.

@@ -9,6 +9,7 @@
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include "cli/config_search.h"
 #include "cli/json_out.h"
 #include "core/parallel.h"
 #include "data/augment.h"
@@ -27,17 +28,6 @@ namespace {
 namespace fs = std::filesystem;
 using diffusion::StageId;
 using infer::Task;
-
-std::vector<std::string> config_search_dirs() {
-  std::vector<std::string> dirs = {"."};
-  std::error_code ec;
-  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    dirs.push_back(exe.parent_path().string());
-    dirs.push_back(exe.parent_path().parent_path().string());
-  }
-  return dirs;
-}
 
 StageId parse_stage(const std::string& flag, const std::string& name) {
   for (StageId id : diffusion::all_stages())
@@ -156,11 +146,8 @@ int run_task(Task task, const std::vector<std::string>& args) {
 
   diffusion::SamplerConfig sc;
   {
-    std::string name = f.sampler;
-    if (name == "dpmpp2m") name = "dpm++2m";
-    if (name == "dpmpp3m") name = "dpm++3m";
     try {
-      sc = diffusion::sampler_preset(name);
+      sc = diffusion::sampler_preset(f.sampler);
     } catch (const InputError& e) {
       throw UsageError(std::string("--sampler: ") + e.what());
     }

@@ -13,6 +13,7 @@
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include "cli/config_search.h"
 #include "cli/json_out.h"
 #include "core/parallel.h"
 #include "core/timer.h"
@@ -33,17 +34,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace caslayout::relation;
-
-std::vector<std::string> config_search_dirs() {
-  std::vector<std::string> dirs = {"."};
-  std::error_code ec;
-  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    dirs.push_back(exe.parent_path().string());
-    dirs.push_back(exe.parent_path().parent_path().string());
-  }
-  return dirs;
-}
 
 // Rooms of one split with their sparse graphs, fitted to the slots: rooms with
 // more building elements than m_max are reduced (data::reduce_elements, as the

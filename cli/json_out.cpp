@@ -8,11 +8,15 @@
 namespace caslayout::cli {
 
 void write_json_atomic(const std::string& path, const nlohmann::json& j) {
+  write_text_atomic(path, j.dump(2) + "\n");
+}
+
+void write_text_atomic(const std::string& path, const std::string& text) {
   const std::string tmp = path + ".tmp";
   {
     std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
     if (!os) throw InputError(SourceLoc{path, 0, 0, ""}, "cannot open for writing");
-    os << j.dump(2) << "\n";
+    os << text;
     os.flush();
     if (!os) throw InputError(SourceLoc{path, 0, 0, ""}, "write failed (disk full?)");
   }

@@ -5,7 +5,8 @@
 
 namespace caslayout::cli {
 
-// Throws InputError naming the path if it cannot be written.
-void write_json_atomic(const std::string& path, const nlohmann::json& j);
+// Both throw InputError naming the path if it cannot be written.
+void write_text_atomic(const std::string& path, const std::string& text);
+void write_json_atomic(const std::string& path, const nlohmann::json& j);  // j.dump(2) + "\n"
 
 }  // namespace caslayout::cli

@@ -150,7 +150,10 @@ std::vector<std::string> sampler_preset_names() {
   return names;
 }
 
-SamplerConfig sampler_preset(const std::string& name) {
+SamplerConfig sampler_preset(const std::string& requested) {
+  // "dpmpp2m" spells "dpm++2m" without the '+' that shells and file names dislike.
+  std::string name = requested;
+  for (size_t p; (p = name.find("pp")) != std::string::npos;) name.replace(p, 2, "++");
   SamplerConfig c;
   if (name == "ddpm" || name == "ddpm-large") {
     c.kind = SamplerKind::Ddpm;
@@ -185,7 +188,7 @@ SamplerConfig sampler_preset(const std::string& name) {
   }
   std::string known;
   for (const auto& n : sampler_preset_names()) known += (known.empty() ? "" : ", ") + n;
-  throw config_error("name", "unknown sampler \"" + name + "\" (known: " + known + ")");
+  throw config_error("name", "unknown sampler \"" + requested + "\" (known: " + known + ")");
 }
 
 std::string describe(const SamplerConfig& c) {

@@ -68,7 +68,7 @@ void validate(const SamplerConfig& config, const Schedule& schedule);
 // Named presets, e.g. "ddpm", "ddpm-large", "ddim", "dpm++2m", "dpm++2m-heun", "dpm++3m",
 // "unipc" (= unipc-2-bh2), "unipc-1-bh1" .. "unipc-3-bh2", "unip-2" (no corrector);
 // num_steps is the preset's paper default and may be overridden. InputError if unknown.
-SamplerConfig sampler_preset(const std::string& name);
+SamplerConfig sampler_preset(const std::string& name);  // "dpmpp2m" = "dpm++2m"
 std::vector<std::string> sampler_preset_names();
 // One-line description, e.g. "unipc order 2 bh2, 15 steps, linspace, final zero".
 std::string describe(const SamplerConfig& config);

@@ -6,6 +6,7 @@
 #include <new>
 #include <vector>
 
+#include "core/error.h"
 #include "diffusion/gaussian_testbed.h"
 #include "diffusion/sampler.h"
 
@@ -124,5 +125,19 @@ TEST_CASE("run allocates nothing; a sampler is reusable and deterministic", "[sa
     CHECK(g_allocations == 0);
 #endif
     CHECK(x == y);
+  }
+}
+
+TEST_CASE("sampler presets: dpmpp2m / dpmpp3m spell dpm++2m / dpm++3m; unknown names are named in the error") {
+  for (const auto& [alias, name] : {std::pair<const char*, const char*>{"dpmpp2m", "dpm++2m"}, {"dpmpp3m", "dpm++3m"}}) {
+    INFO(alias);
+    const SamplerConfig a = sampler_preset(alias), b = sampler_preset(name);
+    CHECK(describe(a) == describe(b));
+  }
+  try {
+    sampler_preset("dpmpp9x");
+    FAIL("no error");
+  } catch (const caslayout::InputError& e) {
+    CHECK(std::string(e.what()).find("\"dpmpp9x\"") != std::string::npos);
   }
 }
