@@ -45,6 +45,8 @@ class RefDenoiser : public nn::Module {
   // x: (B, N, F), t: (B) in [0, 1], ctx: (B, M, d) -> (B, N, F)
   Var forward(const Var& x, const Tensor& t, const Var& ctx, const std::vector<nn::KvCache>* kvs = nullptr) const;
   std::string type_name() const override { return "RefDenoiser"; }
+  // Changes the one-thread threshold after construction (the bench's calibration).
+  void set_serial_tokens(int64_t n) { cfg_.serial_tokens = n; }
 
  private:
   RefDenoiserConfig cfg_;

@@ -131,9 +131,12 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
   p.option("--ffn", &ffn, "X", "feed-forward width multiplier");
   p.option("--steps", &steps, "S", "sampling steps");
   p.option("--threads", &threads, "T", "threads");
-  int serial_tokens = 32;  // batch 1 at n = 32: one thread (measured: docs/performance.md)
-  p.option("--serial-tokens", &serial_tokens, "N",
-           "forwards over at most N scene tokens (batch x n) run on one thread (0: never)");
+  // Which batch-1 path wins depends on whether the other core is free (docs/performance.md §5), so
+  // by default the bench measures both and keeps the faster.
+  std::string serial_arg = "auto";
+  p.option("--serial-tokens", &serial_arg, "N|auto",
+           "forwards over at most N scene tokens (batch x n) run on one thread (0: never; auto: time a "
+           "batch-1 forward both ways first and keep the faster)");
   p.option("--infer-batches", &infer_b, "LIST", "batch sizes of the forward measurement");
   p.option("--train-batches", &train_b, "LIST", "batch sizes of the training-step measurement");
   p.option("--sample-batches", &sample_b, "LIST", "batch sizes of the sampling measurement");
@@ -148,9 +151,20 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
   auto ib = parse_batches(infer_b, "--infer-batches"), tb = parse_batches(train_b, "--train-batches"),
        sb = parse_batches(sample_b, "--sample-batches");
   set_num_threads(threads);
-  if (serial_tokens < 0) throw UsageError("caslayout bench denoiser: --serial-tokens must be >= 0");
+  int64_t serial_tokens = -1;  // -1: calibrate
+  if (serial_arg != "auto") {
+    try {
+      size_t used = 0;
+      serial_tokens = std::stoll(serial_arg, &used);
+      if (used != serial_arg.size()) throw std::invalid_argument(serial_arg);
+    } catch (const std::exception&) {
+      throw UsageError("caslayout bench denoiser: --serial-tokens must be a number >= 0 or 'auto', got '" +
+                       serial_arg + "'");
+    }
+    if (serial_tokens < 0) throw UsageError("caslayout bench denoiser: --serial-tokens must be >= 0 or 'auto'");
+  }
   cfg.d = d, cfg.heads = heads, cfg.blocks = blocks, cfg.feat = feat, cfg.ffn_mult = ffn;
-  cfg.serial_tokens = serial_tokens;
+  cfg.serial_tokens = serial_tokens < 0 ? 0 : serial_tokens;
 
   Rng rng(0);
   RefDenoiser model(cfg, rng);
@@ -166,6 +180,28 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
 
   // (i) forward latency
   model.eval();
+  if (serial_tokens < 0) {
+    // Interleaved rounds of batch-1 forwards on one thread and per-op on all threads; the faster
+    // median decides the threshold for every batch-1 measurement below.
+    Var x(normal({1, n, feat}, rng)), ctx(normal({1, ctx_tokens, d}, rng));
+    Tensor t(Shape{1});
+    t[0] = 0.5f;
+    std::vector<double> one, all;
+    for (int round = 0; round < (quick ? 8 : 16); ++round)
+      for (int64_t st : {int64_t{n}, int64_t{0}}) {
+        model.set_serial_tokens(st);
+        Stopwatch tm;
+        for (int k = 0; k < 5; ++k) { NoGradGuard ng; model.forward(x, t, ctx); }
+        (st ? one : all).push_back(tm.seconds() / 5);
+      }
+    auto median = [](std::vector<double> v) { std::sort(v.begin(), v.end()); return v[v.size() / 2]; };
+    const double m1 = median(one), ma = median(all);
+    serial_tokens = (threads > 1 && m1 < ma) ? n : 0;
+    model.set_serial_tokens(serial_tokens);
+    std::printf("[calibrate] batch-1 forward: one thread %.3f ms, %d threads per op %.3f ms -> %s\n", m1 * 1e3,
+                threads, ma * 1e3, serial_tokens ? "one thread at batch 1" : "per-op threads at batch 1");
+  }
+  res["serial_tokens"] = serial_tokens;
   for (int64_t B : ib) {
     Var x(normal({B, n, feat}, rng)), ctx(normal({B, ctx_tokens, d}, rng));
     Tensor t(Shape{B});
