@@ -121,7 +121,7 @@ Var StageDenoiser::encode_tokens(const DenoiserInput& in) const {
   const Var& cat = in.field(Field::Category);
   CL_CHECK(cat.defined() && cat.value().ndim() == 3, "denoiser input: the category field is required");
   const int64_t B = cat.size(0), N = cat.size(1);
-  CL_CHECK(N == cfg_.n_max, "denoiser input: ", N, " slots, the model was built for n_max = ", cfg_.n_max);
+  CL_CHECK(N >= 1 && N <= cfg_.n_max, "denoiser input: ", N, " slots, the model was built for 1..n_max = ", cfg_.n_max);
   const int V = cfg_.vocab_size;
   std::vector<Var> parts;
   parts.push_back(enc_category_.forward(field_or_zeros(in, Field::Category, B, N, V)));
@@ -132,7 +132,10 @@ Var StageDenoiser::encode_tokens(const DenoiserInput& in) const {
   if (enc_feat_) parts.push_back(enc_feat_->forward(field_or_zeros(in, Field::Feat, B, N, V)));
   if (enc_rel_) parts.push_back(enc_rel_->forward(field_or_zeros(in, Field::RelLatent, B, N, V)));
   Var tokens = project_.forward(concat(parts, 2));
-  return cfg_.slot_code ? add(tokens, Var(slot_code_)) : tokens;
+  if (!cfg_.slot_code) return tokens;
+  // Slot i always gets PE(i): a batch trimmed to its first N slots (the sampler drops
+  // trailing padding, which attention masks out anyway) sees the same codes.
+  return add(tokens, N == cfg_.n_max ? Var(slot_code_) : slice(Var(slot_code_), 0, 0, N));
 }
 
 DenoiserContext StageDenoiser::encode_context(const DenoiserInput& in, bool cache_kv) const {

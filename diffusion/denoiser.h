@@ -9,7 +9,10 @@
 // relation-latent tokens (an MLP of each node's latent), attended first.
 //
 // Requires: inputs hold (B, N, width) tensors for every field the spec encodes
-//   (undefined = zeros), N = n_max.
+//   (undefined = zeros), 1 <= N <= n_max. N < n_max means slots N..n_max-1 were
+//   dropped: slot i keeps its positional code PE(i), so when the dropped slots are
+//   key-masked padding (slot_mask 0) the outputs of slots 0..N-1 equal the full
+//   forward's up to float rounding.
 // Ensures: forward with a DenoiserContext from encode_context() equals forward
 //   without it (the context K/V are just computed once, for sampling).
 #include <array>

@@ -174,6 +174,31 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
     }
   if (!anything) return false;
 
+  // The network runs on the first Nr slots only: trailing slots that neither take part
+  // in self-attention (slot_mask 0, so every query ignores them as keys, and the S4
+  // latent context masks them the same way) nor have anything to generate are dropped.
+  // Slot i keeps PE(i), so the kept slots' predictions equal the full forward's up to
+  // float rounding (tests/infer: "trimmed padding"). The dropped slots stay in the
+  // sampler's state with ε = 0 there; HeldClean resets them to their clean values at
+  // every state change and the sampler is elementwise, so nothing reaches the kept ones.
+  // S1 denoises its padding slots (they may become objects): nothing to trim there.
+  int64_t Nr = N;
+  if (cx.opt.trim_padding && !spec.noise_padding_slots) {
+    Nr = 1;
+    for (int64_t b = 0; b < B; ++b)
+      for (int64_t n = N - 1; n >= Nr; --n) {
+        const Slot& s = scenes[static_cast<size_t>(b)]->slots[static_cast<size_t>(n)];
+        const size_t base = static_cast<size_t>(b * N + n) * W;
+        bool active = s.occupied();
+        for (int q = 0; q < W && !active; ++q) active = !known[base + static_cast<size_t>(q)];
+        if (active) {
+          Nr = n + 1;
+          break;
+        }
+      }
+  }
+  const size_t BNr = static_cast<size_t>(B * Nr);
+
   Stopwatch sw;
   NoGradGuard ng;
   diffusion::DenoiserInput in;
@@ -181,13 +206,13 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
   for (int i = 0; i < kNumFields; ++i) {
     Field f = static_cast<Field>(i);
     if (!spec.encoded.has(f)) continue;
-    Tensor t = Tensor::zeros({B, N, width[i]});
+    Tensor t = Tensor::zeros({B, Nr, width[i]});
     if (!spec.noised.has(f)) {
       float* d = t.data();
       for (int64_t b = 0; b < B; ++b)
-        for (int64_t n = 0; n < N; ++n) {
+        for (int64_t n = 0; n < Nr; ++n) {
           const Slot& s = scenes[static_cast<size_t>(b)]->slots[static_cast<size_t>(n)];
-          float* out = d + (b * N + n) * width[i];
+          float* out = d + (b * Nr + n) * width[i];
           if (spec.given.has(f) || placeholder_filled(s, f)) slot_value(ms, s, f, false, out);
         }
     } else {
@@ -195,11 +220,11 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
     }
     in.field(f) = Var(t);
   }
-  in.slot_mask = Tensor::zeros({B, N});
+  in.slot_mask = Tensor::zeros({B, Nr});
   for (int64_t b = 0; b < B; ++b)
-    for (int64_t n = 0; n < N; ++n) {
+    for (int64_t n = 0; n < Nr; ++n) {
       const Slot& s = scenes[static_cast<size_t>(b)]->slots[static_cast<size_t>(n)];
-      in.slot_mask[b * N + n] = (spec.noise_padding_slots || s.occupied()) ? 1.f : 0.f;
+      in.slot_mask[b * Nr + n] = (spec.noise_padding_slots || s.occupied()) ? 1.f : 0.f;
     }
   const int64_t M = ms.mask_size();
   in.floor_mask = Tensor({B, M, M});
@@ -223,20 +248,26 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
   rng.fill_normal(x.data(), numel);
 
   const int T = sm.schedule->num_train_steps();
+  const size_t kept = static_cast<size_t>(Nr) * W, per_sample = static_cast<size_t>(N) * W;
   auto model = [&](const float* x_t, const diffusion::Level& level, float* out) {
     for (int i = 0; i < kNumFields; ++i) {
       if (!noised_buf[i].defined()) continue;
       float* d = noised_buf[i].data();
-      for (size_t s = 0; s < BN; ++s)
-        std::copy_n(x_t + s * W + offset[i], width[i], d + s * static_cast<size_t>(width[i]));
+      for (size_t s = 0; s < BNr; ++s) {
+        const size_t b = s / static_cast<size_t>(Nr), n = s % static_cast<size_t>(Nr);
+        std::copy_n(x_t + (b * N + n) * W + offset[i], width[i], d + s * static_cast<size_t>(width[i]));
+      }
     }
     const float tv = static_cast<float>(diffusion::network_time(sm.time_input, level.timestep, T));
     in.t.fill(tv);
     diffusion::DenoiserOutput o = sm.net->forward(in, &ctx);
     const Tensor& e = o.eps.value();
-    CL_CHECK(e.numel() == static_cast<int64_t>(numel), "stage ", spec.name, " predicted ", e.numel(), " values, expected ",
-             numel);
-    std::copy_n(e.data(), numel, out);
+    CL_CHECK(e.numel() == static_cast<int64_t>(BNr) * W, "stage ", spec.name, " predicted ", e.numel(),
+             " values, expected ", BNr * W);
+    for (int64_t b = 0; b < B; ++b) {
+      std::copy_n(e.data() + b * kept, kept, out + b * per_sample);
+      std::fill(out + b * per_sample + kept, out + (b + 1) * per_sample, 0.f);
+    }
   };
   diffusion::PartialConditioning<float> cond(diffusion::ConditioningMode::HeldClean, known, values);
   diffusion::SamplerHooks<float> hooks;
@@ -337,12 +368,13 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
   auto& timings = result->timings;
   auto it = std::find_if(timings.begin(), timings.end(), [&](const StageTiming& t) { return t.stage == spec.id; });
   if (it == timings.end()) {
-    timings.push_back(StageTiming{spec.id, 0, 0, 0});
+    timings.push_back(StageTiming{spec.id, 0, 0, 0, 0});
     it = timings.end() - 1;
   }
   it->seconds += sw.seconds();
   it->runs += 1;
   it->scenes += B;
+  it->slots += B * Nr;
   return true;
 }
 

@@ -8,6 +8,8 @@
 //    placeholders, filled in for elements and kept objects as in training.
 //  - The floor-plan (and, for S4, relation-latent) context K/V are computed once per
 //    stage run (StageDenoiser::encode_context(input, true)).
+//  - Stages 2-4 run the network on the slots up to the batch's last real node (the
+//    padding behind it is key-masked): PipelineOptions::trim_padding.
 //  - After S1 the type one-hots are decoded by argmax (over the furniture classes and
 //    None: a slot never becomes a wall/door/window), None slots are dropped and the
 //    slots re-packed (elements, objects, padding). Feature codes are sampled only when
@@ -39,6 +41,10 @@ struct PipelineOptions {
   // Clip x0̂ after every network evaluation: to [-1, 1] (every field but the latents is
   // scaled there) and the standardised S3 latents to [-latent_clip, latent_clip].
   bool clip_x0 = true;
+  // Stages 2-4 evaluate the network on a batch's slots up to its last real node only
+  // (padding there is key-masked, so this is exact up to float rounding); false runs
+  // every n_max slot (the reference the tests compare against).
+  bool trim_padding = true;
   double latent_clip = 5.0;
   double guidance_weight = 1.0;  // completion: relation-CE guidance of S3 (Damped rule)
   // Needed for completion guidance (the given objects' relations) only.
@@ -51,6 +57,7 @@ struct StageTiming {
   double seconds = 0;   // wall time over all batches (network, sampler, decoding)
   int runs = 0;         // batches in which the stage ran
   int64_t scenes = 0;   // scenes it ran on
+  int64_t slots = 0;    // sum over batches of batch size x slots the network evaluated
 };
 
 struct PipelineResult {
