@@ -6,6 +6,7 @@
 #include <memory>
 
 #include "core/error.h"
+#include "core/parallel.h"
 #include "core/timer.h"
 #include "core/var.h"
 #include "data/augment.h"
@@ -201,6 +202,7 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
 
   Stopwatch sw;
   NoGradGuard ng;
+  const SerialRegion serial(static_cast<int64_t>(BNr) <= cx.opt.serial_tokens);
   diffusion::DenoiserInput in;
   std::array<Tensor, kNumFields> noised_buf;
   for (int i = 0; i < kNumFields; ++i) {

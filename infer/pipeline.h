@@ -45,6 +45,11 @@ struct PipelineOptions {
   // (padding there is key-masked, so this is exact up to float rounding); false runs
   // every n_max slot (the reference the tests compare against).
   bool trim_padding = true;
+  // A stage whose network batch holds at most this many tokens (scenes x slots) runs on
+  // one thread (core/parallel.h SerialRegion): a batch-1 forward is ~45 ops of a few µs,
+  // and with the other core busy a descheduled worker stalls every fork/join
+  // (docs/inference.md has the measurements). 0 = always use the --threads setting.
+  int64_t serial_tokens = 64;
   double latent_clip = 5.0;
   double guidance_weight = 1.0;  // completion: relation-CE guidance of S3 (Damped rule)
   // Needed for completion guidance (the given objects' relations) only.
