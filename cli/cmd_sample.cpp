@@ -208,20 +208,8 @@ int run_task(Task task, const std::vector<std::string>& args) {
   }
   // Rooms the slots cannot hold are skipped (as training drops them), with a note.
   if (task != Task::Generate) {
-    std::vector<data::Room> fit;
     int skipped = 0;
-    for (auto& r : ti.rooms) {
-      data::Room t = r;
-      if (ti.floor_plan) data::reduce_elements(t, models->m_max());
-      const int m = ti.floor_plan ? static_cast<int>(t.elements.size()) : 0;
-      if (m + static_cast<int>(r.objects.size()) > models->n_max()) {
-        ++skipped;
-        if (ti.rooms.size() == 1) break;
-        continue;
-      }
-      if (ti.floor_plan) r = t;
-      fit.push_back(r);
-    }
+    std::vector<data::Room> fit = infer::rooms_that_fit(ti.rooms, models->n_max(), models->m_max(), ti.floor_plan, &skipped);
     if (skipped && ti.rooms.size() == 1)
       throw InputError(SourceLoc{f.room, 0, 0, "room " + ti.rooms[0].uid},
                        std::to_string(ti.rooms[0].objects.size()) + " objects do not fit the models' " +

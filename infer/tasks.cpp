@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "data/augment.h"
 #include "relation/sparse.h"
 
 namespace caslayout::infer {
@@ -140,6 +141,23 @@ std::vector<SceneRequest> make_requests(const TaskInput& in) {
     }
   }
   return out;
+}
+
+std::vector<data::Room> rooms_that_fit(const std::vector<data::Room>& rooms, int n_max, int m_max, bool floor_plan,
+                                       int* skipped) {
+  std::vector<data::Room> fit;
+  *skipped = 0;
+  for (const auto& r : rooms) {
+    data::Room t = r;
+    if (floor_plan) data::reduce_elements(t, m_max);
+    const int m = floor_plan ? static_cast<int>(t.elements.size()) : 0;
+    if (m + static_cast<int>(r.objects.size()) > n_max) {
+      ++*skipped;
+      continue;
+    }
+    fit.push_back(floor_plan ? t : r);
+  }
+  return fit;
 }
 
 std::vector<std::shared_ptr<const relation::RelationGraph>> graphs_from_rooms(

@@ -54,6 +54,12 @@ struct TaskInput {
 // complete or edit without objects, an edit selector that matches nothing.
 std::vector<SceneRequest> make_requests(const TaskInput& in);
 
+// Rooms whose elements (reduced to the models' m_max as in training, when floor_plan)
+// plus objects fit the models' n_max slots, with their elements reduced; *skipped
+// counts the others. generate needs no filter (its objects are not given).
+std::vector<data::Room> rooms_that_fit(const std::vector<data::Room>& rooms, int n_max, int m_max, bool floor_plan,
+                                       int* skipped);
+
 // The sparse graph of each room, from the relation extractor (graph-conditioned
 // evaluation on real rooms: the graph's objects are the room's, in its order).
 std::vector<std::shared_ptr<const relation::RelationGraph>> graphs_from_rooms(

@@ -52,6 +52,38 @@ grep -q '"direction"' "$tmp/comp.json" || fail "compliance JSON per category"
 "$bin" sample edit "${common[@]}" --room "$rooms" --split test --limit 1 --keep all=type,size --out "$tmp/edi" 2>"$tmp/err" \
   || { cat "$tmp/err"; fail "edit"; }
 
+# sample check: the runs above keep what their tasks keep; a sample whose kept size
+# was edited, or that is missing, fails with exit 1 and is named.
+chk=(--models "$models" --room "$rooms" --split test)
+"$bin" sample check --help >/dev/null || fail "check --help exits 0"
+"$bin" sample check --task rearrange "${chk[@]}" --limit 2 --samples "$tmp/rea" >"$tmp/chk" 2>&1 \
+  || { cat "$tmp/chk"; fail "check rearrange holds"; }
+grep -q "all invariants hold" "$tmp/chk" || fail "check prints the verdict"
+"$bin" sample check --task complete "${chk[@]}" --limit 2 --keep-objects 2 --samples "$tmp/com" >"$tmp/chk" 2>&1 \
+  || { cat "$tmp/chk"; fail "check complete holds"; }
+"$bin" sample check --task graph "${chk[@]}" --limit 2 --graph-from-room --samples "$tmp/gra" >"$tmp/chk" 2>&1 \
+  || { cat "$tmp/chk"; fail "check graph holds"; }
+"$bin" sample check --task edit "${chk[@]}" --limit 1 --keep all=type,size --samples "$tmp/edi" >"$tmp/chk" 2>&1 \
+  || { cat "$tmp/chk"; fail "check edit holds"; }
+"$bin" sample check --task generate "${chk[@]}" --limit 2 --n 2 --samples "$tmp/gen" >"$tmp/chk" 2>&1 \
+  || { cat "$tmp/chk"; fail "check generate holds"; }
+# The edit kept sizes, so checking it as a rearrangement of the same room holds too;
+# one half extent changed in the file breaks it.
+f="$(ls "$tmp/edi"/*.json | head -1)"
+# The first value after the first "half_size" inside "objects" (the file is indented JSON).
+awk '/"objects"/ {o = 1} o && !d && h {sub(/-?[0-9][0-9.eE+-]*/, "0.123456"); d = 1} o && /"half_size"/ {h = 1} {print}' \
+  "$f" >"$f.tmp" && mv "$f.tmp" "$f"
+grep -q "0.123456" "$f" || fail "the test edited a size"
+"$bin" sample check --task edit "${chk[@]}" --limit 1 --keep all=type,size --samples "$tmp/edi" >"$tmp/chk" 2>&1; rc=$?
+[[ $rc -eq 1 ]] || { cat "$tmp/chk"; fail "check of an edited size exits 1 (got $rc)"; }
+grep -q "size kept" "$tmp/chk" || { cat "$tmp/chk"; fail "check names the kept size"; }
+rm "$(ls "$tmp/rea"/*.json | head -1)"
+"$bin" sample check --task rearrange "${chk[@]}" --limit 2 --samples "$tmp/rea" >"$tmp/chk" 2>&1; rc=$?
+[[ $rc -eq 1 ]] || { cat "$tmp/chk"; fail "check of a missing sample exits 1 (got $rc)"; }
+grep -q "no sample written" "$tmp/chk" || { cat "$tmp/chk"; fail "check names the missing sample"; }
+"$bin" sample check --task rearrange --models "$models" --room "$rooms" --samples "$tmp/nowhere" >"$tmp/chk" 2>&1; rc=$?
+[[ $rc -eq 2 ]] || { cat "$tmp/chk"; fail "check of a missing folder exits 2 (got $rc)"; }
+
 # Bad inputs: exit 2, the culprit named, nothing written.
 expect_bad() {  # expect_bad NAME PATTERN ARGS...
   local name="$1" pat="$2"; shift 2
