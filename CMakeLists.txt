@@ -7,8 +7,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Optional: ccache, when installed, shares object files between build trees
 # (several build dirs of one checkout compile the same sources).
 find_program(CASLAYOUT_CCACHE ccache)
-if(CASLAYOUT_CCACHE)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CASLAYOUT_CCACHE})
+if(CASLAYOUT_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  # The sloppiness lets ccache cache objects built with the precompiled headers below.
+  set(CMAKE_CXX_COMPILER_LAUNCHER env CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+      ${CASLAYOUT_CCACHE})
 endif()
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -18,6 +20,10 @@ option(CASLAYOUT_NATIVE "Compile with -march=native (AVX-512 on this machine; ~4
 option(CASLAYOUT_WERROR "Treat warnings as errors" OFF)
 option(CASLAYOUT_SANITIZE "Build with address + undefined sanitizers" OFF)
 option(CASLAYOUT_TESTS "Build the test binaries" ON)
+# Every translation unit includes Eigen (core/tensor.h), nlohmann/json and the
+# standard headers, and every test Catch2: parsing them once per target instead of
+# once per file is most of the build time on 2 cores (README test-command budget).
+option(CASLAYOUT_PCH "Precompile the heavy third-party headers per target" ON)
 
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 # -Wno-maybe-uninitialized: GCC 12 false positives inside AVX-512 intrinsics used by Eigen.
@@ -63,6 +69,23 @@ elseif(NOT CASLAYOUT_MPI STREQUAL "OFF")
 endif()
 message(STATUS "caslayout: MPI data-parallel training ${CASLAYOUT_WITH_MPI} (CASLAYOUT_MPI=${CASLAYOUT_MPI})")
 
+# caslayout_pch(target [FIRST]): the third-party and standard headers that (nearly)
+# every source includes, precompiled once: the FIRST target builds the header
+# (caslayout_core for the libraries and the CLI, test_core for the tests, which
+# add Catch2), every other target reuses it (all share the same compile flags).
+set(CASLAYOUT_PCH_HEADERS <algorithm> <cmath> <cstdint> <functional> <map> <memory> <string>
+    <unordered_map> <vector> <Eigen/Core> <nlohmann/json.hpp>)
+function(caslayout_pch target)
+  if(NOT CASLAYOUT_PCH)
+    return()
+  endif()
+  if(target STREQUAL "caslayout_core")
+    target_precompile_headers(${target} PRIVATE ${CASLAYOUT_PCH_HEADERS})
+  else()
+    target_precompile_headers(${target} REUSE_FROM caslayout_core)
+  endif()
+endfunction()
+
 # One static library per folder, linked only to lower layers. A folder with no
 # sources yet becomes an INTERFACE target so higher layers can already link it.
 function(caslayout_layer name)
@@ -70,6 +93,7 @@ function(caslayout_layer name)
   if(srcs)
     add_library(caslayout_${name} STATIC ${srcs})
     target_link_libraries(caslayout_${name} PUBLIC ${ARGN})
+    caslayout_pch(caslayout_${name})
   else()
     add_library(caslayout_${name} INTERFACE)
     target_link_libraries(caslayout_${name} INTERFACE ${ARGN})

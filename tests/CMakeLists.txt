@@ -4,6 +4,9 @@
 find_path(CATCH2_INCLUDE_DIR catch2/catch.hpp REQUIRED)
 add_library(caslayout_test_main OBJECT test_main.cpp)
 target_include_directories(caslayout_test_main PUBLIC ${CATCH2_INCLUDE_DIR} ${PROJECT_SOURCE_DIR})
+# Catch2's runner is the single most expensive file to compile at -O3 (~27 s) and
+# runs no code under test.
+target_compile_options(caslayout_test_main PRIVATE -O1)
 
 function(caslayout_tests folder)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/test_*.cpp)
@@ -13,6 +16,19 @@ function(caslayout_tests folder)
   add_executable(test_${folder} ${srcs} $<TARGET_OBJECTS:caslayout_test_main>)
   target_include_directories(test_${folder} PRIVATE ${CATCH2_INCLUDE_DIR})
   target_link_libraries(test_${folder} PRIVATE ${ARGN})
+  # The code under test is the -O3 libraries; the test sources themselves are
+  # mostly Catch2 macro expansions, which -O1 compiles in a fraction of the time.
+  target_compile_options(test_${folder} PRIVATE -O1)
+  if(CASLAYOUT_PCH)
+    # One precompiled header for every test binary (they share their flags).
+    get_property(pch_owner GLOBAL PROPERTY CASLAYOUT_TEST_PCH_OWNER)
+    if(pch_owner)
+      target_precompile_headers(test_${folder} REUSE_FROM ${pch_owner})
+    else()
+      target_precompile_headers(test_${folder} PRIVATE ${CASLAYOUT_PCH_HEADERS} <catch2/catch.hpp>)
+      set_property(GLOBAL PROPERTY CASLAYOUT_TEST_PCH_OWNER test_${folder})
+    endif()
+  endif()
   target_compile_definitions(test_${folder} PRIVATE
       CASLAYOUT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       CASLAYOUT_BINARY_DIR="${PROJECT_BINARY_DIR}")
