@@ -151,7 +151,8 @@ nlohmann::json run_models_bench(const ModelsBenchOptions& o, std::ostream& os) {
       ms_b1 = 1000.0 * r1.seconds / static_cast<double>(few.size());
       for (const auto& t : r1.timings)
         stages_b1.push_back({{"stage", diffusion::stage_name(t.stage)},
-                             {"ms_per_scene", 1000.0 * t.seconds / static_cast<double>(few.size())}});
+                             {"ms_per_scene", 1000.0 * t.seconds / static_cast<double>(few.size())},
+                             {"network_slots_per_scene", static_cast<double>(t.slots) / static_cast<double>(t.scenes)}});
     }
 
     // Batched: throughput, and the rooms the metrics score.
@@ -162,7 +163,9 @@ nlohmann::json run_models_bench(const ModelsBenchOptions& o, std::ostream& os) {
     nlohmann::json stages_bb = nlohmann::json::array();
     for (const auto& t : rb.timings)
       stages_bb.push_back({{"stage", diffusion::stage_name(t.stage)},
-                           {"ms_per_scene", 1000.0 * t.seconds / static_cast<double>(requests.size())}});
+                           {"ms_per_scene", 1000.0 * t.seconds / static_cast<double>(requests.size())},
+                           // Slots the network ran on per scene (n_max unless trimmed, infer/pipeline.h).
+                           {"network_slots_per_scene", static_cast<double>(t.slots) / static_cast<double>(t.scenes)}});
     if (!o.out_dir.empty()) write_text_atomic(o.out_dir + "/" + run.label + ".json", data::rooms_to_document(rb.rooms, models->room_type()));
 
     eval::EvalInputs in;

@@ -283,7 +283,10 @@ int run_task(Task task, const std::vector<std::string>& args) {
   for (const auto& t : res.timings)
     std::cerr << "  stage " << std::left << std::setw(16) << diffusion::stage_name(t.stage) << std::right
               << std::setw(12) << ms_text(t.seconds) << " total, " << ms_text(t.seconds / std::max<int64_t>(1, t.scenes))
-              << " per scene, " << ms_text(t.seconds / std::max(1, t.runs)) << " per batch of up to " << f.batch << "\n";
+              << " per scene, " << ms_text(t.seconds / std::max(1, t.runs)) << " per batch of up to " << f.batch
+              << "; network on " << std::setprecision(1)
+              << static_cast<double>(t.slots) / static_cast<double>(std::max<int64_t>(1, t.scenes))
+              << " slots per scene\n";
   if (task == Task::Complete && po.guidance_weight > 0 && res.guidance_loss_first > 0)
     std::cerr << "  guidance: relation CE of the kept objects " << std::setprecision(4) << res.guidance_loss_first
               << " (first step) -> " << res.guidance_loss_last << " (last step, last batch)\n";
