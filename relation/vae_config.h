@@ -32,6 +32,12 @@ struct VaeConfig {
   // Class weight of the None target in the relation cross-entropy (1 = plain CE,
   // the paper's loss; lower values counter the dominance of absent edges).
   double none_weight = 1.0;
+  // Rank r of a bilinear term added to every pair head: logit_k(i, j) +=
+  // (U_k h_i) · (V_k h_j), U_k, V_k of r rows per class k. It compares the two
+  // nodes directly (the concatenated-pair MLP only adds their projections before
+  // one GELU), aimed at telling two similar nodes apart (nightstand_1 vs
+  // nightstand_2). 0 = off (the networks of older checkpoints).
+  int pair_bilinear_rank = 0;
 
   // Widths derived from the above.
   int ffn() const { return ffn_hidden > 0 ? ffn_hidden : 4 * d_model; }

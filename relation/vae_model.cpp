@@ -1,10 +1,12 @@
 #include "relation/vae_model.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 #include "core/ops/dropout.h"
 #include "core/ops/elementwise.h"
+#include "core/ops/reduce.h"
 #include "core/ops/shape_ops.h"
 
 namespace caslayout::relation {
@@ -181,11 +183,20 @@ VaePosterior VaeEncoder::forward(const VaeNodes& nodes, const Tensor& edge_token
   return {mu_.forward(x), logvar_.forward(x)};
 }
 
-VaePairHead::VaePairHead(int64_t dim, int64_t hidden, int64_t classes, Rng& rng)
-    : subj_(dim, hidden, rng), ref_(dim, hidden, rng, /*bias=*/false), out_(hidden, classes, rng) {
+VaePairHead::VaePairHead(int64_t dim, int64_t hidden, int64_t classes, Rng& rng, int64_t bilinear_rank)
+    : subj_(dim, hidden, rng), ref_(dim, hidden, rng, /*bias=*/false), out_(hidden, classes, rng),
+      classes_(classes), rank_(bilinear_rank) {
   register_module("subj", subj_);
   register_module("ref", ref_);
   register_module("out", out_);
+  if (rank_ > 0) {
+    for (int64_t k = 0; k < classes_; ++k) {
+      bi_subj_.emplace(dim, rank_, rng, /*bias=*/false);
+      bi_ref_.emplace(dim, rank_, rng, /*bias=*/false);
+    }
+    register_module("bi_subj", bi_subj_);
+    register_module("bi_ref", bi_ref_);
+  }
 }
 
 Var VaePairHead::forward(const Var& h) const {
@@ -193,13 +204,25 @@ Var VaePairHead::forward(const Var& h) const {
   const int64_t H = subj_.out_features();
   Var s = reshape(subj_.forward(h), {B, N, 1, H});
   Var r = reshape(ref_.forward(h), {B, 1, N, H});
-  return out_.forward(gelu(add(s, r)));
+  Var logits = out_.forward(gelu(add(s, r)));
+  if (rank_ == 0) return logits;
+  // Per class: (B, N, 1, r) * (B, 1, N, r) summed over r -> (B, N, N, 1), scaled
+  // by 1/sqrt(r) so the term starts at the size of one projected feature.
+  std::vector<Var> per_class;
+  const float inv = static_cast<float>(1.0 / std::sqrt(static_cast<double>(rank_)));
+  for (int64_t k = 0; k < classes_; ++k) {
+    Var u = reshape(bi_subj_[static_cast<size_t>(k)].forward(h), {B, N, 1, rank_});
+    Var v = reshape(bi_ref_[static_cast<size_t>(k)].forward(h), {B, 1, N, rank_});
+    per_class.push_back(scale(sum(mul(u, v), 3, /*keepdim=*/true), inv));
+  }
+  return add(logits, concat(per_class, 3));
 }
 
 VaeDecoder::VaeDecoder(const VaeConfig& c, Rng& rng)
     : embed_(c.latent_dim + c.node_feat_dim(), c.d_model, rng), norm_(c.d_model) {
   for (int k = 0; k < c.dec_blocks; ++k) blocks_.emplace(decoder_block(c), rng);
-  for (Category cat : all_categories()) heads_.emplace(c.d_model, c.pair_hidden(), num_values(cat) + 1, rng);
+  for (Category cat : all_categories())
+    heads_.emplace(c.d_model, c.pair_hidden(), num_values(cat) + 1, rng, c.pair_bilinear_rank);
   register_module("embed", embed_);
   register_module("blocks", blocks_);
   register_module("norm", norm_);

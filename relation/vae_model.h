@@ -100,16 +100,21 @@ class VaeEncoder : public nn::Module {
   bool compact_edges_;
 };
 
-// One category's pair classifier: logits(i, j) = out(GELU(W_s h_i + W_r h_j + b)).
+// One category's pair classifier: logits(i, j) = out(GELU(W_s h_i + W_r h_j + b)),
+// plus with rank r > 0 the bilinear term (U_k h_i) · (V_k h_j) per class k.
 class VaePairHead : public nn::Module {
  public:
-  VaePairHead(int64_t dim, int64_t hidden, int64_t classes, Rng& rng);
+  VaePairHead(int64_t dim, int64_t hidden, int64_t classes, Rng& rng, int64_t bilinear_rank = 0);
   // h: (B, N, C) -> (B, N, N, classes)
   Var forward(const Var& h) const;
   std::string type_name() const override { return "VaePairHead"; }
 
  private:
   nn::Linear subj_, ref_, out_;
+  int64_t classes_ = 0, rank_ = 0;
+  // Per class k: U_k, V_k (dim -> rank, no bias); one Linear each keeps every
+  // tensor within the 4 dims the Tensor allows.
+  nn::ModuleList<nn::Linear> bi_subj_, bi_ref_;
 };
 
 class VaeDecoder : public nn::Module {

@@ -131,6 +131,7 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
     ro.progress = opt.progress;
     ro.progress_tty = opt.progress_tty;
     ro.header = dheader;
+    data.set_mirror(needs_graphs(name));  // cfg.p_mirror: relation stages only (train_data.h)
     TaskSummary sum;
     sum.task = name;
     for (const auto& p : task->parameters()) sum.parameters += p.second.numel();

@@ -69,6 +69,11 @@ struct TrainConfig {
   bool augment = true;           // MODEL.md §8 (the G variant); false = CasLayout without augmentation
   data::AugmentConfig augmentations;  // from the data config, then overridden here
   bool augmentations_overridden = false;
+  // Probability of training on the room mirrored left/right (X -> -X) with its
+  // relation graph extracted again from the mirrored layout: a new graph (left and
+  // right swapped, walls renumbered), not a relabelling of the old one. Train
+  // batches only; 0 = off (data.augmentations.p_mirror).
+  double p_mirror = 0;
 
   uint64_t seed = 1;
   int batch_size = 64;

@@ -39,6 +39,22 @@ bool has_wall_element(const data::Room& r) {
   return false;
 }
 
+// The room mirrored left/right: X -> -X. A yaw θ becomes −θ (the front axis
+// (sin θ, cos θ) mirrors to (−sin θ, cos θ)); the floor polygon's vertices are
+// mirrored and reversed so that its winding (and so the walls' inner side) stays.
+data::Room mirror_room(const data::Room& room) {
+  data::Room r = room;
+  auto flip = [](data::Obb& o) {
+    o.cx = -o.cx;
+    o.theta = -o.theta;
+  };
+  for (auto& o : r.objects) flip(o.obb);
+  for (auto& e : r.elements) flip(e.obb);
+  for (auto& v : r.floor_polygon) v[0] = -v[0];
+  std::reverse(r.floor_polygon.begin(), r.floor_polygon.end());
+  return r;
+}
+
 }  // namespace
 
 TrainData::TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptions& opt, std::ostream* log)
@@ -95,8 +111,10 @@ TrainData::TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptio
     throw InputError(SourceLoc{cfg.data_path, 0, 0, "split"},
                      detail::cat("no ", cfg.room_type, " rooms of split \"", train_split, "\" in ", cfg.data_path, " (",
                                  all.size(), " rooms read, ", rep.skipped.size(), " skipped)"));
-  norm_ = data::fit_normalizer(fit_rooms, cfg.room_type + " " + train_split + "+" + val_split + ", " +
-                                              std::to_string(fit_rooms.size()) + " rooms of " + cfg.data_path);
+  norm_ = opt.normalizer ? *opt.normalizer
+                         : data::fit_normalizer(fit_rooms, cfg.room_type + " " + train_split + "+" + val_split + ", " +
+                                                               std::to_string(fit_rooms.size()) + " rooms of " +
+                                                               cfg.data_path);
   spec_ = data::make_batch_spec(dc, norm_, rooms_[0]);
   spec_.m_max = m_max;
   spec_.augment = cfg.augment;
@@ -109,6 +127,12 @@ TrainData::TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptio
     extractor_ = std::make_unique<relation::RelationExtractor>(relation::load_relation_config(cfg.relations_path));
     for (size_t s = 0; s < 2; ++s)
       for (const auto& r : rooms_[s]) graphs_[s].push_back(extractor_->extract(r, relation::GraphKind::Sparse));
+  }
+  if (cfg.augment && cfg.p_mirror > 0) {
+    for (const auto& r : rooms_[0]) {
+      mirrored_.push_back(mirror_room(r));
+      if (extractor_) mirrored_graphs_.push_back(extractor_->extract(mirrored_.back(), relation::GraphKind::Sparse));
+    }
   }
   if (log) {
     *log << "data: " << cfg.data_path << ": " << rooms_[0].size() << " train, " << rooms_[1].size() << " val rooms ("
@@ -153,9 +177,16 @@ TrainBatch TrainData::val_batch(int index, int batch_size) const {
 TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t seed) const {
   const auto& rooms = rooms_[idx(s)];
   std::vector<const data::Room*> ptrs;
+  // Mirror draws come from their own stream, so the other augmentations of a
+  // batch are the same with and without mirroring.
+  std::mt19937_64 mirror_rng(seed ^ 0x6d6972726f72ULL);
+  std::uniform_real_distribution<double> unif(0.0, 1.0);
+  std::vector<bool> mirrored;
   for (size_t i : ids) {
     CL_CHECK(i < rooms.size(), "room ", i, " of ", rooms.size());
-    ptrs.push_back(&rooms[i]);
+    const bool m = s == Split::Train && mirror() && unif(mirror_rng) < cfg_.p_mirror;
+    mirrored.push_back(m);
+    ptrs.push_back(m ? &mirrored_[i] : &rooms[i]);
   }
   std::mt19937_64 rng(seed);
   TrainBatch tb;
@@ -185,7 +216,8 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
       permute_slots(nb.known_mask, b, N, 1, perm);
     }
     if (!graphs) continue;
-    const relation::RelationGraph& g = graphs_[idx(s)][ids[static_cast<size_t>(b)]];
+    const size_t id = ids[static_cast<size_t>(b)];
+    const relation::RelationGraph& g = mirrored[static_cast<size_t>(b)] ? mirrored_graphs_[id] : graphs_[idx(s)][id];
     const int m = static_cast<int>(src.elements.size()), n = static_cast<int>(src.objects.size());
     const bool listed_walls = has_wall_element(src);
     int next_free = m + n;

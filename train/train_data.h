@@ -49,6 +49,9 @@ struct TrainDataOptions {
   bool quiet = false;       // no summary on the log stream
   std::string split_train;  // "" = the config's splits
   std::string split_val;
+  // Scale with these bounds instead of fitting them on train + val (probing a
+  // trained checkpoint on other rooms: its header's normaliser). Not owned.
+  const data::Normalizer* normalizer = nullptr;
 };
 
 class TrainData {
@@ -75,6 +78,11 @@ class TrainData {
   // Validation batch `index` (0 .. num_val_batches − 1), identical at every call.
   TrainBatch val_batch(int index, int batch_size) const;
   int num_val_batches(int batch_size, int max_batches) const;
+  // Mirroring (cfg.p_mirror) applies to train batches while this is on (the
+  // default); the recipe turns it on for the stages that read relation graphs only,
+  // so type and property train exactly as without it.
+  void set_mirror(bool on) { mirror_on_ = on; }
+  bool mirror() const { return mirror_on_ && !mirrored_.empty(); }
   // A batch of the given rooms of a split, augmentation (if enabled) drawn from `seed`.
   TrainBatch make(Split s, const std::vector<size_t>& ids, uint64_t seed) const;
 
@@ -88,6 +96,11 @@ class TrainData {
   bool permute_ = false;
   std::vector<data::Room> rooms_[2];
   std::vector<relation::RelationGraph> graphs_[2];
+  // With cfg.p_mirror > 0: every train room mirrored (X -> -X) and, with graphs,
+  // the graph extracted from the mirrored room (left/right swap, walls renumbered).
+  std::vector<data::Room> mirrored_;
+  std::vector<relation::RelationGraph> mirrored_graphs_;
+  bool mirror_on_ = true;
   std::unique_ptr<relation::RelationExtractor> extractor_;
 };
 

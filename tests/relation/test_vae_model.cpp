@@ -165,6 +165,38 @@ TEST_CASE("vae: finite differences w.r.t. latents and weights", "[vae]") {
   }
 }
 
+TEST_CASE("vae: bilinear pair term — gradients, config round trip, off by default", "[vae]") {
+  VaeConfig cfg = tiny_config(bedroom().num_node_types(), 16, 8);
+  cfg.pair_bilinear_rank = 3;
+  Rng rng(23);
+  RelationVae vae(cfg, rng);
+  const VaeBatch vb = hand_batch(cfg, 7);
+  GradCheckOptions opt;
+  opt.max_elems = 64;
+  opt.eps_scale = 1e-2;
+  Var z(random_tensor({1, 7, cfg.latent_dim}, rng), true);
+  auto rep = grad_check(
+      "vae decode ce (bilinear)",
+      [&](std::vector<Var>& in) { return relation_ce(vae.decode(in[0], vb.nodes), vb, cfg); },
+      {z, param(vae, "decoder.heads.0.bi_subj.1.weight"), param(vae, "decoder.heads.4.bi_ref.0.weight")}, opt);
+  INFO(rep.text);
+  CHECK(rep.ok);
+  // Rank r adds the projections U_k, V_k for every class k of the five category heads.
+  VaeConfig off = cfg;
+  off.pair_bilinear_rank = 0;
+  Rng rng2(23);
+  RelationVae plain(off, rng2);
+  size_t classes = 0;
+  for (Category c : all_categories()) classes += size_t(num_values(c) + 1);
+  CHECK(plain.named_parameters("").size() + 2 * classes == vae.named_parameters("").size());
+  const VaeConfig back = vae_config_from_json(vae_config_to_json(cfg), "round trip");
+  CHECK(back.pair_bilinear_rank == 3);
+  CHECK(VaeConfig{}.pair_bilinear_rank == 0);
+  nlohmann::json bad = vae_config_to_json(cfg);
+  bad["pair_bilinear_rank"] = -1;
+  CHECK_THROWS_AS(vae_config_from_json(bad, "bad.json"), InputError);
+}
+
 TEST_CASE("vae: latent gradient for completion guidance", "[vae]") {
   VaeConfig cfg = tiny_config(bedroom().num_node_types(), 16, 8);
   Rng rng(31);

@@ -181,3 +181,38 @@ TEST_CASE("train data: graph nodes land on the slots of their objects", "[train]
     }
   }
 }
+
+TEST_CASE("train data: mirrored rooms carry the graph extracted from the mirrored layout", "[train][data]") {
+  TrainConfig cfg = testing::tiny_config();
+  cfg.augmentations.rotate_90 = false;  // compare the batch rooms with the mirrored source directly
+  cfg.p_mirror = 1.0;
+  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  TrainConfig plain_cfg = cfg;
+  plain_cfg.p_mirror = 0.0;
+  TrainData plain(plain_cfg, plain_cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  const relation::RelationExtractor ex(*data.relation_config());
+  TrainBatch tb = data.train_batch(2, 8), pb = plain.train_batch(2, 8);
+  REQUIRE(tb.room_ids == pb.room_ids);
+  int graphs_changed = 0;
+  for (size_t b = 0; b < tb.graphs.size(); ++b) {
+    const data::Room& src = data.rooms(Split::Train)[tb.room_ids[b]];
+    const data::Room& room = tb.rooms[b];
+    REQUIRE(room.objects.size() == src.objects.size());
+    for (size_t k = 0; k < src.objects.size(); ++k) {
+      CHECK(room.objects[k].obb.cx == -src.objects[k].obb.cx);
+      CHECK(room.objects[k].obb.cy == src.objects[k].obb.cy);
+      CHECK(room.objects[k].obb.theta == -src.objects[k].obb.theta);
+    }
+    // The graph is a fresh extraction from the mirrored room, not the stored one.
+    const relation::RelationGraph fresh = ex.extract(room, relation::GraphKind::Sparse);
+    CHECK(tb.graphs[b]->edges == fresh.edges);
+    CHECK(tb.graphs[b] != pb.graphs[b]);
+    const bool same = tb.graphs[b]->edges == pb.graphs[b]->edges;
+    graphs_changed += same ? 0 : 1;
+  }
+  // Left and right swap: most bedrooms have some left/right relation.
+  CHECK(graphs_changed > 0);
+  // Validation batches are never mirrored.
+  TrainBatch vb = data.val_batch(0, 4), pvb = plain.val_batch(0, 4);
+  for (size_t b = 0; b < vb.rooms.size(); ++b) CHECK(vb.rooms[b].objects[0].obb.cx == pvb.rooms[b].objects[0].obb.cx);
+}

@@ -1,0 +1,215 @@
+#include "train/latent_probe.h"
+
+#include <cmath>
+
+#include "core/checkpoint_io.h"
+#include "core/error.h"
+#include "data/json_cursor.h"
+#include "data/normalize.h"
+#include "diffusion/sampler_random.h"
+#include "diffusion/stage_spec.h"
+#include "relation/vae_model.h"
+#include "train/stage_inputs.h"
+#include "train/stage_task.h"
+#include "train/train_data.h"
+#include "train/vae_task.h"
+
+namespace caslayout::train {
+
+namespace {
+
+using diffusion::Field;
+
+// Every training index drawn is `t`; the normals come from a seeded stream, so
+// the latent modes of one batch and timestep see identical noise.
+class FixedTime final : public diffusion::RandomSource {
+ public:
+  FixedTime(int t, uint64_t seed) : t_(t), normal_(seed) {}
+  void fill_normal(double* out, size_t n) override { normal_.fill_normal(out, n); }
+  void fill_normal(float* out, size_t n) override { normal_.fill_normal(out, n); }
+  uint64_t uniform_index(uint64_t n) override {
+    CL_CHECK(static_cast<uint64_t>(t_) < n, "probe timestep ", t_, " outside the ", n, " training indices");
+    return static_cast<uint64_t>(t_);
+  }
+
+ private:
+  int t_;
+  diffusion::SeededRandom normal_;
+};
+
+data::Normalizer checkpoint_normalizer(const CheckpointReader& r) {
+  const nlohmann::json& m = r.meta();
+  if (!m.contains("data") || !m["data"].contains("normalizer"))
+    throw InputError(SourceLoc{r.path(), 0, 0, "meta/data/normalizer"}, "expected the trainer's data block");
+  return data::normalizer_from_json(data::JsonCursor::parse(m["data"]["normalizer"].dump(), r.path()));
+}
+
+}  // namespace
+
+nlohmann::json LatentProbeReport::to_json() const {
+  nlohmann::json rj = nlohmann::json::array();
+  for (const auto& r : rows) {
+    nlohmann::json e = {{"t", r.t}};
+    for (size_t m = 0; m < modes.size(); ++m)
+      e[modes[m]] = {{"translation", r.translation[m]}, {"rotation", r.rotation[m]}};
+    rj.push_back(e);
+  }
+  return {{"rooms", rooms},
+          {"furniture_slots", furniture_slots},
+          {"posterior", {{"mean_sigma", mean_sigma}, {"mu_spread", mu_spread}, {"mu_rms", mu_rms}}},
+          {"misplaced_nodes", misplaced_nodes},
+          {"x0_error", rj}};
+}
+
+LatentProbeReport probe_latent_use(const TrainConfig& cfg_in, const std::string& checkpoint,
+                                   const LatentProbeOptions& opt) {
+  CheckpointReader reader(checkpoint);
+  const nlohmann::json& meta = reader.meta();
+  if (!meta.contains("task_header") || meta["task_header"].value("task", "") != "cotrain")
+    throw InputError(SourceLoc{checkpoint, 0, 0, "meta/task_header/task"},
+                     "expected the model.ckpt of a cotrain run (relation VAE + box stage)");
+  const data::Normalizer norm = checkpoint_normalizer(reader);
+
+  TrainConfig cfg = cfg_in;
+  cfg.augment = opt.augment;
+  cfg.featcodes_path.clear();  // the box stage reads no feature codes
+  TrainDataOptions dopt;
+  dopt.graphs = true;
+  dopt.quiet = true;
+  dopt.split_train = opt.split;
+  dopt.split_val = opt.split;
+  dopt.normalizer = &norm;
+  TrainData data(cfg, cfg.model.denoiser.n_max, dopt, nullptr);
+
+  Rng init(0);  // every weight is overwritten by the load
+  RelationVaeTask vae(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, init);
+  const StageTaskOptions sopt = stage_task_options(cfg);
+  StageTask box(diffusion::stage_spec_by_name("box"), cfg.model, sopt, init);
+  CoTrainTask both(vae, box, 1.0, 1.0, CotrainLatent::Mean);
+  both.load_model(reader, "model");
+  both.set_training(false);
+
+  LatentProbeReport rep;
+  rep.modes = {"mean", "sample", "zero", "shuffled"};
+  const size_t M = rep.modes.size();
+  std::vector<std::vector<double>> tr(opt.timesteps.size(), std::vector<double>(M, 0.0)),
+      rot(opt.timesteps.size(), std::vector<double>(M, 0.0));
+  double sigma_sum = 0, mu_sum2 = 0;
+  int64_t latent_count = 0;
+  std::vector<double> ch1(32, 0.0), ch2(32, 0.0);
+  int64_t node_count = 0;
+
+  size_t rooms = data.num_rooms(Split::Train);
+  if (opt.max_rooms > 0) rooms = std::min(rooms, static_cast<size_t>(opt.max_rooms));
+  const StageObjective obj{&box.schedule(), sopt.objective, sopt.time_input};
+  const diffusion::StageSpec& spec = box.spec();
+  const int V = cfg.model.denoiser.vocab_size;
+  NoGradGuard ng;
+  for (size_t start = 0, k = 0; start < rooms; start += static_cast<size_t>(opt.batch_size), ++k) {
+    std::vector<size_t> ids;
+    for (size_t i = start; i < std::min(rooms, start + static_cast<size_t>(opt.batch_size)); ++i) ids.push_back(i);
+    TrainBatch tb = data.make(Split::Train, ids, opt.seed + k);
+    const data::NodeBatch& nb = tb.nodes;
+    const int64_t B = nb.B, N = nb.N, L = vae.config().latent_dim;
+    relation::VaeBatch vb = vae.vae_batch(tb);
+    relation::VaePosterior post = vae.vae().encode(vb);
+    const Tensor& mu = post.mu.value();
+    const Tensor& lv = post.logvar.value();
+    // Posterior samples with a fixed seed (what co-training fed the box stage).
+    Tensor sampled = mu.clone();
+    {
+      Rng r(opt.seed * 7919 + k);
+      for (int64_t q = 0; q < sampled.numel(); ++q)
+        sampled[q] += static_cast<float>(std::exp(0.5 * lv[q]) * r.normal());
+    }
+    // Node k+1's latent at node k, within each room (a cyclic shift of its nodes).
+    Tensor shifted = Tensor::zeros(mu.shape());
+    for (int64_t b = 0; b < vb.B; ++b) {
+      const int n = vb.num_nodes[static_cast<size_t>(b)];
+      for (int i = 0; i < n; ++i)
+        for (int64_t l = 0; l < L; ++l)
+          shifted[(b * vb.N + i) * L + l] = mu[(b * vb.N + (i + 1) % n) * L + l];
+      for (int i = 0; i < n; ++i) {
+        for (int64_t l = 0; l < L; ++l) {
+          const double m = mu[(b * vb.N + i) * L + l];
+          sigma_sum += std::exp(0.5 * lv[(b * vb.N + i) * L + l]);
+          mu_sum2 += m * m;
+          ch1[static_cast<size_t>(l)] += m, ch2[static_cast<size_t>(l)] += m * m;
+          ++latent_count;
+        }
+        ++node_count;
+        // Slot alignment: a furniture node's slot must hold that node's type.
+        const int32_t slot = vb.slot[b * vb.N + i];
+        if (vb.kind[b * vb.N + i] == static_cast<int32_t>(relation::NodeKind::Furniture)) {
+          int node_type = -1, slot_type = nb.type_index[b * N + slot];
+          for (int v = 0; v < V; ++v)
+            if (vb.nodes.type_onehot[(b * vb.N + i) * V + v] > 0.5f) node_type = v;
+          if (node_type != slot_type) ++rep.misplaced_nodes;
+        }
+      }
+    }
+    const std::vector<Tensor> modes = {relation::latents_to_slots(Var(mu), vb, N).value(),
+                                       relation::latents_to_slots(Var(sampled), vb, N).value(),
+                                       Tensor::zeros({B, N, L}),
+                                       relation::latents_to_slots(Var(shifted), vb, N).value()};
+    for (size_t ti = 0; ti < opt.timesteps.size(); ++ti) {
+      const int t = opt.timesteps[ti];
+      const diffusion::Level lvl = box.schedule().level(t);
+      for (size_t m = 0; m < M; ++m) {
+        FixedTime noise(t, opt.seed * 1000003 + k * 101 + ti);
+        StageTargets st = make_stage_targets(spec, nb, V, obj, Var(modes[m]), noise);
+        diffusion::DenoiserOutput out = box.denoiser().forward(st.input, nullptr, nullptr);
+        const Tensor& pred = out.eps.value();
+        const Tensor& xt_tr = st.input.field(Field::Translation).value();
+        const Tensor& xt_rot = st.input.field(Field::Rotation).value();
+        const int64_t W = pred.size(2);
+        CL_CHECK(W == diffusion::kTranslationDims + diffusion::kRotationDims, "box stage noises ", W, " channels");
+        for (int64_t s = 0; s < B * N; ++s) {
+          if (nb.furniture_mask[static_cast<size_t>(s)] <= 0.5f) continue;
+          if (m == 0 && ti == 0) ++rep.furniture_slots;
+          auto x0_hat = [&](float xt, float p) {
+            switch (sopt.objective.prediction) {
+              case diffusion::PredictionType::Epsilon: return (xt - lvl.sigma * p) / lvl.alpha;
+              case diffusion::PredictionType::X0: return static_cast<double>(p);
+              case diffusion::PredictionType::V: return lvl.alpha * xt - lvl.sigma * p;
+            }
+            return 0.0;
+          };
+          double e2 = 0, r2 = 0;
+          for (int q = 0; q < 3; ++q) {
+            const double d = x0_hat(xt_tr[s * 3 + q], pred[s * W + q]) - nb.translation[static_cast<size_t>(s) * 3 + q];
+            e2 += d * d;
+          }
+          for (int q = 0; q < 2; ++q) {
+            const double d = x0_hat(xt_rot[s * 2 + q], pred[s * W + 3 + q]) - nb.rotation[static_cast<size_t>(s) * 2 + q];
+            r2 += d * d;
+          }
+          tr[ti][m] += std::sqrt(e2);
+          rot[ti][m] += std::sqrt(r2);
+        }
+      }
+    }
+    rep.rooms += B;
+  }
+  CL_CHECK(rep.furniture_slots > 0 && latent_count > 0, "no furniture to probe in split ", opt.split);
+  for (size_t ti = 0; ti < opt.timesteps.size(); ++ti) {
+    LatentProbeRow row;
+    row.t = opt.timesteps[ti];
+    for (size_t m = 0; m < M; ++m) {
+      row.translation.push_back(tr[ti][m] / static_cast<double>(rep.furniture_slots));
+      row.rotation.push_back(rot[ti][m] / static_cast<double>(rep.furniture_slots));
+    }
+    rep.rows.push_back(row);
+  }
+  rep.mean_sigma = sigma_sum / static_cast<double>(latent_count);
+  rep.mu_rms = std::sqrt(mu_sum2 / static_cast<double>(latent_count));
+  double spread = 0;
+  for (size_t l = 0; l < ch1.size(); ++l) {
+    const double m = ch1[l] / static_cast<double>(node_count);
+    spread += std::sqrt(std::max(0.0, ch2[l] / static_cast<double>(node_count) - m * m));
+  }
+  rep.mu_spread = spread / static_cast<double>(ch1.size());
+  return rep;
+}
+
+}  // namespace caslayout::train
