@@ -69,15 +69,39 @@ void bench_linear(int64_t M, int64_t d, Rng& rng, std::vector<Row>& rows) {
   rows.push_back(bwd);
 }
 
+// Batch-1 linear forward (the reference denoiser at one scene: M = 32 token rows,
+// 64 for the context K/V): x·Wᵀ with W cycled over 8 copies, so that, as in a
+// real forward over 21 MB of weights, W is not already in L1/L2 at each call.
+void bench_linear_b1(int64_t M, int64_t in, int64_t out, Rng& rng, std::vector<Row>& rows) {
+  constexpr int kCopies = 8;
+  Var x(rnd({M, in}, rng)), b(rnd({out}, rng));
+  std::vector<Var> ws;
+  for (int i = 0; i < kCopies; ++i) ws.emplace_back(rnd({out, in}, rng));
+  Tensor ey({M, out});
+  Row r{"linear.forward.b1", "M=" + std::to_string(M) + " " + std::to_string(in) + "->" + std::to_string(out),
+        2.0 * M * in * out, 0, {}, {}};
+  int i = 0;
+  r.ours = time_median([&] { NoGradGuard ng; linear(x, ws[static_cast<size_t>(i++ % kCopies)], b); }, 8,
+                       repeats * 8, budget_s);
+  i = 0;
+  r.eigen = time_median([&] {
+    eigen_baseline::gemm_xwt(x.value().data(), ws[static_cast<size_t>(i++ % kCopies)].value().data(), ey.data(), M,
+                             out, in);
+  }, 8, repeats * 8, budget_s);
+  print_row(r);
+  rows.push_back(r);
+}
+
 int run_bench_ops(const std::vector<std::string>& args) {
   std::string json_path;
   int threads = 2;
   bool quick = false;
   ArgParser p("bench ops",
-              "Measures the framework's core ops (linear forward/backward GEMMs, attention-sized batched\n"
-              "products, fused attention, layer norm, AdamW) beside plain Eigen calls of the same shapes\n"
-              "in the same run. Plain Eigen uses its own OpenMP threading; ours uses Eigen single-threaded\n"
-              "kernels split over threads by caslayout. ratio = eigen time / our time (> 1: we are faster).");
+              "Measures the framework's core ops (linear forward/backward GEMMs, batch-1 linear forwards,\n"
+              "attention-sized batched products, fused attention, layer norm, AdamW) beside plain Eigen calls\n"
+              "of the same shapes in the same run. Plain Eigen uses its own OpenMP threading; ours uses\n"
+              "caslayout's kernels (its AVX-512 GEMM where built), split over threads by caslayout.\n"
+              "ratio = eigen time / our time (> 1: we are faster).");
   p.option("--json", &json_path, "FILE", "also write the results as JSON (atomically)");
   p.option("--threads", &threads, "N", "threads for both sides");
   p.flag("--quick", &quick, "one shape per group and fewer repeats (smoke test)");
@@ -95,6 +119,14 @@ int run_bench_ops(const std::vector<std::string>& args) {
   std::vector<int64_t> ms = quick ? std::vector<int64_t>{2048} : std::vector<int64_t>{1024, 2048, 4096, 8192};
   for (int64_t d : ds)
     for (int64_t m : ms) bench_linear(m, d, rng, rows);
+
+  // Every linear shape of a batch-1 denoiser forward (fused QKV, out/Q projections,
+  // context K/V, FFN in and out).
+  {
+    const int64_t b1[][3] = {{32, 256, 768}, {32, 256, 256}, {64, 256, 512}, {32, 256, 1024}, {32, 1024, 256}};
+    for (auto& s : b1)
+      if (!quick || s[2] == 768) bench_linear_b1(s[0], s[1], s[2], rng, rows);
+  }
 
   // Attention-sized batched products: (B·H) × [32×32]·[32×64] (PERF.md §2).
   {

@@ -29,6 +29,15 @@ __mmask16 tail_mask(int64_t n) { return n >= 16 ? __mmask16(0xFFFF) : __mmask16(
 constexpr int kMr = 12;   // rows of a register tile
 constexpr int kNr = 32;   // columns of a register tile (two vectors)
 constexpr int64_t kKcNn = 256;
+// x·Wᵀ with at most this many rows takes gemm_small_tb (no packing of W): on
+// this Zen 5 core 1.1-1.6x the packed path's speed for M = 16..128 (at M = 32,
+// K = 256: ~215 against ~155 GFLOP/s), about equal at M = 256.
+constexpr int64_t kSmallMaxM = 128;
+// ... as long as the packed xᵀ (M·K floats) stays within 256 KiB of L2 beside the stream of W.
+constexpr int64_t kSmallMaxMK = 65536;
+// Rows of A that go through the dot-product kernel instead: below ~8 rows the
+// broadcast tile is load-bound on its 12 broadcasts per row of xᵀ.
+constexpr int64_t kDotMaxM = 8;
 
 // C[0:MR, 0:32] (masked by m0/m1) = alpha·Ap·Bp + beta·C [+ bias] over kl;
 // Ap: kl×MR interleaved, Bp: kl×32, bias: 32 columns or null.
@@ -141,9 +150,211 @@ void pack_panel(float* dst, const float* B, int64_t ldb, int64_t j0, int64_t w, 
   }
 }
 
+// ---- small M, B transposed: dot products without packing -------------------
+//
+// A linear's forward at batch 1 is x·Wᵀ with M = 32 (or 64) rows and W of N×K:
+// the packed path above transposes all of W into panels for only 2·M·K·N flops,
+// which at M = 32 costs about as much as the arithmetic. Here both operands are
+// read in place along their contiguous K: a register tile of 4 rows of A × 4
+// rows of B holds 16 vector accumulators of 16-lane partial products, reduced
+// horizontally once at the end. W's 4 rows (≤ 16 KiB at K = 1024) stay in L1
+// while every row of A passes over them, so W is streamed from memory once.
+
+// 16 accumulators -> one vector, lane i = the sum of all lanes of v[i] (a
+// transpose-and-add tree: 45 shuffles/adds instead of 16 full reductions).
+__attribute__((always_inline)) inline __m512 reduce16(const __m512 v[16]) {
+  __m512 w[8], x[4], y[2];
+  for (int i = 0; i < 8; ++i)  // 256-bit halves: lanes 0-7 from v[2i], 8-15 from v[2i+1]
+    w[i] = _mm512_add_ps(_mm512_shuffle_f32x4(v[2 * i], v[2 * i + 1], 0x44),
+                         _mm512_shuffle_f32x4(v[2 * i], v[2 * i + 1], 0xEE));
+  for (int i = 0; i < 4; ++i)  // 128-bit quarters: quarter q holds v[4i + q]
+    x[i] = _mm512_add_ps(_mm512_shuffle_f32x4(w[2 * i], w[2 * i + 1], 0x88),
+                         _mm512_shuffle_f32x4(w[2 * i], w[2 * i + 1], 0xDD));
+  for (int i = 0; i < 2; ++i) {  // 64-bit pairs: quarter q holds v[8i + q] (floats 0-1), v[8i + 4 + q] (2-3);
+    // the casts only move bits, the adds are float adds
+    const __m512d a = _mm512_castps_pd(x[2 * i]), b = _mm512_castps_pd(x[2 * i + 1]);
+    y[i] = _mm512_add_ps(_mm512_castpd_ps(_mm512_unpacklo_pd(a, b)), _mm512_castpd_ps(_mm512_unpackhi_pd(a, b)));
+  }
+  // Adjacent floats: lane 4q + j = v[q + 4j].
+  return _mm512_add_ps(_mm512_shuffle_ps(y[0], y[1], _MM_SHUFFLE(2, 0, 2, 0)),
+                       _mm512_shuffle_ps(y[0], y[1], _MM_SHUFFLE(3, 1, 3, 1)));
+}
+
+__attribute__((always_inline)) inline __m128 quarter(__m512 v, int q) {
+  switch (q) {
+    case 0: return _mm512_castps512_ps128(v);
+    case 1: return _mm512_extractf32x4_ps(v, 1);
+    case 2: return _mm512_extractf32x4_ps(v, 2);
+    default: return _mm512_extractf32x4_ps(v, 3);
+  }
+}
+
+// C[0:MR, 0:NR] = alpha·A[0:MR, :]·B[0:NR, :]ᵀ + beta·C [+ bias]; A, B row-major along K.
+// Accumulator c·4 + r holds (row r, column c), so reduce16's lane 4r + c is C(r, c).
+template <int MR, int NR>
+void kernel_dot(int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb, float alpha, float beta,
+                float* C, int64_t ldc, const float* bias) {
+  __m512 acc[16];
+  for (int i = 0; i < 16; ++i) acc[i] = _mm512_setzero_ps();
+  int64_t k = 0;
+  for (; k + 16 <= K; k += 16) {
+    __m512 a[MR];
+#pragma GCC unroll 4
+    for (int r = 0; r < MR; ++r) a[r] = _mm512_loadu_ps(A + r * lda + k);
+#pragma GCC unroll 4
+    for (int c = 0; c < NR; ++c) {
+      const __m512 b = _mm512_loadu_ps(B + c * ldb + k);
+#pragma GCC unroll 4
+      for (int r = 0; r < MR; ++r) acc[c * 4 + r] = _mm512_fmadd_ps(a[r], b, acc[c * 4 + r]);
+    }
+  }
+  if (k < K) {
+    const __mmask16 m = tail_mask(K - k);
+    __m512 a[MR];
+#pragma GCC unroll 4
+    for (int r = 0; r < MR; ++r) a[r] = _mm512_maskz_loadu_ps(m, A + r * lda + k);
+#pragma GCC unroll 4
+    for (int c = 0; c < NR; ++c) {
+      const __m512 b = _mm512_maskz_loadu_ps(m, B + c * ldb + k);
+#pragma GCC unroll 4
+      for (int r = 0; r < MR; ++r) acc[c * 4 + r] = _mm512_fmadd_ps(a[r], b, acc[c * 4 + r]);
+    }
+  }
+  const __mmask8 cm = static_cast<__mmask8>((1u << NR) - 1u);
+  __m512 out = _mm512_mul_ps(_mm512_set1_ps(alpha), reduce16(acc));
+  if (bias) out = _mm512_add_ps(out, _mm512_broadcast_f32x4(_mm_maskz_loadu_ps(cm, bias)));
+#pragma GCC unroll 4
+  for (int r = 0; r < MR; ++r) {
+    __m128 o = quarter(out, r);
+    if (beta != 0.f) o = _mm_fmadd_ps(_mm_set1_ps(beta), _mm_maskz_loadu_ps(cm, C + r * ldc), o);
+    _mm_mask_storeu_ps(C + r * ldc, cm, o);
+  }
+}
+
+// ---- small M, B transposed: Cᵀ = B·Aᵀ with B read in place ------------------
+//
+// The main small-M path (gemm_small_tb). Transposed, x·Wᵀ is Cᵀ = W·xᵀ: W (N×K,
+// row-major) is the broadcast operand, read in place row by row, and only xᵀ
+// (K × 32, at most 128 KiB) is packed. A register tile is 12 rows of W × 32 rows
+// of x (24 accumulators, 2 vector loads + 12 broadcasts per 24 FMAs), written
+// back through two 16×16 register transposes. W is streamed from memory once.
+
+constexpr int kJr = 12;  // rows of B (= columns of C) per register tile
+constexpr int kIw = 32;  // rows of A (= rows of C) per packed chunk
+
+// C[0:rows, 0:JR] = alpha·A·B[0:JR, :]ᵀ + beta·C [+ bias], A given packed as
+// At (K × 16·IV, k-major, zero past `rows`).
+template <int JR, int IV>
+void kernel_tb(int64_t K, const float* At, const float* B, int64_t ldb, float alpha, float beta, float* C,
+               int64_t ldc, int rows, const float* bias) {
+  __m512 acc[IV][JR];
+#pragma GCC unroll 12
+  for (int r = 0; r < JR; ++r)
+    for (int v = 0; v < IV; ++v) acc[v][r] = _mm512_setzero_ps();
+  for (int64_t k = 0; k < K; ++k) {
+    __m512 a[IV];
+    for (int v = 0; v < IV; ++v) a[v] = _mm512_load_ps(At + k * kIw + 16 * v);
+#pragma GCC unroll 12
+    for (int r = 0; r < JR; ++r) {
+      const __m512 b = _mm512_set1_ps(B[r * ldb + k]);
+      for (int v = 0; v < IV; ++v) acc[v][r] = _mm512_fmadd_ps(a[v], b, acc[v][r]);
+    }
+  }
+  const __mmask16 cm = tail_mask(JR);
+  const __m512 va = _mm512_set1_ps(alpha), vb = _mm512_set1_ps(beta);
+  const __m512 bv = bias ? _mm512_maskz_loadu_ps(cm, bias) : _mm512_setzero_ps();
+  for (int v = 0; v < IV; ++v) {
+    __m512 t[16];
+    for (int r = 0; r < 16; ++r) t[r] = r < JR ? acc[v][r] : _mm512_setzero_ps();
+    transpose16(t);  // t[i] lane r = C(16v + i, r)
+    const int n = std::min(16, rows - 16 * v);
+    for (int i = 0; i < n; ++i) {
+      float* cr = C + (16 * v + i) * ldc;
+      __m512 o = _mm512_fmadd_ps(va, t[i], bv);
+      if (beta != 0.f) o = _mm512_fmadd_ps(vb, _mm512_maskz_loadu_ps(cm, cr), o);
+      _mm512_mask_storeu_ps(cr, cm, o);
+    }
+  }
+}
+
+using KernelTb = void (*)(int64_t, const float*, const float*, int64_t, float, float, float*, int64_t, int,
+                          const float*);
+template <int IV>
+constexpr KernelTb kKernelsTb[kJr] = {kernel_tb<1, IV>, kernel_tb<2, IV>,  kernel_tb<3, IV>,  kernel_tb<4, IV>,
+                                      kernel_tb<5, IV>, kernel_tb<6, IV>,  kernel_tb<7, IV>,  kernel_tb<8, IV>,
+                                      kernel_tb<9, IV>, kernel_tb<10, IV>, kernel_tb<11, IV>, kernel_tb<12, IV>};
+
+// At (K × 32, k-major) = rows [0, rows) of A (row stride lda), zero past them.
+void pack_at(float* At, const float* A, int64_t lda, int rows, int64_t K) {
+  for (int h = 0; h < 2; ++h) {
+    const int hr = std::max(0, std::min(16, rows - 16 * h));
+    const float* src = A + 16 * h * lda;
+    int64_t k = 0;
+    for (; k + 16 <= K; k += 16) {
+      __m512 r[16];
+      for (int i = 0; i < 16; ++i) r[i] = i < hr ? _mm512_loadu_ps(src + i * lda + k) : _mm512_setzero_ps();
+      transpose16(r);
+      for (int i = 0; i < 16; ++i) _mm512_store_ps(At + (k + i) * kIw + 16 * h, r[i]);
+    }
+    for (; k < K; ++k)
+      for (int i = 0; i < 16; ++i) At[k * kIw + 16 * h + i] = i < hr ? src[i * lda + k] : 0.f;
+  }
+}
+
+using KernelDot = void (*)(int64_t, const float*, int64_t, const float*, int64_t, float, float, float*, int64_t,
+                           const float*);
+constexpr KernelDot kKernelsDot[4][4] = {
+    {kernel_dot<1, 1>, kernel_dot<1, 2>, kernel_dot<1, 3>, kernel_dot<1, 4>},
+    {kernel_dot<2, 1>, kernel_dot<2, 2>, kernel_dot<2, 3>, kernel_dot<2, 4>},
+    {kernel_dot<3, 1>, kernel_dot<3, 2>, kernel_dot<3, 3>, kernel_dot<3, 4>},
+    {kernel_dot<4, 1>, kernel_dot<4, 2>, kernel_dot<4, 3>, kernel_dot<4, 4>}};
+
 }  // namespace
 
 bool available() { return true; }
+
+void gemm_small_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
+                   int64_t ldb, float beta, float* C, int64_t ldc, const float* bias) {
+  if (M <= 0 || N <= 0) return;
+  // A few rows past the last full chunk (M = 33: one) would waste most of a
+  // 16-row tile: they go through the dot-product kernel.
+  const int64_t rem = M % kIw;
+  const int64_t m0 = M <= kDotMaxM ? 0 : (M > kIw && rem > 0 && rem <= kDotMaxM) ? M - rem : M;
+  if (m0 < M) gemm_dot_tb(M - m0, N, K, alpha, A + m0 * lda, lda, B, ldb, beta, C + m0 * ldc, ldc, bias);
+  if (m0 == 0) return;
+  M = m0;
+  thread_local std::vector<float> abuf;
+  const int64_t chunks = (M + kIw - 1) / kIw;
+  float* at = scratch(abuf, static_cast<size_t>(chunks * K * kIw));
+  for (int64_t c = 0; c < chunks; ++c)
+    pack_at(at + c * K * kIw, A + c * kIw * lda, lda, static_cast<int>(std::min<int64_t>(kIw, M - c * kIw)), K);
+  // 12 rows of B at a time (12 KiB at K = 256), reused from L1 by every chunk of A.
+  for (int64_t j0 = 0; j0 < N; j0 += kJr) {
+    const int jr = static_cast<int>(std::min<int64_t>(kJr, N - j0));
+    for (int64_t c = 0; c < chunks; ++c) {
+      const int rows = static_cast<int>(std::min<int64_t>(kIw, M - c * kIw));
+      const KernelTb kern = rows > 16 ? kKernelsTb<2>[jr - 1] : kKernelsTb<1>[jr - 1];
+      kern(K, at + c * K * kIw, B + j0 * ldb, ldb, alpha, beta, C + c * kIw * ldc + j0, ldc, rows,
+           bias ? bias + j0 : nullptr);
+    }
+  }
+}
+
+void gemm_dot_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
+                 int64_t ldb, float beta, float* C, int64_t ldc, const float* bias) {
+  if (M <= 0 || N <= 0) return;
+  // Outer loop over 4-row blocks of B: each block is read from memory once and
+  // reused from L1 by all of A's row tiles (A itself, M×K, stays in L1/L2).
+  for (int64_t j0 = 0; j0 < N; j0 += 4) {
+    const int nr = static_cast<int>(std::min<int64_t>(4, N - j0));
+    const float* bj = B + j0 * ldb;
+    const float* biasj = bias ? bias + j0 : nullptr;
+    for (int64_t i0 = 0; i0 < M; i0 += 4) {
+      const int mr = static_cast<int>(std::min<int64_t>(4, M - i0));
+      kKernelsDot[mr - 1][nr - 1](K, A + i0 * lda, lda, bj, ldb, alpha, beta, C + i0 * ldc + j0, ldc, biasj);
+    }
+  }
+}
 
 void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
           const float* B, int64_t ldb, float beta, float* C, int64_t ldc, const float* bias) {
@@ -152,6 +363,10 @@ void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alp
     for (int64_t i = 0; i < M; ++i)
       for (int64_t j = 0; j < N; ++j)
         C[i * ldc + j] = (beta != 0.f ? beta * C[i * ldc + j] : 0.f) + (bias ? bias[j] : 0.f);
+    return;
+  }
+  if (!trans_a && trans_b && M <= kSmallMaxM && M * K <= kSmallMaxMK) {
+    gemm_small_tb(M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
     return;
   }
   // op(A)(i, k) = A[i·a_rs + k·a_ks]
@@ -205,6 +420,10 @@ void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alp
 #else  // no AVX-512: matmul.cpp keeps Eigen
 
 bool available() { return false; }
+void gemm_small_tb(int64_t, int64_t, int64_t, float, const float*, int64_t, const float*, int64_t, float, float*,
+                   int64_t, const float*) {}
+void gemm_dot_tb(int64_t, int64_t, int64_t, float, const float*, int64_t, const float*, int64_t, float, float*,
+                 int64_t, const float*) {}
 void gemm(bool, bool, int64_t, int64_t, int64_t, float, const float*, int64_t, const float*, int64_t, float, float*,
           int64_t, const float*) {}
 

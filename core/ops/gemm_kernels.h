@@ -7,6 +7,8 @@
 // chunk into 32-column panels (a plain copy, or a 16×16 register transpose when
 // B is given transposed, as a linear's weight is), A into 12-row tiles, and a
 // 12×32 register tile broadcasts A's elements against two B vectors.
+// x·Wᵀ with few rows (M ≤ 128, a batch-1 linear has M = 32) skips all that:
+// gemm_small_tb below reads W in place and packs only xᵀ.
 // β == 0 never reads C (it may hold garbage). Results equal Eigen's up to float
 // rounding (another summation order).
 #include <cstdint>
@@ -22,5 +24,13 @@ bool available();
 // B is (K×N) or (N×K); bias: N floats or null (fused: no extra pass over C).
 void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
           const float* B, int64_t ldb, float beta, float* C, int64_t ldc, const float* bias = nullptr);
+
+// The small-M path gemm() takes for x·Wᵀ (no transpose of A, B transposed) when
+// M is small: dot products along the contiguous K of both operands, nothing
+// packed. Same contract as gemm(); exposed so tests can check it at every M.
+void gemm_small_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
+                   int64_t ldb, float beta, float* C, int64_t ldc, const float* bias = nullptr);
+void gemm_dot_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
+                 int64_t ldb, float beta, float* C, int64_t ldc, const float* bias = nullptr);
 
 }  // namespace caslayout::gemm_kernels

@@ -4,7 +4,13 @@
 
 #include "core/error.h"
 #include "core/grad_check.h"
+#include "core/ops/gemm_kernels.h"
 #include "core/ops/matmul.h"
+#include "core/parallel.h"
+
+#include <cmath>
+#include <limits>
+#include <vector>
 
 using namespace caslayout;
 
@@ -79,4 +85,120 @@ TEST_CASE("linear on a large batch equals the serial product (threaded split is 
     for (int64_t c = 0; c < 96; ++c) ys[r * 96 + c] += b.value()[c];
   REQUIRE(max_rel_diff(y, ys) < 1e-6);
   REQUIRE_THROWS_AS(linear(x, rv({96, 63}, 1)), InternalError);
+}
+
+namespace {
+// One raw-GEMM case on strided buffers (leading dims padded past the logical
+// width, so a kernel that assumes packed rows reads the padding and fails):
+// C = alpha·op(A)·op(B) + beta·C0 [+ bias], checked element-wise against a
+// double loop with a float-rounding bound (K·eps relative to Σ|a·b|).
+struct GemmCase {
+  int64_t M, N, K;
+  bool ta, tb;
+  float alpha, beta;
+  bool bias;
+};
+
+template <typename Gemm>
+void check_gemm(const GemmCase& g, Gemm&& run) {
+  Rng rng(static_cast<uint64_t>(g.M * 131 + g.N * 17 + g.K * 7 + g.ta + 2 * g.tb));
+  const int64_t ar = g.ta ? g.K : g.M, ac = g.ta ? g.M : g.K, br = g.tb ? g.N : g.K, bc = g.tb ? g.K : g.N;
+  const int64_t lda = ac + 3, ldb = bc + 5, ldc = g.N + 2;
+  std::vector<float> A(static_cast<size_t>(ar * lda)), B(static_cast<size_t>(br * ldb)),
+      C(static_cast<size_t>(g.M * ldc)), bias(static_cast<size_t>(g.N));
+  for (auto& v : A) v = rng.uniform() * 2.f - 1.f;
+  for (auto& v : B) v = rng.uniform() * 2.f - 1.f;
+  for (auto& v : bias) v = rng.uniform() * 2.f - 1.f;
+  // beta == 0 must never read C: start from NaN there.
+  for (auto& v : C) v = g.beta == 0.f ? std::numeric_limits<float>::quiet_NaN() : rng.uniform() * 2.f - 1.f;
+  const std::vector<float> C0 = C;
+  run(g, A.data(), lda, B.data(), ldb, C.data(), ldc, g.bias ? bias.data() : nullptr);
+  double worst = 0;
+  for (int64_t i = 0; i < g.M; ++i)
+    for (int64_t j = 0; j < g.N; ++j) {
+      double s = 0, mag = 0;
+      for (int64_t k = 0; k < g.K; ++k) {
+        const double a = g.ta ? A[static_cast<size_t>(k * lda + i)] : A[static_cast<size_t>(i * lda + k)];
+        const double b = g.tb ? B[static_cast<size_t>(j * ldb + k)] : B[static_cast<size_t>(k * ldb + j)];
+        s += a * b;
+        mag += std::fabs(a * b);
+      }
+      double ref = g.alpha * s + (g.bias ? bias[static_cast<size_t>(j)] : 0.0);
+      if (g.beta != 0.f) ref += double(g.beta) * C0[static_cast<size_t>(i * ldc + j)];
+      const double tol = 1e-6 * (g.K + 4) * (std::fabs(g.alpha) * mag + 1.0);
+      const double err = std::fabs(double(C[static_cast<size_t>(i * ldc + j)]) - ref);
+      worst = std::max(worst, std::isnan(err) ? 1e30 : err / tol);
+    }
+  // Padding columns of C past N are never written.
+  for (int64_t i = 0; i < g.M; ++i)
+    for (int64_t j = g.N; j < ldc; ++j) {
+      const float now = C[static_cast<size_t>(i * ldc + j)], was = C0[static_cast<size_t>(i * ldc + j)];
+      INFO("padding of C written at row " << i << " col " << j);
+      REQUIRE((now == was || (std::isnan(now) && std::isnan(was))));
+    }
+  INFO("M=" << g.M << " N=" << g.N << " K=" << g.K << " ta=" << g.ta << " tb=" << g.tb << " alpha=" << g.alpha
+            << " beta=" << g.beta << " bias=" << g.bias);
+  REQUIRE(worst <= 1.0);
+}
+
+std::vector<GemmCase> small_m_cases(bool ta, bool tb) {
+  std::vector<GemmCase> cases;
+  // Every M around the kernels' tile edges (4-row dot tiles, 16/32-row chunks,
+  // the dot-product tail after a full chunk), odd K and N around 12-column tiles.
+  const int64_t ms[] = {1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 24, 31, 32, 33, 40, 41, 47, 63, 64, 65, 100, 128, 129};
+  const struct { int64_t n, k; } nk[] = {{1, 1}, {5, 17}, {12, 16}, {13, 33}, {37, 7}, {100, 70}};
+  int v = 0;
+  for (int64_t m : ms)
+    for (auto [n, k] : nk) {
+      const float alpha = (v % 3 == 0) ? 1.f : (v % 3 == 1 ? 0.75f : -1.5f);
+      const float beta = (v % 4 == 0) ? 0.f : (v % 4 == 1 ? 1.f : (v % 4 == 2 ? 0.f : -0.5f));
+      cases.push_back({m, n, k, ta, tb, alpha, beta, (v % 2) == 0});
+      ++v;
+    }
+  return cases;
+}
+}  // namespace
+
+TEST_CASE("gemm on small M (batch-1 shapes): every transpose flag, alpha, beta, bias, strides", "[core]") {
+  for (int f = 0; f < 4; ++f)
+    for (const GemmCase& g : small_m_cases(f & 1, f & 2))
+      check_gemm(g, [](const GemmCase& c, const float* A, int64_t lda, const float* B, int64_t ldb, float* C,
+                       int64_t ldc, const float* bias) {
+        gemm_bias(c.ta, c.tb, c.M, c.N, c.K, c.alpha, A, lda, B, ldb, c.beta, C, ldc, bias, false);
+      });
+}
+
+TEST_CASE("small-M kernels of x·Wᵀ on their own, at every M they may be given", "[core]") {
+  if (!gemm_kernels::available()) return;  // Eigen build: gemm() above covered the fallback
+  for (const GemmCase& g : small_m_cases(false, true)) {
+    check_gemm(g, [](const GemmCase& c, const float* A, int64_t lda, const float* B, int64_t ldb, float* C,
+                     int64_t ldc, const float* bias) {
+      gemm_kernels::gemm_small_tb(c.M, c.N, c.K, c.alpha, A, lda, B, ldb, c.beta, C, ldc, bias);
+    });
+    check_gemm(g, [](const GemmCase& c, const float* A, int64_t lda, const float* B, int64_t ldb, float* C,
+                     int64_t ldc, const float* bias) {
+      gemm_kernels::gemm_dot_tb(c.M, c.N, c.K, c.alpha, A, lda, B, ldb, c.beta, C, ldc, bias);
+    });
+  }
+}
+
+TEST_CASE("linear at the reference denoiser's batch-1 shapes, split over 2 threads, equals the serial product",
+          "[core]") {
+  const int saved = num_threads();
+  set_num_threads(2);
+  // (M, in, out): fused QKV, context KV, FFN in/out, the 32-feature output.
+  const int64_t shapes[][3] = {{32, 256, 768}, {64, 256, 512}, {32, 256, 1024}, {32, 1024, 256}, {32, 256, 32},
+                               {1, 256, 256}};
+  for (auto& s : shapes) {
+    Var x = rv({s[0], s[1]}, 20), w = rv({s[2], s[1]}, 21), b = rv({s[2]}, 22);
+    Tensor y = linear(x, w, b).value();
+    auto ref = naive(x.value(), w.value(), false, true);
+    double err = 0;
+    for (int64_t r = 0; r < s[0]; ++r)
+      for (int64_t c = 0; c < s[2]; ++c)
+        err = std::max(err, std::fabs(ref[static_cast<size_t>(r * s[2] + c)] + b.value()[c] - y[r * s[2] + c]));
+    INFO("M=" << s[0] << " in=" << s[1] << " out=" << s[2]);
+    REQUIRE(err < 1e-4);
+  }
+  set_num_threads(saved);
 }
