@@ -6,6 +6,9 @@
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
+// GCC 12's AVX-512 headers build "undefined" vectors as `__m512 __Y = __Y;`,
+// which -Wuninitialized reports once per inlined shuffle of the kernels below.
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 
 namespace caslayout::gemm_kernels {
@@ -252,6 +255,18 @@ void kernel_tb(int64_t K, const float* At, const float* B, int64_t ldb, float al
   for (int r = 0; r < JR; ++r)
     for (int v = 0; v < IV; ++v) acc[v][r] = _mm512_setzero_ps();
   for (int64_t k = 0; k < K; ++k) {
+    // The next tile's 12 rows of B, one cache line per row every 16 k: a batch-1
+    // forward streams 21 MB of weights, which do not stay in cache between calls.
+    // Into L1 while the next tile fits beside this one (K ≤ 256: 2 × 12 KiB), else into L2.
+    if ((k & 15) == 0) {
+      if (K <= 256) {
+#pragma GCC unroll 12
+        for (int r = 0; r < JR; ++r) _mm_prefetch(reinterpret_cast<const char*>(B + (r + kJr) * ldb + k), _MM_HINT_T0);
+      } else {
+#pragma GCC unroll 12
+        for (int r = 0; r < JR; ++r) _mm_prefetch(reinterpret_cast<const char*>(B + (r + kJr) * ldb + k), _MM_HINT_T1);
+      }
+    }
     __m512 a[IV];
     for (int v = 0; v < IV; ++v) a[v] = _mm512_load_ps(At + k * kIw + 16 * v);
 #pragma GCC unroll 12
