@@ -69,3 +69,13 @@ endforeach()
 # Layering: no folder includes a header of a higher layer (STYLE.md B2).
 add_test(NAME layering COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_layering.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(layering PROPERTIES LABELS fast)
+
+# A short coverage run (label slow): every task with two samplers on 3 bundled test
+# rooms of each room type, every written sample checked by `caslayout sample check`.
+# The full issue-#8 run (20 rooms x 5 samplers on the shared data) is
+# scripts/coverage_run.sh with its defaults (~40 min, docs/inference.md).
+add_test(NAME coverage_quick
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/coverage_run.sh --bin $<TARGET_FILE:caslayout>
+                 --data ${PROJECT_SOURCE_DIR}/samples/ssr3dfront --models ${PROJECT_SOURCE_DIR}/models
+                 --rooms 3 --samplers unipc:15,dpm++3m:25 --out ${PROJECT_BINARY_DIR}/coverage_quick)
+set_tests_properties(coverage_quick PROPERTIES LABELS slow TIMEOUT 1200)
