@@ -58,9 +58,10 @@ struct Node {
   std::string id;     // stable id: "<label>_<k>" for furniture, "wall_<k>", "door_<k>", ...
   std::string label;  // class name for furniture; "wall", "door", "window" for elements
   NodeKind kind = NodeKind::Furniture;
-  // room.objects index for furniture, room.elements index for elements; for walls
-  // taken from the floor polygon (rooms listing no wall element), the edge index k
-  // of the polygon edge from vertex k to vertex k+1.
+  // room.objects index for furniture; for an element, its index among the room's
+  // elements of the same kind (the k-th wall, door or window in room.elements order);
+  // for walls taken from the floor polygon (rooms listing no wall element), the edge
+  // index k of the polygon edge from vertex k to vertex k+1.
   int source = -1;
   bool operator==(const Node& o) const {
     return id == o.id && label == o.label && kind == o.kind && source == o.source;

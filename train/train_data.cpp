@@ -33,11 +33,6 @@ void permute_slots(std::vector<T>& a, int b, int N, int w, const std::vector<int
   for (int i = 0; i < N; ++i) std::copy(old.begin() + i * w, old.begin() + (i + 1) * w, base + perm[i] * w);
 }
 
-bool has_wall_element(const data::Room& r) {
-  for (const auto& e : r.elements)
-    if (e.kind == data::ElementKind::Wall) return true;
-  return false;
-}
 
 // The room mirrored left/right: X -> -X. A yaw θ becomes −θ (the front axis
 // (sin θ, cos θ) mirrors to (−sin θ, cos θ)); the floor polygon's vertices are
@@ -218,27 +213,46 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
     if (!graphs) continue;
     const size_t id = ids[static_cast<size_t>(b)];
     const relation::RelationGraph& g = mirrored[static_cast<size_t>(b)] ? mirrored_graphs_[id] : graphs_[idx(s)][id];
-    const int m = static_cast<int>(src.elements.size()), n = static_cast<int>(src.objects.size());
-    const bool listed_walls = has_wall_element(src);
-    int next_free = m + n;
     std::vector<int> slots;
-    for (const auto& node : g.nodes) {
-      int pos = -1;
-      if (node.kind == relation::NodeKind::Furniture) pos = m + node.source;
-      else if (node.kind != relation::NodeKind::Wall || listed_walls) pos = node.source;
-      if (pos < 0) {
-        if (next_free >= N)
-          throw InputError(SourceLoc{"", 0, 0, "room " + src.uid},
-                           detail::cat("the relation graph has ", g.nodes.size(), " nodes, more than the ", N, " slots"));
-        pos = next_free++;
-      }
-      CL_CHECK(pos >= 0 && pos < N, "graph node ", node.id, " at position ", pos);
-      slots.push_back(perm[pos]);
-    }
+    for (int pos : graph_node_positions(src, g, N)) slots.push_back(perm[size_t(pos)]);
     tb.graphs.push_back(&g);
     tb.graph_slots.push_back(std::move(slots));
   }
   return tb;
+}
+
+std::vector<int> graph_node_positions(const data::Room& room, const relation::RelationGraph& g, int N) {
+  const int m = static_cast<int>(room.elements.size());
+  std::vector<int> of_kind[3];  // room.elements indices of the walls, doors and windows, in order
+  for (int i = 0; i < m; ++i) of_kind[static_cast<int>(room.elements[size_t(i)].kind)].push_back(i);
+  int next_free = m + static_cast<int>(room.objects.size());
+  std::vector<int> pos_of;
+  pos_of.reserve(g.nodes.size());
+  for (const auto& node : g.nodes) {
+    int pos = -1;
+    if (node.kind == relation::NodeKind::Furniture) {
+      pos = m + node.source;
+    } else {
+      const data::ElementKind k = node.kind == relation::NodeKind::Wall   ? data::ElementKind::Wall
+                                  : node.kind == relation::NodeKind::Door ? data::ElementKind::Door
+                                                                          : data::ElementKind::Window;
+      const auto& list = of_kind[static_cast<int>(k)];
+      if (node.source >= 0 && size_t(node.source) < list.size()) pos = list[size_t(node.source)];
+      else if (k != data::ElementKind::Wall || !list.empty())
+        throw InputError(SourceLoc{"", 0, 0, "room " + room.uid},
+                         detail::cat("graph node ", node.id, " stands for ", data::element_kind_name(k), " ",
+                                     node.source, " but the room lists ", list.size()));
+    }
+    if (pos < 0) {  // a wall from the floor polygon: no element slot of its own
+      if (next_free >= N)
+        throw InputError(SourceLoc{"", 0, 0, "room " + room.uid},
+                         detail::cat("the relation graph has ", g.nodes.size(), " nodes, more than the ", N, " slots"));
+      pos = next_free++;
+    }
+    CL_CHECK(pos >= 0 && pos < N, "graph node ", node.id, " at position ", pos);
+    pos_of.push_back(pos);
+  }
+  return pos_of;
 }
 
 }  // namespace caslayout::train

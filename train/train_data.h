@@ -54,6 +54,13 @@ struct TrainDataOptions {
   const data::Normalizer* normalizer = nullptr;
 };
 
+// Position of each node of g in make_batch's unpermuted slot layout of `room` (elements 0..m-1 in
+// room.elements order, furniture m..m+n-1, then padding). The extractor numbers element nodes per
+// kind (wall_k, door_k, window_k), so node.source counts that kind in room.elements; walls taken
+// from the floor polygon (a room listing no wall) get the first padding positions. InputError
+// (naming the room) when the graph needs more than N positions.
+std::vector<int> graph_node_positions(const data::Room& room, const relation::RelationGraph& g, int N);
+
 class TrainData {
  public:
   // n_max: the model's slot count (m_max = n_max − max_furniture). log: summary lines

@@ -171,7 +171,15 @@ TEST_CASE("train data: graph nodes land on the slots of their objects", "[train]
         REQUIRE(tb.nodes.translation[s * 3] == t[0]);
         REQUIRE(tb.nodes.translation[s * 3 + 1] == t[1]);
       } else if (tb.nodes.element_mask[s] > 0.5f) {
-        const auto& e = room.elements[size_t(g.nodes[k].source)];
+        // Element nodes count their own kind: wall_k is the k-th wall of room.elements.
+        const data::Element* found = nullptr;
+        int seen_kind = 0;
+        for (const auto& el : room.elements)
+          if (relation::node_kind_name(g.nodes[k].kind) == std::string(data::element_kind_name(el.kind)) &&
+              seen_kind++ == g.nodes[k].source)
+            found = &el;
+        REQUIRE(found != nullptr);
+        const auto& e = *found;
         REQUIRE(tb.nodes.type_index[s] == vocab.element_type(e.kind));
         auto t = data.normalizer().elements.scale_translation(e.obb);
         REQUIRE(tb.nodes.translation[s * 3] == t[0]);
@@ -180,6 +188,36 @@ TEST_CASE("train data: graph nodes land on the slots of their objects", "[train]
       }
     }
   }
+}
+
+TEST_CASE("train data: element nodes count their kind in room.elements; polygon walls take padding", "[train][data]") {
+  // Walls, doors and windows interleaved, as raw 3D-FRONT rooms list them.
+  data::Room room;
+  room.uid = "hand_built";
+  room.objects.resize(2);
+  for (auto k : {data::ElementKind::Wall, data::ElementKind::Door, data::ElementKind::Wall, data::ElementKind::Window})
+    room.elements.push_back(data::Element{k, data::Obb{}});
+  auto node = [](relation::NodeKind kind, int source) {
+    relation::Node n;
+    n.kind = kind;
+    n.source = source;
+    n.id = std::string(relation::node_kind_name(kind)) + "_" + std::to_string(source + 1);
+    return n;
+  };
+  using relation::NodeKind;
+  relation::RelationGraph g;
+  g.nodes = {node(NodeKind::Furniture, 1), node(NodeKind::Furniture, 0), node(NodeKind::Wall, 0),
+             node(NodeKind::Wall, 1),      node(NodeKind::Door, 0),      node(NodeKind::Window, 0)};
+  REQUIRE(graph_node_positions(room, g, 8) == std::vector<int>{5, 4, 0, 2, 1, 3});
+
+  // A room listing no walls: the polygon's walls go to the first padding slots, after the furniture.
+  room.elements = {data::Element{data::ElementKind::Window, {}}, data::Element{data::ElementKind::Door, {}}};
+  g.nodes = {node(NodeKind::Furniture, 0), node(NodeKind::Wall, 0), node(NodeKind::Wall, 1),
+             node(NodeKind::Door, 0), node(NodeKind::Window, 0)};
+  REQUIRE(graph_node_positions(room, g, 8) == std::vector<int>{2, 4, 5, 1, 0});
+  REQUIRE_THROWS_AS(graph_node_positions(room, g, 5), InputError);  // the second polygon wall has no slot
+  g.nodes.push_back(node(NodeKind::Door, 1));                        // the room has one door only
+  REQUIRE_THROWS_AS(graph_node_positions(room, g, 8), InputError);
 }
 
 TEST_CASE("train data: mirrored rooms carry the graph extracted from the mirrored layout", "[train][data]") {
