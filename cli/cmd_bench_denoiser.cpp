@@ -65,8 +65,7 @@ BenchTiming time_bench(F&& f, int warmup, int repeats, double budget_s) {
   BenchTiming r;
   r.wall = time_median(timed, warmup, repeats, budget_s);
   cpu.erase(cpu.begin(), cpu.begin() + std::min<size_t>(cpu.size(), static_cast<size_t>(warmup)));
-  std::sort(cpu.begin(), cpu.end());
-  r.cpu_median_s = cpu.empty() ? 0 : cpu[cpu.size() / 2];
+  r.cpu_median_s = median_of(cpu);
   return r;
 }
 
@@ -194,8 +193,7 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
         for (int k = 0; k < 5; ++k) { NoGradGuard ng; model.forward(x, t, ctx); }
         (st ? one : all).push_back(tm.seconds() / 5);
       }
-    auto median = [](std::vector<double> v) { std::sort(v.begin(), v.end()); return v[v.size() / 2]; };
-    const double m1 = median(one), ma = median(all);
+    const double m1 = median_of(one), ma = median_of(all);
     serial_tokens = (threads > 1 && m1 < ma) ? n : 0;
     model.set_serial_tokens(serial_tokens);
     std::printf("[calibrate] batch-1 forward: one thread %.3f ms, %d threads per op %.3f ms -> %s\n", m1 * 1e3,

@@ -19,6 +19,13 @@ class Stopwatch {
   std::chrono::steady_clock::time_point t0_;
 };
 
+// Median of a sample (the upper middle of an even count); 0 for an empty one.
+inline double median_of(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
 struct TimingResult {
   double median_s = 0, min_s = 0;
   int repeats = 0;

@@ -131,18 +131,19 @@ void pack_panel_trans(float* dst, const float* Bt, int64_t ldb, int64_t j0, int6
   }
 }
 
-// dst (kl × mr, k-major) = rows [0, mr) of a row-major A block (row stride lda).
-void pack_tile_rows(float* dst, const float* src, int64_t lda, int mr, int64_t kl) {
+// dst (kl × width, k-major, row stride dst_ld) = rows [0, rows) of a row-major A
+// block (row stride lda), zero in the lanes [rows, width); width ≤ 16.
+void pack_tile_rows(float* dst, int64_t dst_ld, const float* src, int64_t lda, int rows, int width, int64_t kl) {
   int64_t k = 0;
-  const __mmask16 m = tail_mask(mr);
+  const __mmask16 m = tail_mask(width);
   for (; k + 16 <= kl; k += 16) {
     __m512 r[16];
-    for (int i = 0; i < 16; ++i) r[i] = i < mr ? _mm512_loadu_ps(src + i * lda + k) : _mm512_setzero_ps();
+    for (int i = 0; i < 16; ++i) r[i] = i < rows ? _mm512_loadu_ps(src + i * lda + k) : _mm512_setzero_ps();
     transpose16(r);
-    for (int i = 0; i < 16; ++i) _mm512_mask_storeu_ps(dst + (k + i) * mr, m, r[i]);
+    for (int i = 0; i < 16; ++i) _mm512_mask_storeu_ps(dst + (k + i) * dst_ld, m, r[i]);
   }
   for (; k < kl; ++k)
-    for (int i = 0; i < mr; ++i) dst[k * mr + i] = src[i * lda + k];
+    for (int i = 0; i < width; ++i) dst[k * dst_ld + i] = i < rows ? src[i * lda + k] : 0.f;
 }
 
 void pack_panel(float* dst, const float* B, int64_t ldb, int64_t j0, int64_t w, int64_t k0, int64_t kl) {
@@ -299,21 +300,11 @@ constexpr KernelTb kKernelsTb[kJr] = {kernel_tb<1, IV>, kernel_tb<2, IV>,  kerne
                                       kernel_tb<5, IV>, kernel_tb<6, IV>,  kernel_tb<7, IV>,  kernel_tb<8, IV>,
                                       kernel_tb<9, IV>, kernel_tb<10, IV>, kernel_tb<11, IV>, kernel_tb<12, IV>};
 
-// At (K × 32, k-major) = rows [0, rows) of A (row stride lda), zero past them.
+// At (K × 32, k-major) = rows [0, rows) of A (row stride lda), zero past them:
+// two 16-lane halves.
 void pack_at(float* At, const float* A, int64_t lda, int rows, int64_t K) {
-  for (int h = 0; h < 2; ++h) {
-    const int hr = std::max(0, std::min(16, rows - 16 * h));
-    const float* src = A + 16 * h * lda;
-    int64_t k = 0;
-    for (; k + 16 <= K; k += 16) {
-      __m512 r[16];
-      for (int i = 0; i < 16; ++i) r[i] = i < hr ? _mm512_loadu_ps(src + i * lda + k) : _mm512_setzero_ps();
-      transpose16(r);
-      for (int i = 0; i < 16; ++i) _mm512_store_ps(At + (k + i) * kIw + 16 * h, r[i]);
-    }
-    for (; k < K; ++k)
-      for (int i = 0; i < 16; ++i) At[k * kIw + 16 * h + i] = i < hr ? src[i * lda + k] : 0.f;
-  }
+  for (int h = 0; h < 2; ++h)
+    pack_tile_rows(At + 16 * h, kIw, A + 16 * h * lda, lda, std::max(0, std::min(16, rows - 16 * h)), 16, K);
 }
 
 using KernelDot = void (*)(int64_t, const float*, int64_t, const float*, int64_t, float, float, float*, int64_t,
@@ -414,7 +405,7 @@ void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alp
             for (int64_t k = 0; k < kl; ++k)
               std::memcpy(dst + k * mr, src + k * a_ks, static_cast<size_t>(mr) * sizeof(float));
           } else {
-            pack_tile_rows(dst, src, a_rs, mr, kl);
+            pack_tile_rows(dst, mr, src, a_rs, mr, mr, kl);
           }
         }
         for (int64_t p = 0; p < panels; ++p) {

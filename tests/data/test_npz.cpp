@@ -12,6 +12,7 @@
 #include "data/npz_io.h"
 #include "data/zip_archive.h"
 #include "tests/data/data_test_util.h"
+#include "tests/test_util.h"
 
 using namespace caslayout;
 using namespace caslayout::data;
@@ -19,14 +20,6 @@ using namespace caslayout::data;
 namespace {
 const std::string kRoom = "ssr3dfront/bedroom/1e4c1b89-895e-4663-9469-f2e837fb39fd_MasterBedroom-118594";
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 }  // namespace
 
 TEST_CASE("npy round trip of every supported dtype, including 0-d and strings", "[data][npz]") {

@@ -10,20 +10,12 @@
 #include "data/room_json.h"
 #include "data/room_loader.h"
 #include "tests/data/data_test_util.h"
+#include "tests/test_util.h"
 
 using namespace caslayout;
 using namespace caslayout::data;
 
 namespace {
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 Room small_room() {
   Room r;
   r.uid = "house_Bedroom-1";

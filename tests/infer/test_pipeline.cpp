@@ -10,6 +10,7 @@
 #include "infer/pipeline.h"
 #include "infer/tasks.h"
 #include "tests/infer/test_pipeline_util.h"
+#include "tests/test_util.h"
 
 using namespace caslayout;
 using namespace caslayout::infer;
@@ -17,15 +18,6 @@ using diffusion::StageId;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 // Rewrites a checkpoint with an edited header and/or one tensor replaced.
 void rewrite(const std::string& path, const std::function<void(nlohmann::json&)>& edit_meta,

@@ -14,6 +14,7 @@
 #include "relation/graph_json.h"
 #include "relation/relation_config.h"
 #include "tests/infer/test_pipeline_util.h"
+#include "tests/test_util.h"
 
 using namespace caslayout;
 using namespace caslayout::infer;
@@ -40,15 +41,6 @@ std::vector<std::tuple<std::string, double, double, double>> size_multiset(const
 relation::RelationExtractor extractor() {
   return relation::RelationExtractor(
       relation::load_relation_config(std::string(CASLAYOUT_SOURCE_DIR) + "/configs/relations/bedroom.json"));
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
 }
 
 }  // namespace
