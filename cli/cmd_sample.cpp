@@ -45,9 +45,10 @@ struct Flags {
   std::string models, room, out = "out/samples", sampler = "unipc", split, format = "room", mesh = "obj";
   std::string model_table, relations, graph, first_stage, last_stage, compliance_json;
   int n = 1, steps = 0, seed = 0, batch = 16, threads = 1, limit = 0, keep_objects = -1, render_px = 256;
+  int refine_steps = 40;
   double guidance = 1.0;
   bool no_floor_plan = false, no_png = false, no_sheet = false, graph_from_room = false, no_complete = false;
-  bool add = false, quiet = false, no_clip = false;
+  bool add = false, quiet = false, no_clip = false, no_ties = false;
   std::vector<std::string> keeps;
 };
 
@@ -114,6 +115,12 @@ int run_task(Task task, const std::vector<std::string>& args) {
            "use each room's own sparse relation graph (extracted), e.g. to measure compliance on real rooms");
     p.flag("--no-complete", &f.no_complete, "do not add objects the graph does not list");
     p.option("--compliance-json", &f.compliance_json, "FILE", "write the per-category compliance as JSON");
+    p.option("--refine-steps", &f.refine_steps, "N",
+             "relation refinement after sampling: at most N sweeps moving the graph's objects towards its edges "
+             "(0 = the model's layout as sampled; see docs/inference.md)");
+    p.flag("--no-symmetry-ties", &f.no_ties,
+           "do not give the two objects of a symmetry edge one size and one set of feature codes after the "
+           "property stage");
   }
   if (task == Task::Edit) {
     p.option("--keep", &f.keeps, "SEL=ATTRS",
@@ -141,6 +148,9 @@ int run_task(Task task, const std::vector<std::string>& args) {
   if (task == Task::Graph && f.graph_from_room && f.room.empty())
     throw UsageError("--graph-from-room needs --room");
   if (task == Task::Edit && f.keeps.empty()) throw UsageError("edit needs at least one --keep SEL=ATTRS");
+  if (f.refine_steps < 0 || f.refine_steps > 10000)
+    throw UsageError("--refine-steps expects a number of sweeps from 0 (off) to 10000, found " +
+                     std::to_string(f.refine_steps));
   if (f.mesh == "none") f.mesh = "";
   set_num_threads(f.threads);
 
@@ -164,6 +174,8 @@ int run_task(Task task, const std::vector<std::string>& args) {
   if (static_cast<int>(po.first) > static_cast<int>(po.last))
     throw UsageError("--first-stage comes after --last-stage");
   po.guidance_weight = task == Task::Complete ? f.guidance : 0.0;
+  po.refine.steps = task == Task::Graph ? f.refine_steps : 0;
+  po.symmetry_ties = task == Task::Graph && !f.no_ties;
   if (po.guidance_weight < 0) throw UsageError("--guidance expects a weight >= 0");
 
   infer::OutputOptions oo;
@@ -287,6 +299,16 @@ int run_task(Task task, const std::vector<std::string>& args) {
               << "; network on " << std::setprecision(1)
               << static_cast<double>(t.slots) / static_cast<double>(std::max<int64_t>(1, t.scenes))
               << " slots per scene\n";
+  if (task == Task::Graph && po.symmetry_ties)
+    std::cerr << "  symmetry ties: " << res.symmetry_ties << " objects took their symmetric partner's size and codes\n";
+  if (res.refine.scenes > 0) {
+    const auto& rf = res.refine;
+    std::cerr << "  refine " << std::left << std::setw(16) << "" << std::right << std::setw(12) << ms_text(rf.seconds)
+              << " total, " << ms_text(rf.seconds / static_cast<double>(rf.scenes)) << " per scene; kept in "
+              << rf.applied << " of " << rf.scenes << " scenes; graph edges met " << rf.satisfied_before << " -> "
+              << rf.satisfied_after << " of " << rf.edges << "; " << std::setprecision(1)
+              << static_cast<double>(rf.sweeps) / static_cast<double>(rf.scenes) << " sweeps per scene\n";
+  }
   if (task == Task::Complete && po.guidance_weight > 0 && res.guidance_loss_first > 0)
     std::cerr << "  guidance: relation CE of the kept objects " << std::setprecision(4) << res.guidance_loss_first
               << " (first step) -> " << res.guidance_loss_last << " (last step, last batch)\n";

@@ -380,6 +380,29 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
   return true;
 }
 
+// After S2 on a graph request: the symmetric ties of symmetry_tie_sources. Returns
+// the objects that took another's property.
+int tie_symmetric_sizes(SceneState& sc) {
+  if (!sc.req->graph) return 0;
+  const std::vector<int> src = symmetry_tie_sources(*sc.req->graph, sc.req->objects);
+  std::vector<int> slot_of(src.size(), -1);
+  for (size_t n = 0; n < sc.slots.size(); ++n) {
+    const Slot& s = sc.slots[n];
+    if (s.kind == SlotKind::Furniture && s.obj >= 0) slot_of[static_cast<size_t>(s.obj)] = static_cast<int>(n);
+  }
+  int tied = 0;
+  for (size_t k = 0; k < src.size(); ++k) {
+    if (src[k] < 0 || slot_of[k] < 0 || slot_of[static_cast<size_t>(src[k])] < 0) continue;
+    Slot& s = sc.slots[static_cast<size_t>(slot_of[k])];
+    const Slot& r = sc.slots[static_cast<size_t>(slot_of[static_cast<size_t>(src[k])])];
+    if (!s.sized || !r.sized) continue;
+    s.size = r.size;
+    s.feat = r.feat;
+    ++tied;
+  }
+  return tied;
+}
+
 bool in_range(StageId id, const PipelineOptions& opt) {
   return static_cast<int>(id) >= static_cast<int>(opt.first) && static_cast<int>(id) <= static_cast<int>(opt.last);
 }
@@ -437,7 +460,9 @@ PipelineResult run_pipeline(const ModelSet& models, const std::vector<SceneReque
             if (s.occupied() && !s.latent_known)
               throw InputError(SourceLoc{"", 0, 0, "sample " + sc->uid},
                                "the box stage needs relation latents: run the relation_latent stage or give a graph");
-      run_stage(cx, sm, batch, &guide, &result);
+      const bool ran = run_stage(cx, sm, batch, &guide, &result);
+      if (ran && id == StageId::Property && opt.symmetry_ties)
+        for (SceneState* sc : batch) result.symmetry_ties += tie_symmetric_sizes(*sc);
       if (id == StageId::Type)
         for (SceneState* sc : batch) repack(*sc);
     }
@@ -447,8 +472,28 @@ PipelineResult run_pipeline(const ModelSet& models, const std::vector<SceneReque
       opt.progress->flush();
     }
   }
-  result.seconds = total.seconds();
   for (const SceneState& sc : scenes) result.rooms.push_back(decode_scene(models, sc));
+  if (opt.refine.steps > 0) {
+    for (size_t k = 0; k < scenes.size(); ++k) {
+      const SceneState& sc = scenes[k];
+      if (!sc.req->graph) continue;
+      CL_CHECK(opt.extractor != nullptr, "relation refinement needs a relation extractor");
+      // The decoded objects come in slot order, which is the keep order too.
+      std::vector<uint8_t> keep;
+      for (const Slot& s : sc.slots)
+        if (s.kind == SlotKind::Furniture) keep.push_back(s.keep);
+      const RefineStats st = refine_layout(*sc.req->graph, keep, *opt.extractor, opt.refine, &result.rooms[k]);
+      RefineSummary& rs = result.refine;
+      rs.seconds += st.seconds;
+      rs.scenes += 1;
+      rs.applied += st.applied ? 1 : 0;
+      rs.edges += st.edges;
+      rs.satisfied_before += st.satisfied_before;
+      rs.satisfied_after += st.satisfied_after;
+      rs.sweeps += st.sweeps;
+    }
+  }
+  result.seconds = total.seconds();
   return result;
 }
 

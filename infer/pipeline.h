@@ -27,6 +27,7 @@
 #include "diffusion/sampler_config.h"
 #include "diffusion/stage_spec.h"
 #include "infer/model_set.h"
+#include "infer/relation_refine.h"
 #include "infer/scene_request.h"
 #include "relation/extract.h"
 
@@ -52,7 +53,14 @@ struct PipelineOptions {
   int64_t serial_tokens = 64;
   double latent_clip = 5.0;
   double guidance_weight = 1.0;  // completion: relation-CE guidance of S3 (Damped rule)
-  // Needed for completion guidance (the given objects' relations) only.
+  // Graph requests: after S2, objects joined by a symmetry edge take one size and
+  // one set of feature codes (infer/relation_refine.h, symmetry_tie_sources).
+  bool symmetry_ties = true;
+  // Graph requests: relation refinement of the decoded layout (infer/relation_refine.h);
+  // refine.steps = 0 (the default here; `sample graph` turns it on) leaves the
+  // model's layout as it is.
+  RefineOptions refine = RefineOptions{0};
+  // Needed for completion guidance (the given objects' relations) and refinement.
   const relation::RelationExtractor* extractor = nullptr;
   std::ostream* progress = nullptr;  // one line per batch
 };
@@ -65,10 +73,21 @@ struct StageTiming {
   int64_t slots = 0;    // sum over batches of batch size x slots the network evaluated
 };
 
+// Relation refinement over a run (graph requests, refine.steps > 0).
+struct RefineSummary {
+  double seconds = 0;   // wall time of refine_layout over all scenes
+  int64_t scenes = 0;   // scenes refined (graph requests)
+  int64_t applied = 0;  // scenes whose refined layout was kept
+  int64_t edges = 0, satisfied_before = 0, satisfied_after = 0;
+  int64_t sweeps = 0;
+};
+
 struct PipelineResult {
   std::vector<data::Room> rooms;    // one per request, uid = request uid
   std::vector<StageTiming> timings;  // stages that ran, in order
-  double seconds = 0;                // whole run
+  RefineSummary refine;              // after the stages; included in `seconds`
+  int64_t symmetry_ties = 0;         // objects that took another's size and codes after S2
+  double seconds = 0;                // whole run (stages, decoding, refinement)
   double guidance_loss_first = 0, guidance_loss_last = 0;  // completion diagnostics (last batch)
 };
 

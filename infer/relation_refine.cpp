@@ -1,0 +1,569 @@
+#include "infer/relation_refine.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numeric>
+
+#include "core/error.h"
+#include "core/timer.h"
+#include "data/polygon.h"
+#include "relation/compliance.h"
+#include "relation/extract_geometry.h"
+
+namespace caslayout::infer {
+
+using relation::Box;
+using relation::Category;
+using relation::NodeKind;
+
+std::vector<int> symmetry_tie_sources(const relation::RelationGraph& g, const std::vector<ObjectRequest>& objects) {
+  const int n = static_cast<int>(objects.size());
+  std::vector<int> parent(static_cast<size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  auto root = [&](int k) {
+    while (parent[static_cast<size_t>(k)] != k) k = parent[static_cast<size_t>(k)];
+    return k;
+  };
+  auto object_of = [&](int node) -> int {
+    if (node < 0 || node >= static_cast<int>(g.nodes.size())) return -1;
+    const relation::Node& nd = g.nodes[static_cast<size_t>(node)];
+    if (nd.kind != NodeKind::Furniture || nd.source < 0 || nd.source >= n) return -1;
+    return nd.source;
+  };
+  bool any = false;
+  for (const relation::RelationEdge& e : g.edges) {
+    if (e.cat != Category::Symmetry) continue;
+    const int a = object_of(e.subj), b = object_of(e.ref);
+    if (a < 0 || b < 0 || a == b) continue;
+    const ObjectRequest& oa = objects[static_cast<size_t>(a)];
+    const ObjectRequest& ob = objects[static_cast<size_t>(b)];
+    if ((oa.keep & kKeepSize) || (ob.keep & kKeepSize)) continue;
+    if (g.nodes[static_cast<size_t>(e.subj)].label != g.nodes[static_cast<size_t>(e.ref)].label) continue;
+    const int ra = root(a), rb = root(b);
+    if (ra != rb) parent[static_cast<size_t>(ra)] = rb, any = true;
+  }
+  std::vector<int> src(static_cast<size_t>(n), -1);
+  if (!any) return src;
+  for (int k = 0; k < n; ++k) {
+    const int r = root(k);
+    if (r != k) src[static_cast<size_t>(k)] = r;
+  }
+  return src;
+}
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+double deg2rad(double d) { return d * kPi / 180.0; }
+double hinge2(double v) { return v > 0 ? v * v : 0.0; }
+double wrap_angle(double t) { return std::remainder(t, 2 * kPi); }
+
+double radius_on(const Box& b, double nx, double ny) {
+  return b.a * std::abs(b.ux * nx + b.uy * ny) + b.b * std::abs(b.vx * nx + b.vy * ny);
+}
+
+// The extractor's footprint distance when the footprints are apart; when they
+// intersect, minus the smallest overlap on the four separating axes. The extractor
+// reads 0 everywhere inside an overlap, so a hinge on it alone could not push two
+// intersecting boxes apart (no gradient); the sign keeps d <= 0 <=> "touching".
+double signed_footprint(const Box& p, const Box& q) {
+  const double dx = q.cx - p.cx, dy = q.cy - p.cy;
+  const std::array<std::array<double, 2>, 4> axes{{{p.ux, p.uy}, {p.vx, p.vy}, {q.ux, q.uy}, {q.vx, q.vy}}};
+  double pen = INFINITY;
+  for (const auto& n : axes) {
+    const double o = radius_on(p, n[0], n[1]) + radius_on(q, n[0], n[1]) - std::abs(dx * n[0] + dy * n[1]);
+    if (o < 0) return relation::footprint_distance(p, q);
+    pen = std::min(pen, o);
+  }
+  return -pen;
+}
+
+double z_gap(const Box& a, const Box& b) { return std::max(a.z_bot, b.z_bot) - std::min(a.z_top, b.z_top); }
+
+// relation::box_distance with the signed footprint term (equal to it where it is > 0).
+double signed_box_distance(const Box& a, const Box& b) {
+  const double dxy = signed_footprint(a, b);
+  const double dz = std::max(0.0, z_gap(a, b));
+  if (dxy > 0) return std::sqrt(dxy * dxy + dz * dz);
+  return dz > 0 ? dz : dxy;
+}
+
+// Squared hinges keeping d inside the band of distance label `sub`, m inside each end.
+double band_energy(double d, int sub, double attach, double adjacent, double m) {
+  switch (static_cast<relation::Distance>(sub)) {
+    case relation::Distance::Attach: return hinge2(d - (attach - m));
+    case relation::Distance::Adjacent: return hinge2(attach + m - d) + hinge2(d - (adjacent - m));
+    case relation::Distance::Distant: return hinge2(adjacent + m - d);
+    default: return 0.0;
+  }
+}
+
+// How far (roughly in metres, > 0 = inside) a point lies inside the region that
+// direction_of (RELATIONS.md §3.1) labels with the side whose outward axis is q:
+// q, r are the point's coordinates along / across that axis in B's frame, hq, hr
+// B's half-extents along them. The region is the side's sector (e_q > 0,
+// e_r < κ e_q) plus its part of the corner wedge (outside the other sector,
+// e_q >= κ e_r, and the size-normalised offset test won by this side).
+double side_margin(double q, double r, double hq, double hr, double kappa) {
+  const double eq = q - hq, er = std::abs(r) - hr;
+  const double sector = kappa * eq - er;
+  const double norm = std::hypot(hq, hr);
+  const double ratio = norm > 0 ? (q * hr - std::abs(r) * hq) / norm : 0.0;
+  const double wedge = std::min(eq - kappa * er, ratio);
+  return std::min(eq, std::max(sector, wedge));
+}
+
+struct Margins {
+  double m = 0.02, rad = deg2rad(1.5);
+};
+
+double direction_energy(const Box& a, const Box& b, int sub, const relation::RelationConfig& cfg, const Margins& mg) {
+  const auto p = b.to_local(a.cx, a.cy);
+  const double kappa = std::tan(deg2rad(cfg.direction.ray_angle_deg));
+  using relation::Direction;
+  switch (static_cast<Direction>(sub)) {
+    case Direction::Front: return hinge2(mg.m - side_margin(p[1], p[0], b.b, b.a, kappa));
+    case Direction::Behind: return hinge2(mg.m - side_margin(-p[1], p[0], b.b, b.a, kappa));
+    case Direction::Left: return hinge2(mg.m - side_margin(p[0], p[1], b.a, b.b, kappa));
+    case Direction::Right: return hinge2(mg.m - side_margin(-p[0], p[1], b.a, b.b, kappa));
+    case Direction::Above:
+    case Direction::Under: {
+      // Inside B's footprint (row 1), the margin shrunk for small references; then
+      // the centre heights in the requested order.
+      const double mi = std::min(mg.m, 0.4 * std::min(b.a, b.b));
+      double e = hinge2(std::abs(p[0]) - (b.a - mi)) + hinge2(std::abs(p[1]) - (b.b - mi));
+      const double dz = a.cz - b.cz;
+      e += static_cast<Direction>(sub) == Direction::Above ? hinge2(mg.m - dz) : hinge2(mg.m + dz);
+      return e;
+    }
+    default: return 0.0;
+  }
+}
+
+double alignment_energy(const Box& a, const Box& b, int sub, const relation::RelationConfig& cfg, const Margins& mg) {
+  const auto p = b.to_local(a.cx, a.cy);
+  const double tc = cfg.align.center_tol_m, m = mg.m;
+  using relation::Alignment;
+  switch (static_cast<Alignment>(sub)) {
+    case Alignment::XCenter: return hinge2(std::abs(p[0]) - (tc - m));
+    // x-center has priority over y-center, y-center over edge (§3.3).
+    case Alignment::YCenter: return hinge2(std::abs(p[1]) - (tc - m)) + hinge2(tc + m - std::abs(p[0]));
+    case Alignment::Edge: {
+      double e = hinge2(tc + m - std::abs(p[0])) + hinge2(tc + m - std::abs(p[1]));
+      const double cross = b.ux * a.uy - b.uy * a.ux, dot = b.ux * a.ux + b.uy * a.uy;
+      const double dtheta = std::abs(std::atan2(cross, dot));
+      const double rr = std::fmod(dtheta, kPi / 2);
+      e += hinge2(std::min(rr, kPi / 2 - rr) - (deg2rad(cfg.align.yaw_tol_deg) - mg.rad));
+      const bool turned = std::abs(std::fmod(dtheta, kPi) - kPi / 2) < kPi / 4;
+      const double ax = turned ? a.b : a.a, ay = turned ? a.a : a.b;
+      double best = INFINITY;
+      for (double s : {-1.0, 1.0})
+        for (double t : {-1.0, 1.0}) {
+          best = std::min(best, std::abs(p[0] + s * ax - t * b.a));
+          best = std::min(best, std::abs(p[1] + s * ay - t * b.b));
+        }
+      const double te = cfg.align.edge_tol_m;
+      return e + hinge2(best - (te - std::min(m, 0.4 * te)));
+    }
+    default: return 0.0;
+  }
+}
+
+// The pose tests of §3.4 (sizes are not the refinement's to change).
+double symmetry_energy(const Box& a, const Box& b, const relation::RelationConfig& cfg, const Margins& mg) {
+  const auto& sc = cfg.symmetry;
+  const double dx = b.cx - a.cx, dy = b.cy - a.cy, sep = std::hypot(dx, dy);
+  double e = hinge2(sc.min_sep_m + mg.m - sep);
+  e += hinge2(std::abs(a.z_bot - b.z_bot) - (sc.zbot_tol_m - std::min(mg.m, 0.4 * sc.zbot_tol_m)));
+  if (sep > 1e-9) {
+    const double nx = dx / sep, ny = dy / sep;
+    const double vn = a.vx * nx + a.vy * ny;
+    const double rx = a.vx - 2 * vn * nx, ry = a.vy - 2 * vn * ny;
+    const double ang = std::atan2(std::abs(rx * b.vy - ry * b.vx), rx * b.vx + ry * b.vy);
+    e += hinge2(ang - (deg2rad(sc.mirror_tol_deg) - mg.rad));
+  }
+  return e;
+}
+
+struct Term {
+  enum Kind : uint8_t { Furniture, Wall, Element, Overlap } kind = Furniture;
+  int i = -1, j = -1;  // objects (j: the reference, or the other object of an overlap)
+  Category cat = Category::Direction;
+  int sub = 0;
+  const Box* element = nullptr;  // Element terms
+  double base = 0;               // Overlap: the sampled layout's overlap
+};
+
+class Problem {
+ public:
+  Problem(const relation::RelationGraph& g, const data::Room& layout, const relation::RoomGeometry& geo,
+          const relation::RelationConfig& cfg, const RefineOptions& opt)
+      : cfg_(cfg), opt_(opt), geo_(geo), polygon_(layout.floor_polygon), ceiling_(layout.ceiling) {
+    mg_.m = opt.margin_m;
+    mg_.rad = deg2rad(opt.margin_deg);
+    const int n = static_cast<int>(layout.objects.size());
+    box_ = geo.objects;
+    init_.resize(static_cast<size_t>(n));
+    for (int k = 0; k < n; ++k) init_[static_cast<size_t>(k)] = layout.objects[static_cast<size_t>(k)].obb;
+    pose_ = init_;
+    std::vector<std::vector<bool>> stacked(static_cast<size_t>(n), std::vector<bool>(static_cast<size_t>(n), false));
+    needs_z_.assign(static_cast<size_t>(n), false);
+    for (const relation::RelationEdge& e : g.edges) {
+      const relation::Node& a = g.nodes[static_cast<size_t>(e.subj)];
+      const relation::Node& b = g.nodes[static_cast<size_t>(e.ref)];
+      if (a.kind != NodeKind::Furniture || e.sub <= 0 || e.sub > relation::num_values(e.cat)) continue;
+      Term t;
+      t.i = a.source;
+      t.cat = e.cat;
+      t.sub = e.sub;
+      if (e.cat == Category::ArchDistance) {
+        if (b.kind == NodeKind::Furniture) continue;
+        if (b.kind == NodeKind::Wall) {
+          if (geo.walls.empty()) continue;
+          t.kind = Term::Wall;
+        } else {
+          t.kind = Term::Element;
+          t.element = &geo.elements(b.kind)[static_cast<size_t>(b.source)];
+        }
+      } else {
+        if (b.kind != NodeKind::Furniture || b.source == a.source) continue;
+        t.kind = Term::Furniture;
+        t.j = b.source;
+        const bool vertical = e.cat == Category::Direction &&
+                              (e.sub == int(relation::Direction::Above) || e.sub == int(relation::Direction::Under));
+        if (vertical) stacked[static_cast<size_t>(t.i)][static_cast<size_t>(t.j)] =
+            stacked[static_cast<size_t>(t.j)][static_cast<size_t>(t.i)] = true;
+        if (vertical || e.cat == Category::Symmetry)
+          needs_z_[static_cast<size_t>(t.i)] = needs_z_[static_cast<size_t>(t.j)] = true;
+      }
+      edges_.push_back(t);
+    }
+    // Overlaps: every furniture pair not asked to stack; only growth past the
+    // sampled overlap is penalised, so the term never fights the model's own layout.
+    if (opt.overlap > 0)
+      for (int i = 0; i < n; ++i)
+        for (int j = i + 1; j < n; ++j) {
+          if (stacked[static_cast<size_t>(i)][static_cast<size_t>(j)]) continue;
+          Term t;
+          t.kind = Term::Overlap;
+          t.i = i;
+          t.j = j;
+          t.base = overlap(box_[static_cast<size_t>(i)], box_[static_cast<size_t>(j)]);
+          overlaps_.push_back(t);
+        }
+    adj_.assign(static_cast<size_t>(n), {});
+    for (const auto* list : {&edges_, &overlaps_})
+      for (const Term& t : *list) {
+        adj_[static_cast<size_t>(t.i)].push_back(&t);
+        if (t.j >= 0) adj_[static_cast<size_t>(t.j)].push_back(&t);
+      }
+    floor_base_.assign(static_cast<size_t>(n), {});
+    if (use_floor())
+      for (int k = 0; k < n; ++k) floor_base_[static_cast<size_t>(k)] = outside(box_[static_cast<size_t>(k)]);
+  }
+
+  double edge_energy_total() const {
+    double e = 0;
+    for (const Term& t : edges_) e += term_energy(t);
+    return e;
+  }
+
+  // Sweeps of per-object descent (Gauss-Seidel order: object 0, 1, ... each using
+  // the others' latest poses) on the energy terms touching the object, gradients by
+  // central differences, step by backtracking. Returns the sweeps run.
+  int solve(const std::vector<uint8_t>& keep) {
+    const int n = static_cast<int>(pose_.size());
+    std::vector<std::array<bool, 4>> free(static_cast<size_t>(n));
+    for (int k = 0; k < n; ++k) {
+      const uint8_t kb = static_cast<size_t>(k) < keep.size() ? keep[static_cast<size_t>(k)] : 0;
+      const bool pos = !(kb & kKeepPosition), rot = !(kb & kKeepRotation);
+      free[static_cast<size_t>(k)] = {pos, pos, rot, pos && needs_z_[static_cast<size_t>(k)]};
+    }
+    std::vector<double> step(static_cast<size_t>(n), 0.5);
+    int sweeps = 0;
+    for (; sweeps < opt_.steps; ++sweeps) {
+      double moved = 0;
+      const bool jumps = sweeps % 10 == 0;
+      for (int k = 0; k < n; ++k) {
+        const auto& fr = free[static_cast<size_t>(k)];
+        if (!fr[0] && !fr[2]) continue;
+        if (jumps && jump(k, fr)) moved = 1;
+        const data::Obb start = pose_[static_cast<size_t>(k)];
+        const double e0 = local_energy(k, start);
+        // Every term is a squared hinge or a squared displacement: 0 means each is
+        // at its minimum, so the gradient is 0 too.
+        if (e0 <= 0) continue;
+        std::array<double, 4> grad{};
+        double gn = 0;
+        for (int v = 0; v < 4; ++v) {
+          if (!fr[static_cast<size_t>(v)]) continue;
+          constexpr double h = 1e-5;
+          data::Obb lo = start, hi = start;
+          var(lo, v) -= h;
+          var(hi, v) += h;
+          grad[static_cast<size_t>(v)] = (local_energy(k, hi) - local_energy(k, lo)) / (2 * h);
+          gn += grad[static_cast<size_t>(v)] * grad[static_cast<size_t>(v)];
+        }
+        if (!(gn > 1e-18)) continue;
+        double& a = step[static_cast<size_t>(k)];
+        for (int tries = 0; tries < 8; ++tries) {
+          data::Obb cand = start;
+          double d = 0;
+          for (int v = 0; v < 4; ++v) {
+            var(cand, v) -= a * grad[static_cast<size_t>(v)];
+            d = std::max(d, std::abs(a * grad[static_cast<size_t>(v)]));
+          }
+          if (local_energy(k, cand) < e0) {
+            set_pose(k, cand);
+            moved = std::max(moved, d);
+            a = std::min(a * 1.5, 4.0);
+            break;
+          }
+          a *= 0.5;
+        }
+      }
+      if (moved < 1e-6) {
+        ++sweeps;
+        break;
+      }
+    }
+    return sweeps;
+  }
+
+  const std::vector<data::Obb>& poses() const { return pose_; }
+
+  // Discrete moves for object k that descent cannot find (it stops where a sector or
+  // an overlap lies between the sampled pose and the requested one): its yaw turned
+  // by 90°, 180°, 270°; for each edge with k as subject, the pose that edge asks for
+  // (the point of the requested side or centre line nearest to k in the reference's
+  // frame, the yaw snapped to the reference's axes, the mirrored front of a symmetric
+  // partner). The best candidate is taken if it lowers k's local energy.
+  bool jump(int k, const std::array<bool, 4>& fr) {
+    const size_t kk = static_cast<size_t>(k);
+    const data::Obb start = pose_[kk];
+    const double e0 = local_energy(k, start);
+    if (e0 <= 0) return false;
+    std::vector<data::Obb> cand;
+    if (fr[2])
+      for (double t : {0.5 * kPi, kPi, -0.5 * kPi}) {
+        data::Obb o = start;
+        o.theta = wrap_angle(o.theta + t);
+        cand.push_back(o);
+      }
+    if (fr[0])
+      for (const Term* t : adj_[kk]) {
+        if (t->kind != Term::Furniture || t->i != k) continue;
+        if (term_energy(*t) <= 0) continue;
+        const Box& a = box_[kk];
+        const Box& b = box_[static_cast<size_t>(t->j)];
+        const auto p = b.to_local(a.cx, a.cy);
+        const double ra = radius_on(a, b.ux, b.uy), rb = radius_on(a, b.vx, b.vy);
+        const double gap = 0.5 * (cfg_.distance.attach_m + mg_.m);
+        auto place = [&](double lx, double ly, double theta) {
+          data::Obb o = start;
+          o.cx = b.cx + lx * b.ux + ly * b.vx;
+          o.cy = b.cy + lx * b.uy + ly * b.vy;
+          o.theta = theta;
+          cand.push_back(o);
+        };
+        const double px = std::clamp(p[0], -b.a, b.a), py = std::clamp(p[1], -b.b, b.b);
+        using relation::Direction;
+        if (t->cat == Category::Direction) {
+          switch (static_cast<Direction>(t->sub)) {
+            case Direction::Left: place(b.a + ra + gap, py, start.theta); break;
+            case Direction::Right: place(-(b.a + ra + gap), py, start.theta); break;
+            case Direction::Front: place(px, b.b + rb + gap, start.theta); break;
+            case Direction::Behind: place(px, -(b.b + rb + gap), start.theta); break;
+            default: place(0, 0, start.theta); break;
+          }
+        } else if (t->cat == Category::Alignment) {
+          if (t->sub == int(relation::Alignment::XCenter)) place(0, p[1], start.theta);
+          if (t->sub == int(relation::Alignment::YCenter)) place(p[0], 0, start.theta);
+          if (t->sub == int(relation::Alignment::Edge) && fr[2]) {
+            // The yaw of B plus the nearest multiple of 90°, then the nearest x line
+            // of A onto the nearest x line of B.
+            const double rel = wrap_angle(start.theta - b.theta);
+            const double q = std::round(rel / (0.5 * kPi)) * 0.5 * kPi;
+            const bool turned = std::abs(std::remainder(q, kPi)) > 0.25 * kPi;
+            const double ax = turned ? a.b : a.a;
+            const double side = p[0] >= 0 ? 1.0 : -1.0;
+            place(side * (b.a + ax), p[1], wrap_angle(b.theta + q));
+            place(side * (b.a - ax), p[1], wrap_angle(b.theta + q));
+          }
+        } else if (t->cat == Category::Symmetry && fr[2]) {
+          const double dx = b.cx - a.cx, dy = b.cy - a.cy, sep = std::hypot(dx, dy);
+          if (sep > 1e-9) {
+            const double nx = dx / sep, ny = dy / sep, vn = b.vx * nx + b.vy * ny;
+            const double vx = b.vx - 2 * vn * nx, vy = b.vy - 2 * vn * ny;
+            data::Obb o = start;
+            o.theta = std::atan2(vx, vy);  // v = (sin θ, cos θ)
+            o.cz = pose_[static_cast<size_t>(t->j)].cz - pose_[static_cast<size_t>(t->j)].hz + o.hz;
+            if (!fr[3]) o.cz = start.cz;
+            cand.push_back(o);
+          }
+        }
+      }
+    double best = e0;
+    int pick = -1;
+    for (size_t c = 0; c < cand.size(); ++c) {
+      const double e = local_energy(k, cand[c]);
+      if (e < best) best = e, pick = static_cast<int>(c);
+    }
+    if (pick < 0) return false;
+    set_pose(k, cand[static_cast<size_t>(pick)]);
+    return true;
+  }
+
+ private:
+  static double& var(data::Obb& o, int v) { return v == 0 ? o.cx : v == 1 ? o.cy : v == 2 ? o.theta : o.cz; }
+  bool use_floor() const { return opt_.floor > 0 && polygon_.size() >= 3; }
+
+  void set_pose(int k, const data::Obb& o) {
+    pose_[static_cast<size_t>(k)] = o;
+    box_[static_cast<size_t>(k)] = Box::from_obb(o);
+  }
+
+  static double overlap(const Box& a, const Box& b) {
+    const double zo = -z_gap(a, b);
+    if (zo <= 0) return 0.0;
+    const double r = std::hypot(a.a, a.b) + std::hypot(b.a, b.b);
+    if (std::hypot(a.cx - b.cx, a.cy - b.cy) >= r) return 0.0;
+    const double s = signed_footprint(a, b);
+    return s < 0 ? std::min(-s, zo) : 0.0;
+  }
+
+  // Per corner, its distance outside the floor polygon (0 inside).
+  std::array<double, 4> outside(const Box& b) const {
+    std::array<double, 4> out{};
+    for (size_t c = 0; c < 4; ++c) {
+      const double x = b.corners[c][0], y = b.corners[c][1];
+      if (data::point_in_polygon(polygon_, x, y)) continue;
+      double best = INFINITY;
+      for (size_t k = 0; k < polygon_.size(); ++k) {
+        const auto& p0 = polygon_[k];
+        const auto& p1 = polygon_[(k + 1) % polygon_.size()];
+        const double dx = p1[0] - p0[0], dy = p1[1] - p0[1], len2 = dx * dx + dy * dy;
+        const double t = len2 > 0 ? std::clamp(((x - p0[0]) * dx + (y - p0[1]) * dy) / len2, 0.0, 1.0) : 0.0;
+        best = std::min(best, std::hypot(p0[0] + t * dx - x, p0[1] + t * dy - y));
+      }
+      out[c] = best;
+    }
+    return out;
+  }
+
+  double term_energy(const Term& t) const {
+    const Box& a = box_[static_cast<size_t>(t.i)];
+    switch (t.kind) {
+      case Term::Furniture: {
+        const Box& b = box_[static_cast<size_t>(t.j)];
+        switch (t.cat) {
+          case Category::Direction: return direction_energy(a, b, t.sub, cfg_, mg_);
+          case Category::Distance:
+            return band_energy(signed_box_distance(a, b), t.sub, cfg_.distance.attach_m, cfg_.distance.adjacent_m, mg_.m);
+          case Category::Alignment: return alignment_energy(a, b, t.sub, cfg_, mg_);
+          case Category::Symmetry: return symmetry_energy(a, b, cfg_, mg_);
+          case Category::ArchDistance: break;
+        }
+        return 0.0;
+      }
+      case Term::Wall: {
+        // The nearest wall, as compliance measures it.
+        double d = INFINITY;
+        for (const Box& w : geo_.walls) d = std::min(d, signed_footprint(a, w));
+        return band_energy(d, t.sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m, mg_.m);
+      }
+      case Term::Element:
+        return band_energy(signed_footprint(a, *t.element), t.sub, cfg_.arch_distance.attach_m,
+                           cfg_.arch_distance.adjacent_m, mg_.m);
+      case Term::Overlap:
+        return opt_.overlap * hinge2(overlap(a, box_[static_cast<size_t>(t.j)]) - t.base);
+    }
+    return 0.0;
+  }
+
+  // Every term that depends on object k, with k at pose o.
+  double local_energy(int k, const data::Obb& o) {
+    const size_t kk = static_cast<size_t>(k);
+    const Box saved = box_[kk];
+    box_[kk] = Box::from_obb(o);
+    double e = 0;
+    for (const Term* t : adj_[kk]) e += term_energy(*t);
+    if (use_floor()) {
+      const auto out = outside(box_[kk]);
+      for (size_t c = 0; c < 4; ++c) e += opt_.floor * hinge2(out[c] - floor_base_[kk][c]);
+    }
+    const data::Obb& s = init_[kk];
+    if (needs_z_[kk]) {
+      // Heights move only for stacking and symmetry: stay between floor and ceiling.
+      e += opt_.floor * (hinge2(-box_[kk].z_bot) + hinge2(box_[kk].z_top - std::max(ceiling_, s.cz + s.hz)));
+    }
+    const double r = std::max(s.hx, s.hy);
+    const double dth = wrap_angle(o.theta - s.theta);
+    e += opt_.proximity * ((o.cx - s.cx) * (o.cx - s.cx) + (o.cy - s.cy) * (o.cy - s.cy) +
+                           (o.cz - s.cz) * (o.cz - s.cz) + r * r * dth * dth);
+    box_[kk] = saved;
+    return e;
+  }
+
+  const relation::RelationConfig& cfg_;
+  const RefineOptions& opt_;
+  const relation::RoomGeometry& geo_;
+  const std::vector<std::array<double, 2>>& polygon_;
+  double ceiling_;
+  Margins mg_;
+  std::vector<data::Obb> init_, pose_;
+  std::vector<Box> box_;
+  std::vector<bool> needs_z_;
+  std::vector<Term> edges_, overlaps_;
+  std::vector<std::vector<const Term*>> adj_;
+  std::vector<std::array<double, 4>> floor_base_;
+};
+
+}  // namespace
+
+double relation_energy(const relation::RelationGraph& g, const data::Room& layout,
+                       const relation::RelationExtractor& extractor, const RefineOptions& opt) {
+  relation::score_compliance(g, layout, extractor);  // validates the nodes against the layout
+  const relation::RoomGeometry geo = relation::RoomGeometry::build(layout, extractor.rules());
+  RefineOptions o = opt;
+  o.overlap = 0;
+  const Problem pb(g, layout, geo, extractor.config(), o);
+  return pb.edge_energy_total();
+}
+
+RefineStats refine_layout(const relation::RelationGraph& g, const std::vector<uint8_t>& keep,
+                          const relation::RelationExtractor& extractor, const RefineOptions& opt, data::Room* layout) {
+  Stopwatch sw;
+  RefineStats st;
+  const relation::ComplianceReport before = relation::score_compliance(g, *layout, extractor);
+  st.edges = static_cast<int>(before.overall().total);
+  st.satisfied_before = st.satisfied_after = static_cast<int>(before.overall().satisfied);
+  if (opt.steps <= 0 || st.satisfied_before == st.edges) {
+    st.seconds = sw.seconds();
+    return st;
+  }
+  const relation::RoomGeometry geo = relation::RoomGeometry::build(*layout, extractor.rules());
+  Problem pb(g, *layout, geo, extractor.config(), opt);
+  st.sweeps = pb.solve(keep);
+  data::Room refined = *layout;
+  for (size_t k = 0; k < refined.objects.size(); ++k) {
+    const uint8_t kb = k < keep.size() ? keep[k] : 0;
+    data::Obb& o = refined.objects[k].obb;
+    const data::Obb& p = pb.poses()[k];
+    if (!(kb & kKeepPosition)) o.cx = p.cx, o.cy = p.cy, o.cz = p.cz;
+    if (!(kb & kKeepRotation) && p.theta != o.theta) o.theta = wrap_angle(p.theta);
+  }
+  const int after = static_cast<int>(relation::score_compliance(g, refined, extractor).overall().satisfied);
+  // The hinges trade edges against each other and against the proximity term; a
+  // scene that ends up meeting no more edges keeps the model's layout.
+  if (after > st.satisfied_before) {
+    *layout = std::move(refined);
+    st.satisfied_after = after;
+    st.applied = true;
+  }
+  st.seconds = sw.seconds();
+  return st;
+}
+
+}  // namespace caslayout::infer

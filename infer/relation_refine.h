@@ -1,0 +1,78 @@
+#pragma once
+// Graph-conditioned sampling, after the networks: two deterministic steps that
+// turn the request graph's edges into geometry the extractor (RELATIONS.md §3-§4)
+// will read back.
+//  - Symmetric ties (after S2): for every symmetry edge whose two objects both
+//    have a generated size, the subject takes the reference's size and feature
+//    codes. RELATIONS.md §3.4 asks for equal sizes (< 0.05 m) and the same model;
+//    S2 samples each object's size on its own, so without the tie a symmetric pair
+//    is ~never symmetric, whatever S4 does.
+//  - Relation refinement (after S4, metric room coordinates): the furniture's
+//    ground position, yaw and, where an above/under or symmetry edge needs it,
+//    height are moved to minimise a sum of squared hinges, one per edge, written on
+//    the extractor's own quantities (relation/extract_geometry.h) with margins
+//    inside each threshold, plus a pull back to the sampled pose and penalties on
+//    new footprint overlaps and on corners leaving the floor polygon. Kept
+//    positions / rotations (KeepBits) never move. The result is kept only if the
+//    re-extracted graph meets more of the request's edges than the sampled layout.
+#include <cstdint>
+#include <vector>
+
+#include "data/layout.h"
+#include "infer/scene_request.h"
+#include "relation/extract.h"
+#include "relation/relations.h"
+
+namespace caslayout::infer {
+
+// For each request object k, the object whose size and feature codes it takes
+// after S2, or -1 (it keeps its own). Objects joined by symmetry edges of g form
+// groups (union-find over the edges in g's sorted order, the reference's root
+// becoming the root of the subject's group, so a single pair takes the reference's
+// property); every other member takes the root's. An edge is used only when both
+// nodes are furniture of the same class and neither object keeps its size.
+// Furniture node n stands for request object g.nodes[n].source.
+std::vector<int> symmetry_tie_sources(const relation::RelationGraph& g,
+                                      const std::vector<ObjectRequest>& objects);
+
+struct RefineOptions {
+  int steps = 40;            // sweeps over the movable objects (0 = off)
+  double margin_m = 0.02;    // hinge targets sit this far inside each metric threshold
+  double margin_deg = 1.5;   // ... and this far inside each angular one
+  double proximity = 0.01;   // weight of the squared displacement from the sampled pose
+  // Weight of footprint overlap (m, squared) beyond the sampled layout's, for pairs
+  // not asked to stack. 0.1 after measuring 0, 0.1, 0.3, 1 on bedrooms
+  // (docs/inference.md): at 1 it blocks most moves the edges need.
+  double overlap = 0.1;
+  // Weight of corners further outside the floor polygon than sampled. Off by
+  // default: the sampled layouts already have ~70 % of objects partly outside, and
+  // the term cost a third of the compliance gain without lowering R_out.
+  double floor = 0.0;
+};
+
+struct RefineStats {
+  int edges = 0;                             // request-graph edges scored
+  int satisfied_before = 0, satisfied_after = 0;  // after = before when not applied
+  int sweeps = 0;                            // sweeps run
+  bool applied = false;                      // the refined poses were kept
+  double seconds = 0;
+};
+
+// Refines `layout` in place towards graph g. Furniture node n of g stands for
+// layout->objects[g.nodes[n].source] (as in relation::score_compliance); element
+// nodes for the layout's walls / doors / windows. keep[k] holds the KeepBits of
+// object k (missing entries = nothing kept). Objects whose position is kept keep
+// cx, cy, cz; whose rotation is kept, theta; bit for bit. Sizes never change.
+// A layout that already meets every edge is returned untouched.
+// Throws InputError when g does not match the layout (score_compliance's checks).
+RefineStats refine_layout(const relation::RelationGraph& g, const std::vector<uint8_t>& keep,
+                          const relation::RelationExtractor& extractor, const RefineOptions& opt,
+                          data::Room* layout);
+
+// The refinement energy of a layout against g, for tests and diagnostics: the sum
+// of the edge hinges only (no proximity, overlap or floor terms), with the margins
+// of opt. Zero means every edge holds with its margin.
+double relation_energy(const relation::RelationGraph& g, const data::Room& layout,
+                       const relation::RelationExtractor& extractor, const RefineOptions& opt);
+
+}  // namespace caslayout::infer
