@@ -1,0 +1,367 @@
+// Relation refinement and symmetric ties (infer/relation_refine.h): on hand-built
+// pairs, one per category and value, the extractor reads the requested label after
+// refinement; kept attributes do not move; compliant layouts are left alone; ties
+// copy the property, in the function and through the pipeline.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <string>
+
+#include "core/error.h"
+#include "infer/pipeline.h"
+#include "infer/relation_refine.h"
+#include "infer/tasks.h"
+#include "relation/compliance.h"
+#include "relation/extract.h"
+#include "relation/relation_config.h"
+#include "tests/infer/test_pipeline_util.h"
+
+using namespace caslayout;
+using namespace caslayout::infer;
+using relation::Category;
+using relation::NodeKind;
+
+namespace {
+
+const relation::RelationExtractor& extractor() {
+  static relation::RelationExtractor ex(
+      relation::load_relation_config(std::string(CASLAYOUT_SOURCE_DIR) + "/configs/relations/bedroom.json"));
+  return ex;
+}
+
+data::Object object(const std::string& label, double cx, double cy, double theta, double hx, double hy, double hz,
+                    double cz = -1) {
+  data::Object o;
+  o.label = label;
+  o.obb.cx = cx;
+  o.obb.cy = cy;
+  o.obb.theta = theta;
+  o.obb.hx = hx;
+  o.obb.hy = hy;
+  o.obb.hz = hz;
+  o.obb.cz = cz < 0 ? hz : cz;  // on the floor unless given
+  return o;
+}
+
+// An 8 m x 8 m room (walls from the polygon): B = a double bed at the origin facing
+// +y, A = the object under test.
+data::Room room_with(const data::Object& a, const data::Object& b) {
+  data::Room r;
+  r.uid = "hand";
+  r.room_type = "bedroom";
+  r.floor_polygon = {{-4, -4}, {4, -4}, {4, 4}, {-4, 4}};
+  r.objects = {a, b};
+  return r;
+}
+
+data::Object bed() { return object("double_bed", 0, 0, 0, 1.0, 1.1, 0.5); }
+
+relation::Node furniture_node(const data::Room& r, int k) {
+  relation::Node n;
+  n.kind = NodeKind::Furniture;
+  n.label = r.objects[static_cast<size_t>(k)].label;
+  n.id = n.label + "_" + std::to_string(k + 1);
+  n.source = k;
+  return n;
+}
+
+// The graph A -> B with one edge of category cat and value sub (furniture B, or the
+// room's nearest wall / its first door when cat is ArchDistance).
+relation::RelationGraph one_edge(const data::Room& r, Category cat, int sub, NodeKind ref_kind = NodeKind::Furniture) {
+  relation::RelationGraph g;
+  g.room_uid = r.uid;
+  g.room_type = r.room_type;
+  for (int k = 0; k < static_cast<int>(r.objects.size()); ++k) g.nodes.push_back(furniture_node(r, k));
+  int ref = 1;
+  if (ref_kind != NodeKind::Furniture) {
+    relation::Node e;
+    e.kind = ref_kind;
+    e.label = relation::node_kind_name(ref_kind);
+    e.id = e.label + "_1";
+    e.source = 0;
+    ref = static_cast<int>(g.nodes.size());
+    g.nodes.push_back(e);
+  }
+  g.edges.push_back({0, ref, cat, sub});
+  g.sort_edges();
+  return g;
+}
+
+// The label the extractor gives the graph's single edge in `layout`.
+int measured(const relation::RelationGraph& g, const data::Room& layout) {
+  const relation::ComplianceReport rep = relation::score_compliance(g, layout, extractor());
+  REQUIRE(rep.overall().total == 1);
+  if (rep.overall().satisfied == 1) return g.edges[0].sub;
+  return -1;
+}
+
+// Refines, then requires the extractor to read the requested value.
+data::Room refine_to(const data::Room& start, const relation::RelationGraph& g, const std::vector<uint8_t>& keep = {}) {
+  REQUIRE(measured(g, start) != g.edges[0].sub);  // the case starts out wrong
+  data::Room r = start;
+  const RefineStats st = refine_layout(g, keep, extractor(), RefineOptions{}, &r);
+  CHECK(st.edges == 1);
+  CHECK(st.satisfied_before == 0);
+  CHECK(st.applied);
+  CHECK(st.satisfied_after == 1);
+  CHECK(measured(g, r) == g.edges[0].sub);
+  // Sizes and classes never change.
+  for (size_t k = 0; k < r.objects.size(); ++k) {
+    CHECK(r.objects[k].label == start.objects[k].label);
+    CHECK(r.objects[k].obb.hx == start.objects[k].obb.hx);
+    CHECK(r.objects[k].obb.hy == start.objects[k].obb.hy);
+    CHECK(r.objects[k].obb.hz == start.objects[k].obb.hz);
+  }
+  return r;
+}
+
+bool same_pose(const data::Obb& a, const data::Obb& b) {
+  return a.cx == b.cx && a.cy == b.cy && a.cz == b.cz && a.theta == b.theta && a.hx == b.hx && a.hy == b.hy &&
+         a.hz == b.hz;
+}
+
+}  // namespace
+
+TEST_CASE("refine: direction, every value, from the opposite side or from beside", "[infer][refine]") {
+  using D = relation::Direction;
+  const data::Object ns_right = object("nightstand", -1.7, 0.3, 0, 0.25, 0.25, 0.3);
+  const data::Object ns_left = object("nightstand", 1.7, 0.3, 0, 0.25, 0.25, 0.3);
+  const data::Object ns_behind = object("nightstand", 0.2, -1.8, 0, 0.25, 0.25, 0.3);
+  const data::Object ns_front = object("nightstand", 0.2, 1.8, 0, 0.25, 0.25, 0.3);
+  struct Case {
+    data::Object a;
+    D want;
+  };
+  for (const Case& c : {Case{ns_right, D::Left}, Case{ns_left, D::Right}, Case{ns_behind, D::Front},
+                        Case{ns_front, D::Behind}, Case{ns_front, D::Left}, Case{ns_right, D::Front},
+                        Case{ns_left, D::Under}}) {
+    INFO("want " << relation::value_name(Category::Direction, int(c.want)));
+    const data::Room r = room_with(c.a, bed());
+    refine_to(r, one_edge(r, Category::Direction, int(c.want)));
+  }
+  SECTION("above: a pendant lamp beside the bed and below its centre height moves over it and up") {
+    const data::Room r = room_with(object("pendant_lamp", 2.0, 0.5, 0, 0.2, 0.2, 0.1, 0.3), bed());
+    const data::Room out = refine_to(r, one_edge(r, Category::Direction, int(D::Above)));
+    CHECK(out.objects[0].obb.cz > out.objects[1].obb.cz);
+  }
+}
+
+TEST_CASE("refine: distance, every value", "[infer][refine]") {
+  using D = relation::Distance;
+  // Gaps of 1.0 m, 0.05 m and 0.5 m to the bed's right side (x = -1).
+  const data::Object far = object("nightstand", -2.25, 0.3, 0, 0.25, 0.25, 0.3);
+  const data::Object near = object("nightstand", -1.3, 0.3, 0, 0.25, 0.25, 0.3);
+  const data::Object mid = object("nightstand", -1.75, 0.3, 0, 0.25, 0.25, 0.3);
+  struct Case {
+    data::Object a;
+    D want;
+  };
+  for (const Case& c : {Case{far, D::Attach}, Case{near, D::Adjacent}, Case{mid, D::Distant}}) {
+    INFO("want " << relation::value_name(Category::Distance, int(c.want)));
+    const data::Room r = room_with(c.a, bed());
+    refine_to(r, one_edge(r, Category::Distance, int(c.want)));
+  }
+  SECTION("adjacent from an overlap: the signed distance pushes the two apart") {
+    const data::Room r = room_with(object("nightstand", -0.9, 0.3, 0, 0.25, 0.25, 0.3), bed());
+    refine_to(r, one_edge(r, Category::Distance, int(D::Adjacent)));
+  }
+}
+
+TEST_CASE("refine: alignment, every value", "[infer][refine]") {
+  using A = relation::Alignment;
+  SECTION("x-center: in front of the bed, 0.4 m off its centre line") {
+    const data::Room r = room_with(object("tv_stand", 0.4, 2.5, 0.05, 0.6, 0.2, 0.3), bed());
+    refine_to(r, one_edge(r, Category::Alignment, int(A::XCenter)));
+  }
+  SECTION("y-center: beside the bed, 0.4 m off its cross line") {
+    const data::Room r = room_with(object("nightstand", -1.6, 0.4, 0, 0.25, 0.25, 0.3), bed());
+    refine_to(r, one_edge(r, Category::Alignment, int(A::YCenter)));
+  }
+  SECTION("edge: beside the bed, turned 12 degrees, no edge on a line of the bed") {
+    const data::Room r = room_with(object("nightstand", -1.6, 0.55, 0.21, 0.25, 0.25, 0.3), bed());
+    const data::Room out = refine_to(r, one_edge(r, Category::Alignment, int(A::Edge)));
+    CHECK(std::abs(out.objects[0].obb.theta) < 0.21);
+  }
+  SECTION("edge from x-center: the priority x-center > edge is respected") {
+    const data::Room r = room_with(object("tv_stand", 0.0, 2.5, 0.0, 0.6, 0.2, 0.3), bed());
+    refine_to(r, one_edge(r, Category::Alignment, int(A::Edge)));
+  }
+}
+
+TEST_CASE("refine: symmetry of two equal nightstands", "[infer][refine]") {
+  // Equal sizes; the left one turned by 40 degrees and 8 cm higher than the right one.
+  data::Room r = room_with(object("nightstand", 1.3, 0.8, 0.7, 0.25, 0.25, 0.3, 0.38), bed());
+  r.objects.push_back(object("nightstand", -1.3, 0.8, 0, 0.25, 0.25, 0.3));
+  relation::RelationGraph g;
+  g.room_uid = r.uid;
+  g.room_type = r.room_type;
+  for (int k = 0; k < 3; ++k) g.nodes.push_back(furniture_node(r, k));
+  g.edges.push_back({0, 2, Category::Symmetry, int(relation::Symmetry::Symmetric)});
+  REQUIRE(relation::score_compliance(g, r, extractor()).overall().satisfied == 0);
+  data::Room out = r;
+  const RefineStats st = refine_layout(g, {}, extractor(), RefineOptions{}, &out);
+  CHECK(st.applied);
+  CHECK(relation::score_compliance(g, out, extractor()).overall().satisfied == 1);
+  // Only the pair moved; the bed has no edge and no overlap to resolve.
+  CHECK(same_pose(out.objects[1].obb, r.objects[1].obb));
+  SECTION("sizes are not the refinement's: different sizes stay non-symmetric") {
+    data::Room big = r;
+    big.objects[2].obb.hx = 0.4;
+    data::Room o2 = big;
+    refine_layout(g, {}, extractor(), RefineOptions{}, &o2);
+    CHECK(relation::score_compliance(g, o2, extractor()).overall().satisfied == 0);
+    CHECK(o2.objects[2].obb.hx == 0.4);
+  }
+}
+
+TEST_CASE("refine: wall and door distance, every value", "[infer][refine]") {
+  using D = relation::Distance;
+  struct Case {
+    data::Object a;
+    D want;
+  };
+  // Nearest wall x = -4: 0.05 m, 0.5 m and 3.4 m away.
+  const data::Object at_wall = object("wardrobe", -3.65, 2.0, 0, 0.3, 0.3, 1.0);
+  const data::Object off_wall = object("wardrobe", -3.2, 2.0, 0, 0.3, 0.3, 1.0);
+  const data::Object centre = object("wardrobe", -0.3, 2.5, 0, 0.3, 0.3, 1.0);
+  for (const Case& c : {Case{centre, D::Attach}, Case{at_wall, D::Adjacent}, Case{off_wall, D::Distant}}) {
+    INFO("wall, want " << relation::value_name(Category::ArchDistance, int(c.want)));
+    const data::Room r = room_with(c.a, bed());
+    refine_to(r, one_edge(r, Category::ArchDistance, int(c.want), NodeKind::Wall));
+  }
+  SECTION("door") {
+    data::Room r = room_with(centre, bed());
+    data::Element door;
+    door.kind = data::ElementKind::Door;
+    door.obb.cx = 2.0;
+    door.obb.cy = 4.0;
+    door.obb.hx = 0.45;
+    door.obb.hz = 1.0;
+    door.obb.cz = 1.0;
+    door.obb.theta = 3.14159265358979;  // +y into the room
+    r.elements.push_back(door);
+    refine_to(r, one_edge(r, Category::ArchDistance, int(D::Attach), NodeKind::Door));
+  }
+}
+
+TEST_CASE("refine: kept positions and rotations do not move, bit for bit", "[infer][refine]") {
+  const data::Room r = room_with(object("nightstand", -1.7, 0.3, 0.3, 0.25, 0.25, 0.3), bed());
+  const relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Left));
+  SECTION("the reference kept entirely, the subject's rotation kept") {
+    const data::Room out = refine_to(r, g, {kKeepRotation, kKeepAll});
+    CHECK(same_pose(out.objects[1].obb, r.objects[1].obb));
+    CHECK(out.objects[0].obb.theta == r.objects[0].obb.theta);
+  }
+  SECTION("everything kept: nothing can move, the layout is returned as it was") {
+    data::Room out = r;
+    const RefineStats st = refine_layout(g, {kKeepAll, kKeepAll}, extractor(), RefineOptions{}, &out);
+    CHECK_FALSE(st.applied);
+    CHECK(st.satisfied_after == 0);
+    for (size_t k = 0; k < 2; ++k) CHECK(same_pose(out.objects[k].obb, r.objects[k].obb));
+  }
+}
+
+TEST_CASE("refine: real rooms meet their own graphs and are not moved; steps 0 is off", "[infer][refine]") {
+  for (const data::Room& room : testing::sample_bedrooms("test", 4)) {
+    const relation::RelationGraph g = extractor().extract(room, relation::GraphKind::Sparse);
+    data::Room out = room;
+    const RefineStats st = refine_layout(g, {}, extractor(), RefineOptions{}, &out);
+    CHECK(st.satisfied_before == st.edges);
+    CHECK_FALSE(st.applied);
+    CHECK(st.sweeps == 0);
+    for (size_t k = 0; k < room.objects.size(); ++k) CHECK(same_pose(out.objects[k].obb, room.objects[k].obb));
+  }
+  const data::Room r = room_with(object("nightstand", -1.7, 0.3, 0, 0.25, 0.25, 0.3), bed());
+  const relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Left));
+  data::Room out = r;
+  RefineOptions off;
+  off.steps = 0;
+  const RefineStats st = refine_layout(g, {}, extractor(), off, &out);
+  CHECK_FALSE(st.applied);
+  CHECK(same_pose(out.objects[0].obb, r.objects[0].obb));
+  // The hinge energy is zero once every edge holds with its margin, positive before.
+  CHECK(relation_energy(g, r, extractor(), RefineOptions{}) > 0);
+  data::Room fixed = r;
+  refine_layout(g, {}, extractor(), RefineOptions{}, &fixed);
+  CHECK(relation_energy(g, fixed, extractor(), RefineOptions{}) < relation_energy(g, r, extractor(), RefineOptions{}));
+}
+
+TEST_CASE("refine: a graph that does not match the layout is an InputError", "[infer][refine]") {
+  const data::Room r = room_with(object("nightstand", -1.7, 0.3, 0, 0.25, 0.25, 0.3), bed());
+  relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Left));
+  g.nodes[0].label = "wardrobe";
+  data::Room out = r;
+  CHECK_THROWS_AS(refine_layout(g, {}, extractor(), RefineOptions{}, &out), InputError);
+}
+
+TEST_CASE("symmetric ties: groups take the reference's property", "[infer][refine]") {
+  relation::RelationGraph g;
+  auto node = [&](const std::string& label, int k) {
+    relation::Node n;
+    n.kind = NodeKind::Furniture;
+    n.label = label;
+    n.id = label + "_" + std::to_string(k);
+    n.source = k;
+    g.nodes.push_back(n);
+  };
+  node("nightstand", 0);
+  node("nightstand", 1);
+  node("double_bed", 2);
+  node("nightstand", 3);
+  node("wardrobe", 4);
+  std::vector<ObjectRequest> objs(5);
+  for (size_t k = 0; k < 5; ++k) objs[k].object.label = g.nodes[k].label, objs[k].keep = kKeepType;
+  const int sym = int(relation::Symmetry::Symmetric);
+  SECTION("a pair: the subject takes the reference's") {
+    g.edges = {{0, 1, Category::Symmetry, sym}};
+    CHECK(symmetry_tie_sources(g, objs) == std::vector<int>{1, -1, -1, -1, -1});
+  }
+  SECTION("a chain 0 -> 1, 3 -> 0: one group, every member takes the root's") {
+    g.edges = {{0, 1, Category::Symmetry, sym}, {3, 0, Category::Symmetry, sym}};
+    g.sort_edges();
+    CHECK(symmetry_tie_sources(g, objs) == std::vector<int>{1, -1, -1, 1, -1});
+  }
+  SECTION("no tie when a size is kept, the classes differ, or the edge is not symmetry") {
+    objs[1].keep = kKeepType | kKeepSize;
+    g.edges = {{0, 1, Category::Symmetry, sym},
+               {4, 3, Category::Symmetry, sym},
+               {3, 0, Category::Direction, int(relation::Direction::Left)}};
+    g.sort_edges();
+    CHECK(symmetry_tie_sources(g, objs) == std::vector<int>{-1, -1, -1, -1, -1});
+  }
+}
+
+TEST_CASE("symmetric ties: through the pipeline the pair comes out with one size", "[infer][refine]") {
+  const ModelSet& ms = testing::tiny_models();
+  data::Room room = testing::sample_bedrooms("test", 1).at(0);
+  // A graph of two nightstands and a bed with one symmetry edge.
+  room.objects = {object("nightstand", 1.3, 0.8, 0, 0.25, 0.25, 0.3), object("nightstand", -1.3, 0.8, 0, 0.25, 0.25, 0.3),
+                  bed()};
+  auto g = std::make_shared<relation::RelationGraph>();
+  for (int k = 0; k < 3; ++k) g->nodes.push_back(furniture_node(room, k));
+  g->edges = {{0, 1, Category::Symmetry, int(relation::Symmetry::Symmetric)}};
+  TaskInput ti;
+  ti.task = Task::Graph;
+  ti.rooms = {room};
+  ti.graphs = {g};
+  ti.complete_graph = false;
+  ti.samples_per_room = 2;
+  PipelineOptions opt;
+  opt.sampler = diffusion::sampler_preset("unipc");
+  opt.sampler.num_steps = 4;
+  opt.batch = 2;
+  opt.extractor = &extractor();
+  opt.refine.steps = 40;
+  const auto requests = make_requests(ti);
+  const PipelineResult res = run_pipeline(ms, requests, opt);
+  REQUIRE(res.rooms.size() == 2);
+  CHECK(res.symmetry_ties == 2);
+  CHECK(res.refine.scenes == 2);
+  CHECK(res.refine.satisfied_after >= res.refine.satisfied_before);
+  for (const data::Room& r : res.rooms) {
+    REQUIRE(r.objects.size() == 3);
+    CHECK(r.objects[0].obb.hx == r.objects[1].obb.hx);
+    CHECK(r.objects[0].obb.hy == r.objects[1].obb.hy);
+    CHECK(r.objects[0].obb.hz == r.objects[1].obb.hz);
+  }
+}
