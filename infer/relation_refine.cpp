@@ -57,26 +57,51 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 double deg2rad(double d) { return d * kPi / 180.0; }
 double hinge2(double v) { return v > 0 ? v * v : 0.0; }
+// std::hypot guards against overflow at ~1e154 m, which costs most of the refinement's
+// time; room coordinates are metres.
+double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 double wrap_angle(double t) { return std::remainder(t, 2 * kPi); }
 
 double radius_on(const Box& b, double nx, double ny) {
   return b.a * std::abs(b.ux * nx + b.uy * ny) + b.b * std::abs(b.vx * nx + b.vy * ny);
 }
 
-// The extractor's footprint distance when the footprints are apart; when they
-// intersect, minus the smallest overlap on the four separating axes. The extractor
-// reads 0 everywhere inside an overlap, so a hinge on it alone could not push two
-// intersecting boxes apart (no gradient); the sign keeps d <= 0 <=> "touching".
-double signed_footprint(const Box& p, const Box& q) {
+// Distance from point (x, y) to box b's footprint (0 inside), in b's frame.
+double point_box_distance(const Box& b, double x, double y) {
+  const auto l = b.to_local(x, y);
+  const double ex = std::max(0.0, std::abs(l[0]) - b.a), ey = std::max(0.0, std::abs(l[1]) - b.b);
+  return norm2(ex, ey);
+}
+
+// Smallest overlap of the two footprints on the four separating axes (their edge
+// normals); negative when some axis separates them.
+double sat_overlap(const Box& p, const Box& q) {
   const double dx = q.cx - p.cx, dy = q.cy - p.cy;
   const std::array<std::array<double, 2>, 4> axes{{{p.ux, p.uy}, {p.vx, p.vy}, {q.ux, q.uy}, {q.vx, q.vy}}};
   double pen = INFINITY;
   for (const auto& n : axes) {
     const double o = radius_on(p, n[0], n[1]) + radius_on(q, n[0], n[1]) - std::abs(dx * n[0] + dy * n[1]);
-    if (o < 0) return relation::footprint_distance(p, q);
+    if (o < 0) return o;
     pen = std::min(pen, o);
   }
-  return -pen;
+  return pen;
+}
+
+// The extractor's footprint distance when the footprints are apart; when they
+// intersect, minus the smallest overlap on the four separating axes. The extractor
+// reads 0 everywhere inside an overlap, so a hinge on it alone could not push two
+// intersecting boxes apart (no gradient); the sign keeps d <= 0 <=> "touching".
+// Apart, the distance of two convex polygons is attained at a vertex of one of them,
+// so the 8 corner-to-box distances give relation::footprint_distance (up to
+// rounding) without its 32 corner-to-edge distances: this is the refinement's
+// innermost function.
+double signed_footprint(const Box& p, const Box& q) {
+  const double o = sat_overlap(p, q);
+  if (o >= 0) return -o;
+  double d = INFINITY;
+  for (const auto& c : p.corners) d = std::min(d, point_box_distance(q, c[0], c[1]));
+  for (const auto& c : q.corners) d = std::min(d, point_box_distance(p, c[0], c[1]));
+  return d;
 }
 
 double z_gap(const Box& a, const Box& b) { return std::max(a.z_bot, b.z_bot) - std::min(a.z_top, b.z_top); }
@@ -116,11 +141,12 @@ double side_margin(double q, double r, double hq, double hr, double kappa) {
 
 struct Margins {
   double m = 0.02, rad = deg2rad(1.5);
+  double kappa = 0.5773502691896257;  // tan of the direction rays' angle (§3.1), set from the config
 };
 
 double direction_energy(const Box& a, const Box& b, int sub, const relation::RelationConfig& cfg, const Margins& mg) {
   const auto p = b.to_local(a.cx, a.cy);
-  const double kappa = std::tan(deg2rad(cfg.direction.ray_angle_deg));
+  const double kappa = mg.kappa;
   using relation::Direction;
   switch (static_cast<Direction>(sub)) {
     case Direction::Front: return hinge2(mg.m - side_margin(p[1], p[0], b.b, b.a, kappa));
@@ -202,6 +228,7 @@ class Problem {
       : cfg_(cfg), opt_(opt), geo_(geo), polygon_(layout.floor_polygon), ceiling_(layout.ceiling) {
     mg_.m = opt.margin_m;
     mg_.rad = deg2rad(opt.margin_deg);
+    mg_.kappa = std::tan(deg2rad(cfg.direction.ray_angle_deg));
     const int n = static_cast<int>(layout.objects.size());
     box_ = geo.objects;
     init_.resize(static_cast<size_t>(n));
@@ -284,7 +311,7 @@ class Problem {
     int sweeps = 0;
     for (; sweeps < opt_.steps; ++sweeps) {
       double moved = 0;
-      const bool jumps = sweeps % 10 == 0;
+      const bool jumps = opt_.jump_every > 0 && sweeps % opt_.jump_every == 0;
       for (int k = 0; k < n; ++k) {
         const auto& fr = free[static_cast<size_t>(k)];
         if (!fr[0] && !fr[2]) continue;
@@ -427,10 +454,10 @@ class Problem {
   static double overlap(const Box& a, const Box& b) {
     const double zo = -z_gap(a, b);
     if (zo <= 0) return 0.0;
-    const double r = std::hypot(a.a, a.b) + std::hypot(b.a, b.b);
-    if (std::hypot(a.cx - b.cx, a.cy - b.cy) >= r) return 0.0;
-    const double s = signed_footprint(a, b);
-    return s < 0 ? std::min(-s, zo) : 0.0;
+    const double r = norm2(a.a, a.b) + norm2(b.a, b.b);
+    if (norm2(a.cx - b.cx, a.cy - b.cy) >= r) return 0.0;
+    const double o = sat_overlap(a, b);
+    return o > 0 ? std::min(o, zo) : 0.0;
   }
 
   // Per corner, its distance outside the floor polygon (0 inside).
@@ -470,7 +497,13 @@ class Problem {
       case Term::Wall: {
         // The nearest wall, as compliance measures it.
         double d = INFINITY;
-        for (const Box& w : geo_.walls) d = std::min(d, signed_footprint(a, w));
+        const double reach = norm2(a.a, a.b);
+        for (const Box& w : geo_.walls) {
+          // A wall whose segment is further from A's centre than A's corners reach
+          // plus the best so far cannot be the nearest.
+          if (point_box_distance(w, a.cx, a.cy) - reach >= d) continue;
+          d = std::min(d, signed_footprint(a, w));
+        }
         return band_energy(d, t.sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m, mg_.m);
       }
       case Term::Element:

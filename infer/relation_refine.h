@@ -39,6 +39,10 @@ struct RefineOptions {
   int steps = 40;            // sweeps over the movable objects (0 = off)
   double margin_m = 0.02;    // hinge targets sit this far inside each metric threshold
   double margin_deg = 1.5;   // ... and this far inside each angular one
+  // Try the discrete moves (relation_refine.cpp, Problem::jump) every this many
+  // sweeps (0 = never). 2 met 5-12 % more living/dining-room edges than 10, at ~1.2x
+  // the time (docs/inference.md).
+  int jump_every = 2;
   double proximity = 0.01;   // weight of the squared displacement from the sampled pose
   // Weight of footprint overlap (m, squared) beyond the sampled layout's, for pairs
   // not asked to stack. 0.1 after measuring 0, 0.1, 0.3, 1 on bedrooms

@@ -286,6 +286,35 @@ TEST_CASE("refine: real rooms meet their own graphs and are not moved; steps 0 i
   CHECK(relation_energy(g, fixed, extractor(), RefineOptions{}) < relation_energy(g, r, extractor(), RefineOptions{}));
 }
 
+TEST_CASE("refine: real rooms with shuffled poses get their own graphs back", "[infer][refine]") {
+  // Every furniture pose moved by up to ±0.5 m and ±0.25 rad (a fixed LCG, so the
+  // case is the same on every platform): the rooms' own graphs are then far from
+  // met, and refinement with the true sizes recovers nearly all of them.
+  uint64_t state = 12345;
+  auto uniform = [&]() {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / static_cast<double>(1ull << 53) * 2.0 - 1.0;
+  };
+  long edges = 0, before = 0, after = 0;
+  for (const data::Room& room : testing::sample_bedrooms("test", 4)) {
+    const relation::RelationGraph g = extractor().extract(room, relation::GraphKind::Sparse);
+    data::Room moved = room;
+    for (auto& o : moved.objects) {
+      o.obb.cx += 0.5 * uniform();
+      o.obb.cy += 0.5 * uniform();
+      o.obb.theta += 0.25 * uniform();
+    }
+    const RefineStats st = refine_layout(g, {}, extractor(), RefineOptions{}, &moved);
+    edges += st.edges;
+    before += st.satisfied_before;
+    after += st.satisfied_after;
+  }
+  INFO(before << " -> " << after << " of " << edges);
+  REQUIRE(edges > 40);
+  CHECK(before < 0.8 * edges);
+  CHECK(after >= 0.9 * edges);
+}
+
 TEST_CASE("refine: a graph that does not match the layout is an InputError", "[infer][refine]") {
   const data::Room r = room_with(object("nightstand", -1.7, 0.3, 0, 0.25, 0.25, 0.3), bed());
   relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Left));
