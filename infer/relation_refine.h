@@ -37,7 +37,10 @@ std::vector<int> symmetry_tie_sources(const relation::RelationGraph& g,
 
 struct RefineOptions {
   int steps = 40;            // sweeps over the movable objects (0 = off)
-  double margin_m = 0.02;    // hinge targets sit this far inside each metric threshold
+  // Hinge targets sit this far inside each metric threshold (at most 40 % of the
+  // edge-alignment and z_bot tolerances). 0.05 met the most edges of 0.01-0.08 on
+  // sampled rooms: the other objects keep moving after an edge first holds.
+  double margin_m = 0.05;
   double margin_deg = 1.5;   // ... and this far inside each angular one
   // Try the discrete moves (relation_refine.cpp, Problem::jump) every this many
   // sweeps (0 = never). 2 met 5-12 % more living/dining-room edges than 10, at ~1.2x
