@@ -18,6 +18,9 @@
 //  - A stage with nothing to generate (e.g. S1 and S2 of rearrangement) is skipped.
 //  - Sample k draws its noise from its own generator (seed, k), so a sample does not
 //    depend on the batch it was drawn in (up to float summation order).
+//  - Graph requests: after S2, objects joined by symmetry edges take one size and set
+//    of feature codes (symmetry_ties); after decoding, relation refinement moves the
+//    furniture towards the graph's edges (refine; infer/relation_refine.h).
 #include <cstdint>
 #include <ostream>
 #include <string>

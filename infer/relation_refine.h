@@ -52,8 +52,8 @@ struct RefineOptions {
   // (docs/inference.md): at 1 it blocks most moves the edges need.
   double overlap = 0.1;
   // Weight of corners further outside the floor polygon than sampled. Off by
-  // default: the sampled layouts already have ~70 % of objects partly outside, and
-  // the term cost a third of the compliance gain without lowering R_out.
+  // default: ~70 % of the sampled objects are already partly outside, and at 0.1
+  // the term met 17 fewer of 241 bedroom edges for 2.3 points of R_out.
   double floor = 0.0;
 };
 
