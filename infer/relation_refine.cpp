@@ -362,10 +362,12 @@ class Problem {
 
   // Discrete moves for object k that descent cannot find (it stops where a sector or
   // an overlap lies between the sampled pose and the requested one): its yaw turned
-  // by 90°, 180°, 270°; for each edge with k as subject, the pose that edge asks for
-  // (the point of the requested side or centre line nearest to k in the reference's
-  // frame, the yaw snapped to the reference's axes, the mirrored front of a symmetric
-  // partner). The best candidate is taken if it lowers k's local energy.
+  // by 90°, 180°, 270°; for each violated wall / door / window edge, k slid along
+  // the element's normal into the requested band; for each violated edge with k as
+  // subject, the pose that edge asks for (the point of the requested side or centre
+  // line nearest to k in the reference's frame, the yaw snapped to the reference's
+  // axes, the mirrored front of a symmetric partner). The best candidate is taken if
+  // it lowers k's local energy.
   bool jump(int k, const std::array<bool, 4>& fr) {
     const size_t kk = static_cast<size_t>(k);
     const data::Obb start = pose_[kk];
@@ -376,6 +378,33 @@ class Problem {
       for (double t : {0.5 * kPi, kPi, -0.5 * kPi}) {
         data::Obb o = start;
         o.theta = wrap_angle(o.theta + t);
+        cand.push_back(o);
+      }
+    if (fr[0])
+      for (const Term* t : adj_[kk]) {
+        // Wall, door and window edges: k slid along the element's inward normal to
+        // a distance inside the requested band (the nearest wall for wall edges).
+        if ((t->kind != Term::Wall && t->kind != Term::Element) || term_energy(*t) <= 0) continue;
+        const Box& a = box_[kk];
+        double d = INFINITY;
+        const Box* el = t->element;
+        if (t->kind == Term::Wall)
+          for (const Box& w : geo_.walls) {
+            const double dw = signed_footprint(a, w);
+            if (dw < d) d = dw, el = &w;
+          }
+        else
+          d = signed_footprint(a, *el);
+        if (!el || !std::isfinite(d)) continue;
+        const double att = cfg_.arch_distance.attach_m, adj = cfg_.arch_distance.adjacent_m;
+        // Attach: half the attach distance; adjacent: a quarter of attach + adjacent
+        // (0.425 m at the defaults, in the band, nearer its inner end); distant: 0.3 m past it.
+        const double target = t->sub == int(relation::Distance::Attach)     ? 0.5 * att
+                              : t->sub == int(relation::Distance::Adjacent) ? 0.25 * (att + adj)
+                                                                            : adj + 0.3;
+        data::Obb o = start;
+        o.cx += (target - d) * el->vx;
+        o.cy += (target - d) * el->vy;
         cand.push_back(o);
       }
     if (fr[0])
