@@ -115,7 +115,9 @@ int run_fit(const std::vector<std::string>& args) {
   int steps = 3000, batch = 32, d_model = 128, heads = 4, enc_blocks = 4, dec_blocks = 4, seed = 1, threads = 0;
   int n_max = 0, log_every = 25, eval_every = 500, ffn_hidden = 0, head_hidden = 0, slot_code_dim = 32;
   double lr = 1e-3, weight_decay = 0.02, max_minutes = 0, kl_weight = 1e-3, none_weight = 1.0, dropout = 0.0;
-  bool no_rotate = false;
+  bool no_rotate = false, edge_mlp = false;
+  int bilinear_rank = 0;
+  std::string slot_code = "geometric";
   p.positional("DATA", &src, "rooms: an ATISS tree (e.g. ssr3dfront/bedroom) or canonical room JSON");
   p.option("--out", &out, "FILE", "checkpoint to write (atomically) at the end");
   p.option("--room-type", &room_type, "TYPE", "bedroom, livingroom or diningroom");
@@ -138,6 +140,9 @@ int run_fit(const std::vector<std::string>& args) {
   p.option("--dropout", &dropout, "P", "dropout on every residual sub-layer (training only)");
   p.option("--kl-weight", &kl_weight, "W", "weight of the KL term");
   p.option("--none-weight", &none_weight, "W", "class weight of None in the relation cross-entropy");
+  p.flag("--edge-mlp", &edge_mlp, "embed each edge token with a small MLP before the in-out attentions");
+  p.option("--pair-bilinear-rank", &bilinear_rank, "R", "rank of the bilinear term of the pair heads (0 = off)");
+  p.option("--slot-code", &slot_code, "KIND", "slot-code frequencies: geometric (the stage networks') or harmonic");
   p.flag("--no-rotate", &no_rotate, "do not turn rooms by random quarter turns (element OBBs turn, relations do not)");
   p.option("--seed", &seed, "S", "seed of initialisation, data order and draws");
   p.option("--threads", &threads, "T", "worker threads (0 = the default)");
@@ -181,6 +186,9 @@ int run_fit(const std::vector<std::string>& args) {
   cfg.kl_weight = kl_weight;
   cfg.dropout = dropout;
   cfg.none_weight = none_weight;
+  cfg.edge_mlp = edge_mlp;
+  cfg.slot_code = slot_code;
+  cfg.pair_bilinear_rank = bilinear_rank;
   validate(cfg, "vae fit flags");
   Rng rng(static_cast<uint64_t>(seed));
   RelationVae vae(cfg, rng);

@@ -40,6 +40,22 @@ Tensor slot_positional_code(int64_t n_slots, int64_t width, double period) {
   return sinusoidal_code(idx, width, period);
 }
 
+Tensor harmonic_slot_code(int64_t n_slots, int64_t width) {
+  CL_CHECK(n_slots > 0, "harmonic_slot_code: n_slots must be positive, got ", n_slots);
+  CL_CHECK(width > 0 && width % 2 == 0, "harmonic_slot_code: width must be even and positive, got ", width);
+  const int64_t half = width / 2;
+  const double two_pi = 6.283185307179586476925286766559;
+  Tensor out(Shape{n_slots, width});
+  for (int64_t i = 0; i < n_slots; ++i)
+    for (int64_t k = 0; k < half; ++k) {
+      // (i (k+1)) mod n_slots keeps the angle exact for large products.
+      const double a = two_pi * double((i * (k + 1)) % n_slots) / double(n_slots);
+      out[i * width + k] = static_cast<float>(std::cos(a));
+      out[i * width + half + k] = static_cast<float>(std::sin(a));
+    }
+  return out;
+}
+
 TimestepEmbedding::TimestepEmbedding(int64_t width, int64_t hidden, int64_t out, Rng& rng, double period)
     : width_(width), period_(period), fc1_(width, hidden, rng), fc2_(hidden, out, rng) {
   CL_CHECK(width > 0 && width % 2 == 0, "TimestepEmbedding: width must be even, got ", width);

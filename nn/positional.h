@@ -22,6 +22,11 @@ Tensor sinusoidal_code(const Tensor& positions, int64_t width, double period);
 Tensor timestep_embedding(const Tensor& t, int64_t width, double period = 1e4);
 // -> (n_slots, width): row i codes slot index i.
 Tensor slot_positional_code(int64_t n_slots, int64_t width, double period);
+// -> (n_slots, width): row i = [cos(i f_k) ; sin(i f_k)], f_k = 2π(k+1)/n_slots
+// (k < width/2), the harmonics of the n_slots-periodic index. With width/2 >=
+// n_slots/2 every two rows are about equally far apart (exactly, for width/2 >=
+// n_slots - 1), unlike the geometric code, where neighbouring slots nearly coincide.
+Tensor harmonic_slot_code(int64_t n_slots, int64_t width);
 
 // Timestep MLP (MODEL.md §3): sinusoid(width) -> Linear(width, hidden) -> GELU
 // -> Linear(hidden, out). Children "fc1", "fc2".

@@ -75,6 +75,7 @@ VaeBatchSpec vae_batch_spec(const VaeConfig& cfg, const data::Vocab& vocab, cons
   s.n_max = cfg.n_max;
   s.slot_code_dim = cfg.slot_code_dim;
   s.use_slot_code = cfg.use_slot_code;
+  s.harmonic_slot_code = cfg.slot_code == "harmonic";
   return s;
 }
 
@@ -141,7 +142,8 @@ VaeBatch make_vae_batch(const std::vector<VaeRoom>& rooms, const VaeBatchSpec& s
   for (auto& t : vb.targets) t = IndexTensor::full({B, N, N}, kIgnoreTarget);
 
   // Slot codes of all n_max slots, computed once.
-  const Tensor codes = nn::slot_positional_code(spec.n_max, P, double(spec.n_max));
+  const Tensor codes = spec.harmonic_slot_code ? nn::harmonic_slot_code(spec.n_max, P)
+                                               : nn::slot_positional_code(spec.n_max, P, double(spec.n_max));
   std::vector<int> all_slots(size_t(spec.n_max));
 
   for (int64_t b = 0; b < B; ++b) {

@@ -80,6 +80,7 @@ struct VaeBatchSpec {
   int n_max = 0;                // slot ids lie in [0, n_max); also the slot-code period
   int slot_code_dim = 32;
   bool use_slot_code = true;
+  bool harmonic_slot_code = false;  // VaeConfig::slot_code == "harmonic"
   int pad_to = 0;             // N; 0 = the largest node count of the batch
   int pad_multiple = 1;       // with pad_to 0: N rounded up to a multiple of this (fewer distinct shapes)
   bool random_slots = false;  // draw slot ids without replacement from [0, n_max) (rooms without `slots`)

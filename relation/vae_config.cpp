@@ -34,6 +34,8 @@ void validate(const VaeConfig& c, const std::string& source) {
     fail("dropout", "expected a probability in [0, 1), found " + std::to_string(c.dropout));
   if (!(c.kl_weight >= 0)) fail("kl_weight", "expected a weight >= 0, found " + std::to_string(c.kl_weight));
   if (!(c.none_weight > 0)) fail("none_weight", "expected a weight > 0, found " + std::to_string(c.none_weight));
+  if (c.slot_code != "geometric" && c.slot_code != "harmonic")
+    fail("slot_code", "expected \"geometric\" or \"harmonic\", found \"" + c.slot_code + "\"");
   if (c.pair_bilinear_rank < 0)
     fail("pair_bilinear_rank", "expected 0 (off) or a rank, found " + std::to_string(c.pair_bilinear_rank));
 }
@@ -46,7 +48,8 @@ nlohmann::json vae_config_to_json(const VaeConfig& c) {
           {"latent_dim", c.latent_dim},       {"slot_code_dim", c.slot_code_dim},
           {"use_slot_code", c.use_slot_code}, {"compact_edges", c.compact_edges},
           {"dropout", c.dropout},             {"kl_weight", c.kl_weight},
-          {"none_weight", c.none_weight},     {"pair_bilinear_rank", c.pair_bilinear_rank}};
+          {"none_weight", c.none_weight},     {"pair_bilinear_rank", c.pair_bilinear_rank},
+          {"edge_mlp", c.edge_mlp},           {"slot_code", c.slot_code}};
 }
 
 VaeConfig vae_config_from_json(const nlohmann::json& j, const std::string& source) {
@@ -54,7 +57,7 @@ VaeConfig vae_config_from_json(const nlohmann::json& j, const std::string& sourc
   if (!cur.is_object()) cur.fail("expected a JSON object with the relation VAE settings");
   cur.reject_unknown_keys({"vocab_size", "n_max", "d_model", "heads", "enc_blocks", "dec_blocks", "ffn_hidden",
                            "head_hidden", "latent_dim", "slot_code_dim", "use_slot_code", "compact_edges", "dropout", "kl_weight",
-                           "none_weight", "pair_bilinear_rank"});
+                           "none_weight", "pair_bilinear_rank", "edge_mlp", "slot_code"});
   VaeConfig c;
   auto get_int = [&](const char* key, int* out) {
     if (cur.has(key)) *out = static_cast<int>(cur.at(key).as_int());
@@ -72,6 +75,8 @@ VaeConfig vae_config_from_json(const nlohmann::json& j, const std::string& sourc
   get_int("pair_bilinear_rank", &c.pair_bilinear_rank);
   if (cur.has("use_slot_code")) c.use_slot_code = cur.at("use_slot_code").as_bool();
   if (cur.has("compact_edges")) c.compact_edges = cur.at("compact_edges").as_bool();
+  if (cur.has("edge_mlp")) c.edge_mlp = cur.at("edge_mlp").as_bool();
+  if (cur.has("slot_code")) c.slot_code = cur.at("slot_code").as_string();
   c.dropout = cur.get_double("dropout", c.dropout);
   c.kl_weight = cur.get_double("kl_weight", c.kl_weight);
   c.none_weight = cur.get_double("none_weight", c.none_weight);

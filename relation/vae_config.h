@@ -38,6 +38,22 @@ struct VaeConfig {
   // one GELU), aimed at telling two similar nodes apart (nightstand_1 vs
   // nightstand_2). 0 = off (the networks of older checkpoints).
   int pair_bilinear_rank = 0;
+  // Edge-token embedding: each raw edge token goes through Linear -> GELU ->
+  // Linear (width d_model) before the in-out attentions. The attentions' key/value
+  // projections are linear, so on raw tokens a node's attended sum keeps
+  // "which neighbour" (slot code j) and "which relation" (subcategory) as separate
+  // terms and cannot tell "left of A, right of B" from "right of A, left of B";
+  // the nonlinear embedding binds the two per edge. false = raw tokens (the
+  // networks of checkpoints before 2026-12-13, session 4).
+  bool edge_mlp = false;
+  // Slot code frequencies. "geometric": f_k = n_max^(-k/h), the stage networks'
+  // form (MODEL.md §2), whose low frequencies barely change from one slot to the
+  // next, so neighbouring slot ids get nearly equal codes. "harmonic": f_k =
+  // 2π(k+1)/n_max, k < h, the Fourier basis of the n_max-periodic slot index:
+  // with h >= n_max/2 every two slots are as far apart as any other two, which is
+  // what the VAE needs to point at one node among similar ones. "geometric" is
+  // what checkpoints before 2026-12-13 (session 4) were trained with.
+  std::string slot_code = "geometric";
 
   // Widths derived from the above.
   int ffn() const { return ffn_hidden > 0 ? ffn_hidden : 4 * d_model; }
@@ -46,6 +62,8 @@ struct VaeConfig {
   int node_feat_dim() const { return vocab_size + slot_code_dim + 8; }
   // Edge token: slot codes of both ends, category multi-hot (5), subcategory multi-hot (16).
   int edge_feat_dim() const;
+  // What the in-out attentions read per edge: the embedding's width, or the raw token's.
+  int edge_key_dim() const { return edge_mlp ? d_model : edge_feat_dim(); }
 };
 
 // Throws InputError (naming `source` and the field) for non-positive sizes, heads

@@ -17,7 +17,7 @@ nn::AttentionConfig edge_attention(const VaeConfig& c) {
   nn::AttentionConfig a;
   a.dim = c.d_model;
   a.heads = c.heads;
-  a.kv_dim = c.edge_feat_dim();
+  a.kv_dim = c.edge_key_dim();
   // No output bias: a node with no edges of this direction gets exactly 0 from
   // the sub-layer (its attention row is all masked), not a learned constant.
   a.out_bias = false;
@@ -165,8 +165,13 @@ VaeEncoder::VaeEncoder(const VaeConfig& c, Rng& rng)
       mu_(c.d_model, c.latent_dim, rng),
       logvar_(c.d_model, c.latent_dim, rng),
       compact_edges_(c.compact_edges) {
+  if (c.edge_mlp) {
+    edge_embed_.emplace(c.edge_feat_dim(), c.d_model, rng);
+    edge_embed_.emplace(c.d_model, c.d_model, rng);
+  }
   for (int k = 0; k < c.enc_blocks; ++k) blocks_.emplace(c, rng);
   register_module("embed", embed_);
+  if (c.edge_mlp) register_module("edge_embed", edge_embed_);
   register_module("blocks", blocks_);
   register_module("norm", norm_);
   register_module("mu", mu_);
@@ -175,8 +180,14 @@ VaeEncoder::VaeEncoder(const VaeConfig& c, Rng& rng)
 
 VaePosterior VaeEncoder::forward(const VaeNodes& nodes, const Tensor& edge_tokens, const Tensor& edge_mask,
                                  Rng* rng) const {
-  const InOutContext ctx =
+  InOutContext ctx =
       make_in_out_context(edge_tokens, edge_mask, compact_edges_ ? EdgeKeys::Compact : EdgeKeys::Dense);
+  if (!edge_embed_.empty()) {
+    // Padding keys are embedded too (to a nonzero vector) but stay masked.
+    auto embed = [&](const Var& t) { return edge_embed_[1].forward(gelu(edge_embed_[0].forward(t))); };
+    ctx.in_tokens = embed(ctx.in_tokens);
+    ctx.out_tokens = embed(ctx.out_tokens);
+  }
   Var x = embed_.forward(node_features(nodes));
   for (size_t k = 0; k < blocks_.size(); ++k) x = blocks_[k].forward(x, ctx, nodes.node_mask, rng);
   x = norm_.forward(x);

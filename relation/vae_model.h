@@ -2,6 +2,7 @@
 // The bidirectional relation VAE (MODEL.md §5; paper "Bidirectional relation VAE").
 //
 // Encoder: node tokens e_i = Linear([type one-hot ; slot code ; element OBB]),
+// edge tokens optionally embedded by a small MLP (VaeConfig::edge_mlp),
 // then enc_blocks in-out blocks, each a pre-norm residual sequence of
 //   (1) cross-attention from node i to its incoming edge tokens (edges j -> i,
 //       column i of the dense edge tensor),
@@ -94,6 +95,9 @@ class VaeEncoder : public nn::Module {
 
  private:
   nn::Linear embed_;
+  // edge_mlp: raw edge token -> hidden -> GELU -> d_model, shared by every block
+  // and both directions (empty otherwise).
+  nn::ModuleList<nn::Linear> edge_embed_;
   nn::ModuleList<VaeInOutBlock> blocks_;
   nn::LayerNorm norm_;
   nn::Linear mu_, logvar_;

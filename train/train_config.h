@@ -74,6 +74,14 @@ struct TrainConfig {
   // right swapped, walls renumbered), not a relabelling of the old one. Train
   // batches only; 0 = off (data.augmentations.p_mirror).
   double p_mirror = 0;
+  // Probability of training on the room with some furniture removed (each object
+  // with probability drop_furniture_rate, at least one kept) and its relation
+  // graph extracted again: zones, anchors and nearest walls are recomputed, so it
+  // is a new room and graph, not a subgraph. Like p_mirror: train batches of the
+  // stages that read relation graphs only; 0 = off
+  // (data.augmentations.p_drop_furniture / drop_furniture_rate).
+  double p_drop_furniture = 0;
+  double drop_furniture_rate = 0.25;
 
   uint64_t seed = 1;
   int batch_size = 64;

@@ -1,6 +1,8 @@
 #include "train/train_data.h"
 
 #include <algorithm>
+#include <deque>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <sstream>
@@ -33,6 +35,19 @@ void permute_slots(std::vector<T>& a, int b, int N, int w, const std::vector<int
   for (int i = 0; i < N; ++i) std::copy(old.begin() + i * w, old.begin() + (i + 1) * w, base + perm[i] * w);
 }
 
+
+// The room with furniture removed: each object with probability `rate`, at
+// least one kept (a room of one object still has its wall edge).
+data::Room drop_some_furniture(const data::Room& room, double rate, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unif(0.0, 1.0);
+  data::Room out = room;
+  out.objects.clear();
+  for (const auto& o : room.objects)
+    if (unif(rng) >= rate) out.objects.push_back(o);
+  if (out.objects.empty() && !room.objects.empty())
+    out.objects.push_back(room.objects[std::uniform_int_distribution<size_t>(0, room.objects.size() - 1)(rng)]);
+  return out;
+}
 
 // The room mirrored left/right: X -> -X. A yaw θ becomes −θ (the front axis
 // (sin θ, cos θ) mirrors to (−sin θ, cos θ)); the floor polygon's vertices are
@@ -176,12 +191,25 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
   // batch are the same with and without mirroring.
   std::mt19937_64 mirror_rng(seed ^ 0x6d6972726f72ULL);
   std::uniform_real_distribution<double> unif(0.0, 1.0);
+  // Furniture drop: its own stream too; the rooms live in `dropped` (a deque:
+  // stable addresses) until make_batch and tb.rooms have copied them.
+  std::mt19937_64 drop_rng(seed ^ 0x64726f70ULL);
+  std::deque<data::Room> dropped;
+  std::vector<std::shared_ptr<const relation::RelationGraph>> dropped_graphs;
   std::vector<bool> mirrored;
   for (size_t i : ids) {
     CL_CHECK(i < rooms.size(), "room ", i, " of ", rooms.size());
     const bool m = s == Split::Train && mirror() && unif(mirror_rng) < cfg_.p_mirror;
     mirrored.push_back(m);
-    ptrs.push_back(m ? &mirrored_[i] : &rooms[i]);
+    const data::Room* r = m ? &mirrored_[i] : &rooms[i];
+    std::shared_ptr<const relation::RelationGraph> g;
+    if (s == Split::Train && drop_furniture() && unif(drop_rng) < cfg_.p_drop_furniture && r->objects.size() > 1) {
+      dropped.push_back(drop_some_furniture(*r, cfg_.drop_furniture_rate, drop_rng));
+      r = &dropped.back();
+      g = std::make_shared<const relation::RelationGraph>(extractor_->extract(*r, relation::GraphKind::Sparse));
+    }
+    dropped_graphs.push_back(std::move(g));
+    ptrs.push_back(r);
   }
   std::mt19937_64 rng(seed);
   TrainBatch tb;
@@ -212,7 +240,11 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
     }
     if (!graphs) continue;
     const size_t id = ids[static_cast<size_t>(b)];
-    const relation::RelationGraph& g = mirrored[static_cast<size_t>(b)] ? mirrored_graphs_[id] : graphs_[idx(s)][id];
+    const auto& own = dropped_graphs[static_cast<size_t>(b)];
+    if (own) tb.owned_graphs.push_back(own);
+    const relation::RelationGraph& g = own                                 ? *own
+                                       : mirrored[static_cast<size_t>(b)] ? mirrored_graphs_[id]
+                                                                          : graphs_[idx(s)][id];
     std::vector<int> slots;
     for (int pos : graph_node_positions(src, g, N)) slots.push_back(perm[size_t(pos)]);
     tb.graphs.push_back(&g);

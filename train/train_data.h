@@ -37,6 +37,9 @@ struct TrainBatch {
   // the batch has no slot for, e.g. walls taken from a polygon, get a free padding slot).
   std::vector<const relation::RelationGraph*> graphs;
   std::vector<std::vector<int>> graph_slots;
+  // Graphs extracted for this batch only (rooms with furniture dropped); `graphs`
+  // points into them (shared_ptr: stable when the batch is moved).
+  std::vector<std::shared_ptr<const relation::RelationGraph>> owned_graphs;
   std::vector<size_t> room_ids;     // indices into the split's rooms
   uint64_t seed = 0;                // the augmentation seed the batch was drawn with
   int size() const { return nodes.B; }
@@ -85,11 +88,13 @@ class TrainData {
   // Validation batch `index` (0 .. num_val_batches − 1), identical at every call.
   TrainBatch val_batch(int index, int batch_size) const;
   int num_val_batches(int batch_size, int max_batches) const;
-  // Mirroring (cfg.p_mirror) applies to train batches while this is on (the
-  // default); the recipe turns it on for the stages that read relation graphs only,
-  // so type and property train exactly as without it.
+  // Mirroring (cfg.p_mirror) and furniture drop (cfg.p_drop_furniture) apply to
+  // train batches while this is on (the default); the recipe turns it on for the
+  // stages that read relation graphs only, so type and property train exactly as
+  // without them.
   void set_mirror(bool on) { mirror_on_ = on; }
   bool mirror() const { return mirror_on_ && !mirrored_.empty(); }
+  bool drop_furniture() const { return mirror_on_ && cfg_.augment && cfg_.p_drop_furniture > 0 && extractor_; }
   // A batch of the given rooms of a split, augmentation (if enabled) drawn from `seed`.
   TrainBatch make(Split s, const std::vector<size_t>& ids, uint64_t seed) const;
 

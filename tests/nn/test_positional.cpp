@@ -39,6 +39,37 @@ TEST_CASE("slot positional code uses the given fixed period", "[nn]") {
   for (int64_t j = 0; j < pe.numel(); ++j) CHECK(more[j] == pe[j]);
 }
 
+TEST_CASE("harmonic slot code: n-periodic harmonics, slots about equally far apart", "[nn]") {
+  auto dist = [](const Tensor& c, int64_t i, int64_t j) {
+    const int64_t w = c.size(1);
+    double s = 0;
+    for (int64_t k = 0; k < w; ++k) s += std::pow(double(c[i * w + k]) - double(c[j * w + k]), 2);
+    return std::sqrt(s);
+  };
+  auto spread = [&](const Tensor& c) {  // min / max distance over distinct slot pairs
+    double lo = 1e30, hi = 0;
+    for (int64_t i = 0; i < c.size(0); ++i)
+      for (int64_t j = i + 1; j < c.size(0); ++j) lo = std::min(lo, dist(c, i, j)), hi = std::max(hi, dist(c, i, j));
+    return lo / hi;
+  };
+  const Tensor h = harmonic_slot_code(24, 32);
+  REQUIRE(h.shape() == Shape({24, 32}));
+  for (int64_t i : {0, 5, 23})
+    for (int k = 0; k < 16; ++k) {
+      const double a = 2.0 * M_PI * double(k + 1) * double(i) / 24.0;
+      CHECK(h.at({i, k}) == Approx(std::cos(a)).margin(1e-6));
+      CHECK(h.at({i, 16 + k}) == Approx(std::sin(a)).margin(1e-6));
+    }
+  // 16 harmonics of 24 slots: every pair of slots is at least 0.85 of the largest
+  // distance apart; the geometric code (the VAE's default) puts slots 0 and 1 far
+  // closer than its farthest pair.
+  CHECK(spread(h) > 0.85);
+  CHECK(spread(slot_positional_code(24, 32, 24.0)) < 0.3);
+  // width/2 >= n - 1: exactly equidistant.
+  CHECK(spread(harmonic_slot_code(9, 16)) == Approx(1.0).epsilon(1e-5));
+  CHECK_THROWS_AS(harmonic_slot_code(24, 7), InternalError);
+}
+
 TEST_CASE("TimestepEmbedding: sinusoid -> Linear -> GELU -> Linear", "[nn]") {
   Rng rng(3);
   TimestepEmbedding te(128, 128, 128, rng);

@@ -197,6 +197,53 @@ TEST_CASE("vae: bilinear pair term — gradients, config round trip, off by defa
   CHECK_THROWS_AS(vae_config_from_json(bad, "bad.json"), InputError);
 }
 
+TEST_CASE("vae: edge-token MLP — gradients, nodes without edges stay 0, config round trip", "[vae]") {
+  VaeConfig cfg = tiny_config(bedroom().num_node_types(), 16, 8);
+  cfg.edge_mlp = true;
+  Rng rng(29);
+  RelationVae vae(cfg, rng);
+  const VaeBatch vb = hand_batch(cfg, 8);
+  GradCheckOptions opt;
+  opt.max_elems = 64;
+  opt.eps_scale = 1e-2;
+  auto rep = grad_check(
+      "vae loss (edge mlp)",
+      [&](std::vector<Var>& in) {
+        Rng draw(5);
+        return vae_loss(vae, vb, draw, true).total;
+      },
+      {param(vae, "encoder.edge_embed.0.weight"), param(vae, "encoder.edge_embed.1.bias"),
+       param(vae, "encoder.blocks.0.in_attn.wkv.weight")},
+      opt);
+  INFO(rep.text);
+  CHECK(rep.ok);
+
+  // The attentions now read d_model-wide keys, and a node without edges of a
+  // direction still gets exactly 0 from that sub-layer (its row stays masked).
+  VaeInOutBlock block(cfg, rng);
+  InOutContext ctx = make_in_out_context(vb.edge_tokens, vb.edge_mask);
+  const int64_t K = ctx.in_tokens.size(1);
+  ctx.in_tokens = Var(random_tensor({8, K, cfg.d_model}, rng));
+  ctx.out_tokens = Var(random_tensor({8, K, cfg.d_model}, rng));
+  Var x(random_tensor({1, 8, cfg.d_model}, rng));
+  const Tensor in = block.edge_term(x, ctx, true).value();
+  for (int i : {1, 3, 6, 7})
+    for (int k = 0; k < cfg.d_model; ++k) CHECK(in[i * cfg.d_model + k] == 0.f);
+
+  // Two parameters more (weight + bias) for each of the two layers; off by default
+  // so older checkpoints (no "edge_mlp" key) rebuild the network they were saved with.
+  VaeConfig off = cfg;
+  off.edge_mlp = false;
+  Rng rng2(29);
+  RelationVae plain(off, rng2);
+  CHECK(plain.named_parameters("").size() + 4 == vae.named_parameters("").size());
+  CHECK(vae_config_from_json(vae_config_to_json(cfg), "round trip").edge_mlp);
+  CHECK_FALSE(VaeConfig{}.edge_mlp);
+  nlohmann::json old = vae_config_to_json(cfg);
+  old.erase("edge_mlp");
+  CHECK_FALSE(vae_config_from_json(old, "old.json").edge_mlp);
+}
+
 TEST_CASE("vae: latent gradient for completion guidance", "[vae]") {
   VaeConfig cfg = tiny_config(bedroom().num_node_types(), 16, 8);
   Rng rng(31);

@@ -254,3 +254,49 @@ TEST_CASE("train data: mirrored rooms carry the graph extracted from the mirrore
   TrainBatch vb = data.val_batch(0, 4), pvb = plain.val_batch(0, 4);
   for (size_t b = 0; b < vb.rooms.size(); ++b) CHECK(vb.rooms[b].objects[0].obb.cx == pvb.rooms[b].objects[0].obb.cx);
 }
+
+TEST_CASE("train data: rooms with furniture dropped carry a freshly extracted graph", "[train][data]") {
+  TrainConfig cfg = testing::tiny_config();
+  cfg.augmentations.rotate_90 = false;  // compare the batch rooms with their source directly
+  cfg.p_drop_furniture = 1.0;
+  cfg.drop_furniture_rate = 0.5;
+  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  const relation::RelationExtractor ex(*data.relation_config());
+  int shrunk = 0;
+  for (int64_t step = 0; step < 3; ++step) {
+    const TrainBatch tb = data.train_batch(step, 8);
+    REQUIRE(tb.graphs.size() == tb.rooms.size());
+    for (size_t b = 0; b < tb.rooms.size(); ++b) {
+      const data::Room& src = data.rooms(Split::Train)[tb.room_ids[b]];
+      const data::Room& room = tb.rooms[b];
+      REQUIRE(!room.objects.empty());
+      REQUIRE(room.objects.size() <= src.objects.size());
+      // Every kept object is one of the source's, unchanged, in the source's order.
+      size_t k = 0;
+      for (const auto& o : room.objects) {
+        while (k < src.objects.size() && !(src.objects[k].label == o.label && src.objects[k].obb.cx == o.obb.cx &&
+                                           src.objects[k].obb.cy == o.obb.cy))
+          ++k;
+        CHECK(k < src.objects.size());
+        ++k;
+      }
+      if (room.objects.size() < src.objects.size()) {
+        ++shrunk;
+        CHECK(tb.owned_graphs.size() > 0);
+      }
+      // The graph is the extractor's for the batch room, furniture nodes included.
+      const relation::RelationGraph fresh = ex.extract(room, relation::GraphKind::Sparse);
+      CHECK(tb.graphs[b]->edges == fresh.edges);
+      CHECK(tb.graphs[b]->nodes == fresh.nodes);
+      CHECK(tb.graph_slots[b].size() == fresh.nodes.size());
+    }
+    // The same step gives the same batch (resume stays exact).
+    const TrainBatch again = data.train_batch(step, 8);
+    for (size_t b = 0; b < tb.rooms.size(); ++b) CHECK(again.rooms[b].objects.size() == tb.rooms[b].objects.size());
+  }
+  CHECK(shrunk > 0);
+  // Validation batches are never changed.
+  TrainBatch vb = data.val_batch(0, 4);
+  for (size_t b = 0; b < vb.rooms.size(); ++b)
+    CHECK(vb.rooms[b].objects.size() == data.rooms(Split::Val)[vb.room_ids[b]].objects.size());
+}
