@@ -2,7 +2,7 @@
 # Graph-conditioned compliance (issue #8) with and without relation refinement:
 # `caslayout sample graph --graph-from-room --no-complete` on the first N test rooms
 # of one room type, UniPC-15, 1 thread, in three configurations, then
-# `caslayout eval` (IoU, R_out, compliance against the real rooms' graphs) on each.
+# `caslayout eval` (IoU, R_out) on each.
 # Re-run it after replacing the models; docs/inference.md has the figures it gave.
 set -u
 
@@ -90,7 +90,10 @@ for cfg in model ties refine; do
     refine) flags=() ;;
   esac
   run_sample "$cfg" "$batch" "${flags[@]}" || continue
-  if ! "$bin" eval --real "$data:test" --gen "$out/$cfg/samples" --metrics iou,out,relations --graphs real \
+  # Compliance comes from the sample run (the graphs of the rooms as sampled, with
+  # their walls reduced to the models' m_max); `eval --graphs real` extracts them from
+  # the unreduced rooms, whose wall nodes a reduced layout does not have.
+  if ! "$bin" eval --real "$data:test" --gen "$out/$cfg/samples" --metrics iou,out \
       --room-type "$room_type" --json "$out/$cfg/eval.json" --quiet > "$out/$cfg/eval.txt" 2>&1; then
     echo "compliance_run.sh: eval of $cfg failed, see $out/$cfg/eval.txt" >&2
     status=1
