@@ -285,7 +285,7 @@ class Problem {
         adj_[static_cast<size_t>(t.i)].push_back(&t);
         if (t.j >= 0) adj_[static_cast<size_t>(t.j)].push_back(&t);
       }
-    floor_base_.assign(static_cast<size_t>(n), {});
+    floor_base_.assign(static_cast<size_t>(n), 0.0);
     if (use_floor())
       for (int k = 0; k < n; ++k) floor_base_[static_cast<size_t>(k)] = outside(box_[static_cast<size_t>(k)]);
   }
@@ -489,9 +489,10 @@ class Problem {
     return o > 0 ? std::min(o, zo) : 0.0;
   }
 
-  // Per corner, its distance outside the floor polygon (0 inside).
-  std::array<double, 4> outside(const Box& b) const {
-    std::array<double, 4> out{};
+  // The sum over the four corners of each one's distance outside the floor polygon
+  // (0 inside). A sum, not per corner: a 90° turn relabels the corners.
+  double outside(const Box& b) const {
+    double total = 0;
     for (size_t c = 0; c < 4; ++c) {
       const double x = b.corners[c][0], y = b.corners[c][1];
       if (data::point_in_polygon(polygon_, x, y)) continue;
@@ -503,9 +504,9 @@ class Problem {
         const double t = len2 > 0 ? std::clamp(((x - p0[0]) * dx + (y - p0[1]) * dy) / len2, 0.0, 1.0) : 0.0;
         best = std::min(best, std::hypot(p0[0] + t * dx - x, p0[1] + t * dy - y));
       }
-      out[c] = best;
+      total += best;
     }
-    return out;
+    return total;
   }
 
   double term_energy(const Term& t) const {
@@ -551,10 +552,7 @@ class Problem {
     box_[kk] = Box::from_obb(o);
     double e = 0;
     for (const Term* t : adj_[kk]) e += term_energy(*t);
-    if (use_floor()) {
-      const auto out = outside(box_[kk]);
-      for (size_t c = 0; c < 4; ++c) e += opt_.floor * hinge2(out[c] - floor_base_[kk][c]);
-    }
+    if (use_floor()) e += opt_.floor * hinge2(outside(box_[kk]) - floor_base_[kk]);
     const data::Obb& s = init_[kk];
     if (needs_z_[kk]) {
       // Heights move only for stacking and symmetry: stay between floor and ceiling.
@@ -579,7 +577,7 @@ class Problem {
   std::vector<bool> needs_z_;
   std::vector<Term> edges_, overlaps_;
   std::vector<std::vector<const Term*>> adj_;
-  std::vector<std::array<double, 4>> floor_base_;
+  std::vector<double> floor_base_;
 };
 
 }  // namespace

@@ -315,6 +315,24 @@ TEST_CASE("refine: real rooms with shuffled poses get their own graphs back", "[
   CHECK(after >= 0.9 * edges);
 }
 
+TEST_CASE("refine: the floor term holds objects inside the polygon", "[infer][refine]") {
+  // The bed (kept) ends 0.1 m from the wall x = 4 on its left side (+x): a nightstand
+  // to its left has to leave the room, unless the floor term stops it.
+  const data::Room r = room_with(object("nightstand", 1.5, -2.0, 0, 0.25, 0.25, 0.3), object("double_bed", 3.0, 0, 0, 0.9, 1.1, 0.5));
+  const relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Left));
+  auto out_x = [](const data::Room& room) { return room.objects[0].obb.cx + room.objects[0].obb.hx - 4.0; };
+  RefineOptions no_floor;
+  no_floor.floor = 0;
+  data::Room free_run = r;
+  refine_layout(g, {0, kKeepAll}, extractor(), no_floor, &free_run);
+  REQUIRE(out_x(free_run) > 0.1);  // without the term it walks out through the wall
+  RefineOptions with_floor;
+  with_floor.floor = 1;
+  data::Room held = r;
+  refine_layout(g, {0, kKeepAll}, extractor(), with_floor, &held);
+  CHECK(out_x(held) < 0.5 * out_x(free_run));
+}
+
 TEST_CASE("refine: a graph that does not match the layout is an InputError", "[infer][refine]") {
   const data::Room r = room_with(object("nightstand", -1.7, 0.3, 0, 0.25, 0.25, 0.3), bed());
   relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Left));
