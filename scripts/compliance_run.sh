@@ -102,6 +102,8 @@ done
 if [[ $timing -eq 1 ]]; then
   run_sample refine_b1 1
   run_sample refine_b64 64
+else
+  rm -rf "$out/refine_b1" "$out/refine_b64"  # no stale rows from an earlier --timing run
 fi
 
 python3 - "$out" "$room_type" "$rooms" <<'EOF' | tee "$out/summary.md"
