@@ -85,7 +85,7 @@ int run_train(const std::vector<std::string>& args) {
   if (!featcodes.empty()) cfg.featcodes_path = featcodes == "none" ? "" : featcodes;
   if (!data.empty() || !featcodes.empty()) cfg.resolved = train::train_config_to_json(cfg);
   train::RecipeOptions ro;
-  ro.tasks = train::expand_stage_argument(stage);
+  ro.tasks = train::expand_stage_argument(stage, cfg);
   for (const auto& t : ro.tasks) cfg.stage(t);  // every requested stage has steps, before anything runs
   ro.out_dir = out.empty() ? default_out(config) : out;
   ro.resume = resume;

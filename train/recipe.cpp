@@ -24,6 +24,17 @@ std::vector<std::string> expand_stage_argument(const std::string& stage) {
                    "unknown stage \"" + stage + "\" (expected all, type, property, cotrain, relation_latent, box or vae)");
 }
 
+std::vector<std::string> expand_stage_argument(const std::string& stage, const TrainConfig& cfg) {
+  std::vector<std::string> tasks = expand_stage_argument(stage);
+  const auto it = cfg.stages.find("cotrain");
+  const bool warm = it != cfg.stages.end() && it->second.init_vae == "vae";
+  if (stage == "all" && warm) {
+    const auto at = std::find(tasks.begin(), tasks.end(), "cotrain");
+    if (at != tasks.end()) tasks.insert(at, "vae");
+  }
+  return tasks;
+}
+
 nlohmann::json data_header(const TrainData& data, const TrainConfig& cfg) {
   const data::Vocab& v = data.vocab();
   nlohmann::json node_types = nlohmann::json::array();
@@ -99,6 +110,16 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
       stage = std::make_unique<StageTask>(diffusion::stage_spec_by_name(name == "cotrain" ? "box" : name), cfg.model,
                                           stage_task_options(cfg), init);
       task = stage.get();
+    }
+    if (name == "cotrain" && run.init_vae == "vae") {
+      // Warm start; a --resume then overwrites it with cotrain's own checkpoint.
+      const std::string path = opt.out_dir + "/vae/model.ckpt";
+      if (!fs::exists(path))
+        throw InputError(SourceLoc{cfg.source, 0, 0, "/stages/cotrain/init_vae"},
+                         "cotrain starts from the vae stage's weights, but " + path +
+                             " does not exist: run --stage vae first (or --stage all)");
+      vae->load_model(CheckpointReader(path), "model");
+      if (opt.progress) *opt.progress << "[cotrain] relation VAE initialised from " << path << "\n";
     }
     if (name == "cotrain") {
       cotrain = std::make_unique<CoTrainTask>(*vae, *stage, cfg.cotrain_vae_weight, cfg.cotrain_box_weight,

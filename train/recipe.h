@@ -40,6 +40,9 @@ struct TaskSummary {
 
 // "all" -> recipe_task_names(); a known name -> itself; else InputError listing the names.
 std::vector<std::string> expand_stage_argument(const std::string& stage);
+// The same, with "vae" run before "cotrain" in `all` when the config's cotrain
+// starts from the vae stage's weights (StageRun::init_vae).
+std::vector<std::string> expand_stage_argument(const std::string& stage, const TrainConfig& cfg);
 
 // The data facts every checkpoint header carries (normaliser bounds, vocabulary,
 // slot layout, mask camera).

@@ -144,11 +144,17 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
     if (std::find(names.begin(), names.end(), k) == names.end())
       o.at(k).fail("unknown stage \"" + k + "\" (expected type, property, relation_latent, box, vae or cotrain)");
     JsonCursor s = o.at(k);
-    s.reject_unknown_keys({"steps", "batch_size"});
+    s.reject_unknown_keys({"steps", "batch_size", "init_vae"});
     StageRun r;
     r.steps = get_int(s, "steps", 0, 1);
     if (!s.has("steps")) s.fail("expected \"steps\"");
     r.batch_size = static_cast<int>(get_int(s, "batch_size", 0, 1));
+    if (s.has("init_vae")) {
+      r.init_vae = s.at("init_vae").as_string();
+      if (k != "cotrain") s.at("init_vae").fail("only the cotrain stage starts from a trained VAE");
+      if (r.init_vae != "" && r.init_vae != "vae")
+        s.at("init_vae").fail("expected \"vae\" (start from the vae stage's weights) or \"\", got \"" + r.init_vae + "\"");
+    }
     c.stages[k] = r;
   }
 }
@@ -230,7 +236,10 @@ TrainConfig load_train_config(const std::string& path) {
 nlohmann::json train_config_to_json(const TrainConfig& c) {
   using nlohmann::json;
   json stages = json::object();
-  for (const auto& [k, s] : c.stages) stages[k] = {{"steps", s.steps}, {"batch_size", s.batch_size}};
+  for (const auto& [k, s] : c.stages) {
+    stages[k] = {{"steps", s.steps}, {"batch_size", s.batch_size}};
+    if (!s.init_vae.empty()) stages[k]["init_vae"] = s.init_vae;
+  }
   const auto& g = c.augmentations;
   return json{
       {"format", "caslayout-train"},

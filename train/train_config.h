@@ -18,7 +18,7 @@
 //    "ema": {"max_decay", "power"},
 //    "diffusion": {"beta_schedule", "num_train_steps", "beta_start", "beta_end", "prediction", "time_input", "t_min"},
 //    "losses": {"recon_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent"},
-//    "stages": {"<stage>": {"steps", "batch_size"}, ...},
+//    "stages": {"<stage>": {"steps", "batch_size"[, "init_vae" (cotrain)]}, ...},
 //    "logging": {"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every"}}
 #include <cstdint>
 #include <map>
@@ -50,6 +50,11 @@ enum class CotrainLatent { Sample, Mean };
 struct StageRun {
   int64_t steps = 0;
   int batch_size = 0;  // 0 = the config's batch_size
+  // cotrain only: "vae" = start the co-trained VAE from the vae stage's EMA
+  // weights (OUT/vae/model.ckpt), the box stage from scratch; `all` then runs vae
+  // before cotrain. "" = both from scratch. The VAE alone runs ~8x faster per
+  // step than co-training, so most of its steps are cheap there.
+  std::string init_vae;
 };
 
 struct TrainConfig {

@@ -48,3 +48,35 @@ TEST_CASE("recipe: all stages in order; relation_latent reads the co-trained VAE
   auto again = run_recipe(cfg, ro);
   for (const auto& s : again) REQUIRE(s.result.steps_this_run == 0);
 }
+
+TEST_CASE("recipe: cotrain can start from the vae stage's weights", "[train][recipe]") {
+  TrainConfig cfg = testing::tiny_config();
+  for (auto& [k, s] : cfg.stages) s.steps = 4;
+  cfg.val_every = 0;
+  cfg.stages["cotrain"].init_vae = "vae";
+  // `all` runs vae right before cotrain; single stages stay as asked.
+  REQUIRE(expand_stage_argument("all", cfg) ==
+          std::vector<std::string>{"type", "property", "vae", "cotrain", "relation_latent"});
+  REQUIRE(expand_stage_argument("cotrain", cfg) == std::vector<std::string>{"cotrain"});
+  RecipeOptions ro;
+  ro.out_dir = testing::scratch_dir("recipe_init_vae");
+  ro.tasks = {"cotrain"};
+  REQUIRE_THROWS_WITH(run_recipe(cfg, ro), Catch::Contains("--stage vae"));
+  ro.tasks = {"vae"};
+  run_recipe(cfg, ro);
+  // One cotrain step at learning rate 0 moves no weight: the co-trained VAE is
+  // the vae stage's EMA weights (up to the EMA's rounding of equal values).
+  cfg.stages["cotrain"].steps = 1;
+  cfg.lr.shape = nn::LrShape::Constant;
+  cfg.lr.base_lr = 0;
+  cfg.adamw.lr = 0;
+  ro.tasks = {"cotrain"};
+  run_recipe(cfg, ro);
+  CheckpointReader v(ro.out_dir + "/vae/model.ckpt"), c(ro.out_dir + "/cotrain/model.ckpt");
+  for (const char* name : {"encoder.mu.weight", "decoder.heads.0.out.weight"}) {
+    const Tensor a = v.read(std::string("model.vae.") + name);
+    const Tensor b = c.read(std::string("model.vae.") + name);
+    REQUIRE(a.numel() == b.numel());
+    for (int64_t i = 0; i < a.numel(); ++i) REQUIRE(b[i] == Approx(a[i]).margin(1e-6));
+  }
+}
