@@ -104,6 +104,11 @@ StageTargets make_stage_targets(const diffusion::StageSpec& spec, const data::No
   diffusion::make_training_batch(*obj.schedule, obj.objective, x0.data(), static_cast<size_t>(B), N * W, masks, noise,
                                  &ob);
 
+  if (obj.size_weight != 1.f && spec.noised.has(Field::Size)) {
+    const int o = offset[static_cast<int>(Field::Size)];
+    for (size_t s = 0; s < BN; ++s)
+      for (int q = 0; q < diffusion::field_width(Field::Size, vocab_size); ++q) ob.weight[s * W + o + q] *= obj.size_weight;
+  }
   StageTargets st;
   st.t = ob.t;
   st.target = Tensor::from({B, N, W}, ob.target);

@@ -42,6 +42,7 @@ struct StageObjective {
   const diffusion::Schedule* schedule = nullptr;
   diffusion::ObjectiveConfig objective;
   diffusion::TimeInput time_input = diffusion::TimeInput::Index;
+  float size_weight = 1.f;  // multiplies the loss weight of the noised size channels
 };
 
 // True for the fields a building element has of its own (type and OBB), which are

@@ -13,6 +13,7 @@ StageTaskOptions stage_task_options(const TrainConfig& cfg) {
   o.objective = cfg.objective;
   o.time_input = cfg.time_input;
   o.recon_weight = cfg.recon_weight;
+  o.size_weight = cfg.size_weight;
   return o;
 }
 
@@ -32,7 +33,7 @@ LossTerms StageTask::loss(const TrainBatch& batch, const TaskRandom& r) {
 }
 
 LossTerms StageTask::loss_with(const TrainBatch& batch, const TaskRandom& r, const Var& rel_latent) {
-  StageObjective obj{&schedule_, opt_.objective, opt_.time_input};
+  StageObjective obj{&schedule_, opt_.objective, opt_.time_input, static_cast<float>(opt_.size_weight)};
   StageTargets st =
       make_stage_targets(spec_, batch.nodes, model_.denoiser.vocab_size, obj, rel_latent, r.noise);
   diffusion::DenoiserOutput out = net_->forward(st.input, nullptr, net_->training() ? &r.rng : nullptr);
@@ -99,7 +100,7 @@ nlohmann::json StageTask::header() const {
         {"t_min", opt_.objective.t_min}}},
       // MODEL.md §3 / SAMPLERS.md §11.14: what the network was told as its time.
       {"time_input", diffusion::to_string(opt_.time_input)},
-      {"losses", {{"recon_weight", opt_.recon_weight}}}};
+      {"losses", {{"recon_weight", opt_.recon_weight}, {"size_weight", opt_.size_weight}}}};
   if (latent_source_) h["rel_latent"] = latent_source_->header();
   return h;
 }

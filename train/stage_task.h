@@ -4,7 +4,8 @@
 //   loss_eps   = Σ over weighted coordinates of (ε̂ − ε)², divided by the number
 //                of valid slots (summed over a slot's channels, not averaged);
 //   loss_recon = (1/m) Σ_i ‖B̂_i − B_i‖² over the m building-element slots (L_rc);
-//   total      = loss_eps + recon_weight · loss_recon.
+//   total      = loss_eps + recon_weight · loss_recon;
+// the size channels' terms of loss_eps count size_weight times (1 = MODEL.md).
 // Stages that read relation latents take them from a LatentSource (the frozen,
 // co-trained encoder) or, while co-training, from loss_with()'s argument.
 #include <memory>
@@ -34,6 +35,7 @@ struct StageTaskOptions {
   diffusion::ObjectiveConfig objective;
   diffusion::TimeInput time_input = diffusion::TimeInput::Index;
   double recon_weight = 1.0;
+  double size_weight = 1.0;
 };
 StageTaskOptions stage_task_options(const TrainConfig& cfg);
 

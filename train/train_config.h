@@ -17,7 +17,7 @@
 //    "lr_schedule": {"shape", "warmup_steps", "min_lr", "decay_per_epoch"},
 //    "ema": {"max_decay", "power"},
 //    "diffusion": {"beta_schedule", "num_train_steps", "beta_start", "beta_end", "prediction", "time_input", "t_min"},
-//    "losses": {"recon_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent"},
+//    "losses": {"recon_weight", "size_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent"},
 //    "stages": {"<stage>": {"steps", "batch_size"[, "init_vae" (cotrain)]}, ...},
 //    "logging": {"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every"}}
 #include <cstdint>
@@ -82,8 +82,9 @@ struct TrainConfig {
   // Probability of training on the room with some furniture removed (each object
   // with probability drop_furniture_rate, at least one kept) and its relation
   // graph extracted again: zones, anchors and nearest walls are recomputed, so it
-  // is a new room and graph, not a subgraph. Like p_mirror: train batches of the
-  // stages that read relation graphs only; 0 = off
+  // is a new room and graph, not a subgraph. Train batches of the vae stage only
+  // (a warm start for cotrain: stages.cotrain.init_vae): the box and
+  // relation-latent stages would learn partial rooms; 0 = off
   // (data.augmentations.p_drop_furniture / drop_furniture_rate).
   double p_drop_furniture = 0;
   double drop_furniture_rate = 0.25;
@@ -103,6 +104,10 @@ struct TrainConfig {
   diffusion::TimeInput time_input = diffusion::TimeInput::Index;
 
   double recon_weight = 1.0;  // L = L_eps + w·L_rc (MODEL.md §4: weight 1 [PROP])
+  // Weight of the 3 size channels in S2's ε loss (MODEL.md §4 sums all 259 of
+  // size + feature codes with weight 1, so sizes carry about 1 % of the loss;
+  // short CPU schedules then leave sizes nearly class-blind). 1 = MODEL.md.
+  double size_weight = 1.0;
   double cotrain_vae_weight = 1.0, cotrain_box_weight = 1.0;  // paper: 1 : 1
   CotrainLatent cotrain_latent = CotrainLatent::Sample;
 

@@ -88,13 +88,16 @@ class TrainData {
   // Validation batch `index` (0 .. num_val_batches − 1), identical at every call.
   TrainBatch val_batch(int index, int batch_size) const;
   int num_val_batches(int batch_size, int max_batches) const;
-  // Mirroring (cfg.p_mirror) and furniture drop (cfg.p_drop_furniture) apply to
-  // train batches while this is on (the default); the recipe turns it on for the
-  // stages that read relation graphs only, so type and property train exactly as
-  // without them.
+  // Mirroring (cfg.p_mirror) applies to train batches while this is on (the
+  // default); the recipe turns it on for the stages that read relation graphs
+  // only, so type and property train exactly as without it.
   void set_mirror(bool on) { mirror_on_ = on; }
   bool mirror() const { return mirror_on_ && !mirrored_.empty(); }
-  bool drop_furniture() const { return mirror_on_ && cfg_.augment && cfg_.p_drop_furniture > 0 && extractor_; }
+  // Furniture drop (cfg.p_drop_furniture) applies to train batches while this is
+  // on (default off); the recipe turns it on for the vae stage only: the box and
+  // relation-latent stages would learn the layouts and latents of partial rooms.
+  void set_drop_furniture(bool on) { drop_on_ = on; }
+  bool drop_furniture() const { return drop_on_ && cfg_.augment && cfg_.p_drop_furniture > 0 && extractor_; }
   // A batch of the given rooms of a split, augmentation (if enabled) drawn from `seed`.
   TrainBatch make(Split s, const std::vector<size_t>& ids, uint64_t seed) const;
 
@@ -113,6 +116,7 @@ class TrainData {
   std::vector<data::Room> mirrored_;
   std::vector<relation::RelationGraph> mirrored_graphs_;
   bool mirror_on_ = true;
+  bool drop_on_ = false;
   std::unique_ptr<relation::RelationExtractor> extractor_;
 };
 

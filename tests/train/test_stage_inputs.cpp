@@ -262,6 +262,12 @@ TEST_CASE("train data: rooms with furniture dropped carry a freshly extracted gr
   cfg.drop_furniture_rate = 0.5;
   TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
   const relation::RelationExtractor ex(*data.relation_config());
+  // Off until asked for (the recipe: the vae stage only).
+  for (size_t b = 0; b < 8; ++b) {
+    const TrainBatch tb = data.train_batch(0, 8);
+    CHECK(tb.rooms[b].objects.size() == data.rooms(Split::Train)[tb.room_ids[b]].objects.size());
+  }
+  data.set_drop_furniture(true);
   int shrunk = 0;
   for (int64_t step = 0; step < 3; ++step) {
     const TrainBatch tb = data.train_batch(step, 8);
@@ -299,4 +305,36 @@ TEST_CASE("train data: rooms with furniture dropped carry a freshly extracted gr
   TrainBatch vb = data.val_batch(0, 4);
   for (size_t b = 0; b < vb.rooms.size(); ++b)
     CHECK(vb.rooms[b].objects.size() == data.rooms(Split::Val)[vb.room_ids[b]].objects.size());
+}
+
+TEST_CASE("stage inputs: size_weight scales the size channels' loss weight only", "[train][inputs]") {
+  Fixture& f = fx();
+  TrainBatch tb = f.data.train_batch(3, 16);
+  const data::NodeBatch& nb = tb.nodes;
+  const auto& spec = diffusion::stage_spec(StageId::Property);
+  StageObjective plain{&f.schedule, f.cfg.objective, f.cfg.time_input};
+  StageObjective weighted = plain;
+  weighted.size_weight = 7.f;
+  diffusion::SeededRandom n1(11), n2(11);
+  const StageTargets a = make_stage_targets(spec, nb, nb.V, plain, Var(), n1);
+  const StageTargets b = make_stage_targets(spec, nb, nb.V, weighted, Var(), n2);
+  const int W = diffusion::noised_width(spec, nb.V);
+  int64_t sized = 0;
+  for (int64_t s = 0; s < nb.B * nb.N; ++s)
+    for (int c = 0; c < W; ++c) {
+      // Size is S2's first noised field (Field order): channels 0..2.
+      const float want = c < 3 ? 7.f * a.weight[s * W + c] : a.weight[s * W + c];
+      REQUIRE(b.weight[s * W + c] == want);
+      sized += c < 3 && a.weight[s * W + c] != 0.f;
+    }
+  REQUIRE(sized > 0);
+  REQUIRE(a.valid_slots == b.valid_slots);
+  for (int64_t i = 0; i < a.target.numel(); ++i) REQUIRE(a.target[i] == b.target[i]);  // same draws
+  // The box stage has no size channel: unchanged.
+  diffusion::SeededRandom n3(11), n4(11);
+  const auto& box = diffusion::stage_spec(StageId::Box);
+  Var rl = latents_for(nb, 5);
+  const StageTargets c = make_stage_targets(box, nb, nb.V, plain, rl, n3);
+  const StageTargets d = make_stage_targets(box, nb, nb.V, weighted, rl, n4);
+  for (int64_t i = 0; i < c.weight.numel(); ++i) REQUIRE(c.weight[i] == d.weight[i]);
 }
