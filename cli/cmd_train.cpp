@@ -142,7 +142,8 @@ int run_export(const std::vector<std::string>& args) {
   bool f32 = false;
   ArgParser p("train export",
               "Copy the inference files (<stage>/model.ckpt) of a training run into a model-set folder, with\n"
-              "half-precision tensors unless --f32 (the headers are kept, so the copy loads like the original).");
+              "half-precision tensors unless --f32 (the headers are kept, so the copy loads like the original).\n"
+              "A vae run next to a cotrain run is left out: it only warm-started the co-trained VAE.");
   p.option("--from", &from, "DIR", "a `caslayout train --out` directory (required)");
   p.option("--to", &to, "DIR", "model-set folder to write, e.g. models/bedroom (required)");
   p.flag("--f32", &f32, "keep float32 tensors");

@@ -12,9 +12,12 @@ namespace caslayout::train {
 std::vector<ExportedFile> export_model_set(const std::string& from, const std::string& to, bool half) {
   namespace fs = std::filesystem;
   std::vector<ExportedFile> out;
+  // The vae stage's weights only warm-start cotrain (stages.cotrain.init_vae): with
+  // a cotrain file the sampler reads that VAE, so the vae file is not shipped.
+  const bool has_cotrain = fs::exists(fs::path(from) / "cotrain" / "model.ckpt");
   for (const auto& task : known_task_names()) {
     const fs::path src = fs::path(from) / task / "model.ckpt";
-    if (!fs::exists(src)) continue;
+    if (!fs::exists(src) || (task == "vae" && has_cotrain)) continue;
     CheckpointReader r(src.string());
     const auto& meta = r.meta();
     if (meta.value("format", "") != "caslayout-train-checkpoint" || meta.value("task", "") != task)

@@ -70,6 +70,14 @@ TEST_CASE("train export: finished inference files only, headers kept", "[train][
   REQUIRE(r.meta()["storage"] == "f16");
   REQUIRE(r.read("model.denoiser.w").data()[2] == 0.5f);
   REQUIRE(files[0].max_abs_error == 0.0);  // quarters are exact halves
+  // A vae run is shipped on its own (the no-co-training ablation), not next to cotrain.
+  write("vae", true);
+  REQUIRE(train::export_model_set(dir + "/run", dir + "/out_vae", true).size() == 3);
+  write("cotrain", true);
+  files = train::export_model_set(dir + "/run", dir + "/out_co", true);
+  REQUIRE(files.size() == 3);
+  for (const auto& f : files) REQUIRE(f.task != "vae");
+  REQUIRE_FALSE(std::filesystem::exists(dir + "/out_co/vae"));
   write("cotrain", false);
   REQUIRE_THROWS_WITH(train::export_model_set(dir + "/run", dir + "/out2", true), Catch::Contains("did not finish"));
 }
