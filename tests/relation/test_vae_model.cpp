@@ -60,6 +60,15 @@ double max_diff_pairs(const Tensor& a, const Tensor& b, int64_t Na, int64_t Nb, 
   return d;
 }
 
+// Finite differences on the VAE's float32 losses (of order 10): a larger step
+// keeps FD noise below the tolerance; 64 elements per tensor keep it fast.
+GradCheckOptions fd_options() {
+  GradCheckOptions opt;
+  opt.max_elems = 64;
+  opt.eps_scale = 1e-2;
+  return opt;
+}
+
 }  // namespace
 
 TEST_CASE("vae in-out attention: a node without edges of a direction gets exactly 0", "[vae]") {
@@ -135,9 +144,7 @@ TEST_CASE("vae: finite differences w.r.t. latents and weights", "[vae]") {
   Rng rng(21);
   RelationVae vae(cfg, rng);
   const VaeBatch vb = hand_batch(cfg, 7);
-  GradCheckOptions opt;
-  opt.max_elems = 64;
-  opt.eps_scale = 1e-2;  // float32 losses of order 10: a larger step keeps FD noise below the tolerance
+  const GradCheckOptions opt = fd_options();
 
   SECTION("decoded cross-entropy w.r.t. latents and decoder weights") {
     Var z(random_tensor({1, 7, cfg.latent_dim}, rng), true);
@@ -171,9 +178,7 @@ TEST_CASE("vae: bilinear pair term — gradients, config round trip, off by defa
   Rng rng(23);
   RelationVae vae(cfg, rng);
   const VaeBatch vb = hand_batch(cfg, 7);
-  GradCheckOptions opt;
-  opt.max_elems = 64;
-  opt.eps_scale = 1e-2;
+  const GradCheckOptions opt = fd_options();
   Var z(random_tensor({1, 7, cfg.latent_dim}, rng), true);
   auto rep = grad_check(
       "vae decode ce (bilinear)",
@@ -203,9 +208,7 @@ TEST_CASE("vae: edge-token MLP — gradients, nodes without edges stay 0, config
   Rng rng(29);
   RelationVae vae(cfg, rng);
   const VaeBatch vb = hand_batch(cfg, 8);
-  GradCheckOptions opt;
-  opt.max_elems = 64;
-  opt.eps_scale = 1e-2;
+  const GradCheckOptions opt = fd_options();
   auto rep = grad_check(
       "vae loss (edge mlp)",
       [&](std::vector<Var>& in) {
