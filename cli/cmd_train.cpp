@@ -64,7 +64,7 @@ int run_train(const std::vector<std::string>& args) {
            "under mpirun: gradient allreduce bucket size in MiB (default 8; docs/distributed.md)");
   p.flag("--overfit-batch", &overfit, "sanity check: the same batch and noise at every step (loss must fall)");
   p.epilog(
-      "Writes OUT/<stage>/{step_*.ckpt, model.ckpt, log.jsonl}. Ctrl-C checkpoints and exits (status 130);\n"
+      "Writes OUT/<stage>/{step_*.ckpt, model.ckpt, log.jsonl}. Ctrl-C or SIGTERM checkpoints and exits (status 130);\n"
       "rerun with --resume to continue. See docs/training.md.\n\n"
       "Data parallel: mpirun -np N caslayout train ... splits every batch over N ranks (rank 0 logs and\n"
       "writes; resume on any N; docs/distributed.md).\n\n"
@@ -99,20 +99,24 @@ int run_train(const std::vector<std::string>& args) {
   ro.progress_tty = isatty(STDERR_FILENO);
   std::filesystem::create_directories(ro.out_dir);
   auto prev = std::signal(SIGINT, on_sigint);
-  // Under mpirun, Ctrl-C kills the job; mpirun forwards SIGUSR1 and Slurm sends
-  // SIGTERM before its time limit: both stop at the next step with a checkpoint.
-  if (comm.distributed()) std::signal(SIGUSR1, on_sigint), std::signal(SIGTERM, on_sigint);
+  // SIGTERM (kill, timeout(1), a scheduler's time limit) stops at the next step
+  // with a checkpoint, like Ctrl-C. Under mpirun, Ctrl-C kills the job; mpirun
+  // forwards SIGUSR1, which does the same.
+  auto prev_term = std::signal(SIGTERM, on_sigint);
+  if (comm.distributed()) std::signal(SIGUSR1, on_sigint);
   std::vector<train::TaskSummary> sums;
   try {
     sums = train::run_recipe(cfg, ro);
   } catch (const std::exception& e) {
     std::signal(SIGINT, prev);
+    std::signal(SIGTERM, prev_term);
     if (!comm.distributed()) throw;
     // An error on one rank must end the job: the others would wait in a collective forever.
     std::cerr << "error (rank " << comm.rank() << " of " << comm.size() << "): " << e.what() << "\n";
     comm.abort(dynamic_cast<const InputError*>(&e) ? 2 : 3);
   }
   std::signal(SIGINT, prev);
+  std::signal(SIGTERM, prev_term);
 
   if (lead)
     std::cerr << "\nsummary (" << ro.out_dir << ", " << num_threads() << " threads"

@@ -40,6 +40,20 @@ wait "$pid"; rc=$?
 [[ $rc -eq 130 ]] || { cat "$tmp/err3"; fail "Ctrl-C exits 130 (got $rc)"; }
 ls "$tmp/long/type/"step_*.ckpt >/dev/null 2>&1 || fail "Ctrl-C writes a checkpoint"
 grep -q "interrupted" "$tmp/err3" || fail "says it was interrupted"
+# SIGTERM (kill, timeout): the same, from where Ctrl-C left it, after a few more steps.
+lines=$(grep -c train "$tmp/long/type/log.jsonl")
+before=$(ls "$tmp/long/type/"step_*.ckpt | tail -n 1)
+"$bin" train --config "$tmp/long.json" --stage type --out "$tmp/long" --resume --threads 1 2>"$tmp/err3t" &
+pid=$!
+for _ in $(seq 1 300); do
+  [[ $(grep -c train "$tmp/long/type/log.jsonl") -ge $((lines + 3)) ]] && break
+  sleep 0.1
+done
+kill -TERM "$pid"
+wait "$pid"; rc=$?
+[[ $rc -eq 130 ]] || { cat "$tmp/err3t"; fail "SIGTERM exits 130 (got $rc)"; }
+after=$(ls "$tmp/long/type/"step_*.ckpt | tail -n 1)
+[[ "$after" != "$before" ]] || fail "SIGTERM writes a new checkpoint ($before)"
 "$bin" train --config "$tmp/long.json" --stage type --out "$tmp/long" --resume --max-minutes 0.01 --threads 1 \
   2>"$tmp/err4"; rc=$?
 [[ $rc -eq 0 ]] || { cat "$tmp/err4"; fail "resume with a time limit exits 0 (got $rc)"; }
