@@ -163,4 +163,20 @@ bool ArgParser::parse(const std::vector<std::string>& args) {
   return true;
 }
 
+std::vector<int64_t> parse_int_list(const std::string& text, const std::string& command, const std::string& flag,
+                                    int64_t min_value) {
+  std::vector<int64_t> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    if (item.empty()) continue;
+    char* end = nullptr;
+    const long long v = std::strtoll(item.c_str(), &end, 10);
+    if (*end != '\0' || v < min_value)
+      throw UsageError(command + ": " + flag + " expects integers >= " + std::to_string(min_value) +
+                       " separated by commas, got \"" + text + "\"");
+    out.push_back(v);
+  }
+  return out;
+}
+
 }  // namespace caslayout::cli

@@ -2,6 +2,7 @@
 // A small, strict flag parser for subcommands: typed options, required
 // positionals, generated --help, and a UsageError (exit code 2) that names the
 // flag and what was expected. Unknown flags are errors, with a "did you mean".
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -59,5 +60,10 @@ class ArgParser {
   std::vector<Opt> opts_;
   std::vector<Pos> pos_;
 };
+
+// "50,200,500" -> {50, 200, 500}: integers >= min_value separated by commas (empty
+// items skipped). Anything else is a UsageError naming `command` and `flag`.
+std::vector<int64_t> parse_int_list(const std::string& text, const std::string& command, const std::string& flag,
+                                    int64_t min_value);
 
 }  // namespace caslayout::cli

@@ -9,7 +9,6 @@
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "cli/args.h"
 #include "cli/bench_reference_denoiser.h"
@@ -26,19 +25,6 @@
 
 namespace caslayout::cli {
 namespace {
-
-std::vector<int64_t> parse_batches(const std::string& s, const std::string& flag) {
-  std::vector<int64_t> out;
-  std::stringstream ss(s);
-  for (std::string item; std::getline(ss, item, ',');) {
-    if (item.empty()) continue;
-    char* end = nullptr;
-    long v = std::strtol(item.c_str(), &end, 10);
-    if (*end != '\0' || v <= 0) throw UsageError("caslayout bench denoiser: " + flag + " expects positive integers separated by commas, got \"" + s + "\"");
-    out.push_back(v);
-  }
-  return out;
-}
 
 // time_median plus the process CPU time per run: on this shared machine wall
 // times swing with the other jobs, while CPU time at --threads 1 stays a stable
@@ -147,8 +133,9 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
                          {"--steps", steps}, {"--threads", threads}})
     if (v <= 0) throw UsageError(std::string("caslayout bench denoiser: ") + name + " must be positive");
   if (d % heads != 0) throw UsageError("caslayout bench denoiser: --heads must divide --d");
-  auto ib = parse_batches(infer_b, "--infer-batches"), tb = parse_batches(train_b, "--train-batches"),
-       sb = parse_batches(sample_b, "--sample-batches");
+  const std::string cmd = "caslayout bench denoiser";
+  auto ib = parse_int_list(infer_b, cmd, "--infer-batches", 1), tb = parse_int_list(train_b, cmd, "--train-batches", 1),
+       sb = parse_int_list(sample_b, cmd, "--sample-batches", 1);
   set_num_threads(threads);
   int64_t serial_tokens = -1;  // -1: calibrate
   if (serial_arg != "auto") {

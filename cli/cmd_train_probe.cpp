@@ -48,14 +48,8 @@ int run_probe(const std::vector<std::string>& args) {
   opt.batch_size = batch;
   opt.augment = augment;
   opt.timesteps.clear();
-  std::stringstream ss(timesteps);
-  for (std::string tok; std::getline(ss, tok, ',');) {
-    try {
-      opt.timesteps.push_back(std::stoi(tok));
-    } catch (const std::exception&) {
-      throw UsageError("train probe-latents: --timesteps expects integers separated by commas, got \"" + tok + "\"");
-    }
-  }
+  for (int64_t t : parse_int_list(timesteps, "train probe-latents", "--timesteps", 0))
+    opt.timesteps.push_back(static_cast<int>(t));
   train::LatentProbeReport rep = train::probe_latent_use(cfg, checkpoint, opt);
   std::cout << "rooms " << rep.rooms << ", furniture slots " << rep.furniture_slots << ", misplaced latents "
             << rep.misplaced_nodes << "\n"

@@ -35,7 +35,6 @@ void permute_slots(std::vector<T>& a, int b, int N, int w, const std::vector<int
   for (int i = 0; i < N; ++i) std::copy(old.begin() + i * w, old.begin() + (i + 1) * w, base + perm[i] * w);
 }
 
-
 // The room with furniture removed: each object with probability `rate`, at
 // least one kept (a room of one object still has its wall edge).
 data::Room drop_some_furniture(const data::Room& room, double rate, std::mt19937_64& rng) {
@@ -192,33 +191,33 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
   std::mt19937_64 mirror_rng(seed ^ 0x6d6972726f72ULL);
   std::uniform_real_distribution<double> unif(0.0, 1.0);
   // Furniture drop: its own stream too; the rooms live in `dropped` (a deque:
-  // stable addresses) until make_batch and tb.rooms have copied them.
+  // stable addresses) until make_batch and tb.rooms have copied them, their
+  // graphs in tb.owned_graphs.
   std::mt19937_64 drop_rng(seed ^ 0x64726f70ULL);
   std::deque<data::Room> dropped;
-  std::vector<std::shared_ptr<const relation::RelationGraph>> dropped_graphs;
-  std::vector<bool> mirrored;
+  TrainBatch tb;
+  std::vector<const relation::RelationGraph*> graph_of;  // per room, with graphs
+  const bool graphs = extractor_ != nullptr;
   for (size_t i : ids) {
     CL_CHECK(i < rooms.size(), "room ", i, " of ", rooms.size());
     const bool m = s == Split::Train && mirror() && unif(mirror_rng) < cfg_.p_mirror;
-    mirrored.push_back(m);
     const data::Room* r = m ? &mirrored_[i] : &rooms[i];
-    std::shared_ptr<const relation::RelationGraph> g;
+    if (graphs) graph_of.push_back(m ? &mirrored_graphs_[i] : &graphs_[idx(s)][i]);
     if (s == Split::Train && drop_furniture() && unif(drop_rng) < cfg_.p_drop_furniture && r->objects.size() > 1) {
       dropped.push_back(drop_some_furniture(*r, cfg_.drop_furniture_rate, drop_rng));
       r = &dropped.back();
-      g = std::make_shared<const relation::RelationGraph>(extractor_->extract(*r, relation::GraphKind::Sparse));
+      tb.owned_graphs.push_back(
+          std::make_shared<const relation::RelationGraph>(extractor_->extract(*r, relation::GraphKind::Sparse)));
+      graph_of.back() = tb.owned_graphs.back().get();
     }
-    dropped_graphs.push_back(std::move(g));
     ptrs.push_back(r);
   }
   std::mt19937_64 rng(seed);
-  TrainBatch tb;
   tb.seed = seed;
   tb.room_ids = ids;
   tb.nodes = data::make_batch(ptrs, spec_, rng);
   data::NodeBatch& nb = tb.nodes;
   const int B = nb.B, N = nb.N;
-  const bool graphs = extractor_ != nullptr;
   for (int b = 0; b < B; ++b) {
     const data::Room& src = *ptrs[static_cast<size_t>(b)];
     tb.rooms.push_back(nb.rotation_k[b] ? data::rotate_room(src, nb.rotation_k[b]) : src);
@@ -239,12 +238,7 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
       permute_slots(nb.known_mask, b, N, 1, perm);
     }
     if (!graphs) continue;
-    const size_t id = ids[static_cast<size_t>(b)];
-    const auto& own = dropped_graphs[static_cast<size_t>(b)];
-    if (own) tb.owned_graphs.push_back(own);
-    const relation::RelationGraph& g = own                                 ? *own
-                                       : mirrored[static_cast<size_t>(b)] ? mirrored_graphs_[id]
-                                                                          : graphs_[idx(s)][id];
+    const relation::RelationGraph& g = *graph_of[static_cast<size_t>(b)];
     std::vector<int> slots;
     for (int pos : graph_node_positions(src, g, N)) slots.push_back(perm[size_t(pos)]);
     tb.graphs.push_back(&g);
