@@ -154,6 +154,7 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
     ro.header = dheader;
     data.set_mirror(needs_graphs(name));  // cfg.p_mirror: relation stages only (train_data.h)
     data.set_drop_furniture(name == "vae");  // cfg.p_drop_furniture: the VAE alone (train_data.h)
+    data.set_relation_noise(name == "vae");  // cfg.p_relation_noise: the VAE alone too
     TaskSummary sum;
     sum.task = name;
     for (const auto& p : task->parameters()) sum.parameters += p.second.numel();

@@ -71,7 +71,7 @@ void parse_data(const JsonCursor& d, const std::string& dir, TrainConfig& c) {
   if (d.has("augmentations")) {
     JsonCursor a = d.at("augmentations");
     a.reject_unknown_keys({"rotate_90", "permute_slots", "p_mask_elements", "p_no_floor_plan", "p_completion", "p_mirror",
-                           "p_drop_furniture", "drop_furniture_rate"});
+                           "p_drop_furniture", "drop_furniture_rate", "p_relation_noise", "relation_noise_rate"});
     auto& g = c.augmentations;
     g.rotate_90 = get_bool(a, "rotate_90", g.rotate_90);
     g.permute_slots = get_bool(a, "permute_slots", g.permute_slots);
@@ -81,6 +81,8 @@ void parse_data(const JsonCursor& d, const std::string& dir, TrainConfig& c) {
     c.p_mirror = get_num(a, "p_mirror", c.p_mirror, 0, 1);
     c.p_drop_furniture = get_num(a, "p_drop_furniture", c.p_drop_furniture, 0, 1);
     c.drop_furniture_rate = get_num(a, "drop_furniture_rate", c.drop_furniture_rate, 0, 1);
+    c.p_relation_noise = get_num(a, "p_relation_noise", c.p_relation_noise, 0, 1);
+    c.relation_noise_rate = get_num(a, "relation_noise_rate", c.relation_noise_rate, 0, 1);
     c.augmentations_overridden = true;
   }
 }
@@ -266,7 +268,9 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
           {"p_completion", g.p_completion},
           {"p_mirror", c.p_mirror},
           {"p_drop_furniture", c.p_drop_furniture},
-          {"drop_furniture_rate", c.drop_furniture_rate}}}}},
+          {"drop_furniture_rate", c.drop_furniture_rate},
+          {"p_relation_noise", c.p_relation_noise},
+          {"relation_noise_rate", c.relation_noise_rate}}}}},
       {"seed", c.seed},
       {"batch_size", c.batch_size},
       {"val_batch_size", c.val_batch_size},

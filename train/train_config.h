@@ -88,6 +88,13 @@ struct TrainConfig {
   // (data.augmentations.p_drop_furniture / drop_furniture_rate).
   double p_drop_furniture = 0;
   double drop_furniture_rate = 0.25;
+  // Probability of training the relation VAE on the room's graph with edge values
+  // edited at random (each edge with probability relation_noise_rate; see
+  // relation/graph_noise.h). The VAE must then encode the edges it reads rather
+  // than recall the training rooms' relation statistics. Train batches of the vae
+  // stage only; 0 = off (data.augmentations.p_relation_noise / relation_noise_rate).
+  double p_relation_noise = 0;
+  double relation_noise_rate = 0.1;
 
   uint64_t seed = 1;
   int batch_size = 64;

@@ -11,6 +11,7 @@
 #include "data/augment.h"
 #include "data/normalize.h"
 #include "data/room_loader.h"
+#include "relation/graph_noise.h"
 #include "relation/relation_config.h"
 #include "train/feat_codes.h"
 #include "train/seeds.h"
@@ -195,6 +196,7 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
   // graphs in tb.owned_graphs.
   std::mt19937_64 drop_rng(seed ^ 0x64726f70ULL);
   std::deque<data::Room> dropped;
+  std::mt19937_64 noise_rng(seed ^ 0x6e6f697365ULL);
   TrainBatch tb;
   std::vector<const relation::RelationGraph*> graph_of;  // per room, with graphs
   const bool graphs = extractor_ != nullptr;
@@ -208,6 +210,11 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
       r = &dropped.back();
       tb.owned_graphs.push_back(
           std::make_shared<const relation::RelationGraph>(extractor_->extract(*r, relation::GraphKind::Sparse)));
+      graph_of.back() = tb.owned_graphs.back().get();
+    }
+    if (s == Split::Train && relation_noise() && unif(noise_rng) < cfg_.p_relation_noise) {
+      tb.owned_graphs.push_back(std::make_shared<const relation::RelationGraph>(relation::perturb_relation_values(
+          *graph_of.back(), relation::GraphNoise{cfg_.relation_noise_rate}, noise_rng)));
       graph_of.back() = tb.owned_graphs.back().get();
     }
     ptrs.push_back(r);

@@ -98,6 +98,11 @@ class TrainData {
   // relation-latent stages would learn the layouts and latents of partial rooms.
   void set_drop_furniture(bool on) { drop_on_ = on; }
   bool drop_furniture() const { return drop_on_ && cfg_.augment && cfg_.p_drop_furniture > 0 && extractor_; }
+  // Relation-value noise (cfg.p_relation_noise, relation/graph_noise.h) applies to
+  // train batches while this is on (default off); the recipe turns it on for the
+  // vae stage only: an edited graph no longer describes the room's boxes.
+  void set_relation_noise(bool on) { noise_on_ = on; }
+  bool relation_noise() const { return noise_on_ && cfg_.augment && cfg_.p_relation_noise > 0 && extractor_; }
   // A batch of the given rooms of a split, augmentation (if enabled) drawn from `seed`.
   TrainBatch make(Split s, const std::vector<size_t>& ids, uint64_t seed) const;
 
@@ -117,6 +122,7 @@ class TrainData {
   std::vector<relation::RelationGraph> mirrored_graphs_;
   bool mirror_on_ = true;
   bool drop_on_ = false;
+  bool noise_on_ = false;
   std::unique_ptr<relation::RelationExtractor> extractor_;
 };
 

@@ -307,6 +307,35 @@ TEST_CASE("train data: rooms with furniture dropped carry a freshly extracted gr
     CHECK(vb.rooms[b].objects.size() == data.rooms(Split::Val)[vb.room_ids[b]].objects.size());
 }
 
+TEST_CASE("train data: relation noise edits train graphs of the vae stage only", "[train][data]") {
+  TrainConfig cfg = testing::tiny_config();
+  cfg.p_relation_noise = 1.0;
+  cfg.relation_noise_rate = 0.5;
+  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  TrainData plain(testing::tiny_config(), cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  // Off until asked for: the stored graphs.
+  const TrainBatch off = data.train_batch(0, 8), ref = plain.train_batch(0, 8);
+  for (size_t b = 0; b < off.graphs.size(); ++b) CHECK(off.graphs[b]->edges == ref.graphs[b]->edges);
+  data.set_relation_noise(true);
+  int edited = 0;
+  for (int64_t step = 0; step < 3; ++step) {
+    const TrainBatch tb = data.train_batch(step, 8), pb = plain.train_batch(step, 8);
+    REQUIRE(tb.graphs.size() == pb.graphs.size());
+    for (size_t b = 0; b < tb.graphs.size(); ++b) {
+      // Same rooms and nodes; only edge values move.
+      CHECK(tb.room_ids[b] == pb.room_ids[b]);
+      CHECK(tb.graphs[b]->nodes == pb.graphs[b]->nodes);
+      CHECK(tb.graph_slots[b] == pb.graph_slots[b]);
+      edited += tb.graphs[b]->edges != pb.graphs[b]->edges;
+    }
+    const TrainBatch again = data.train_batch(step, 8);  // resume stays exact
+    for (size_t b = 0; b < tb.graphs.size(); ++b) CHECK(again.graphs[b]->edges == tb.graphs[b]->edges);
+  }
+  CHECK(edited > 12);  // of 24 graphs at rate 0.5
+  const TrainBatch vb = data.val_batch(0, 4), pvb = plain.val_batch(0, 4);
+  for (size_t b = 0; b < vb.graphs.size(); ++b) CHECK(vb.graphs[b]->edges == pvb.graphs[b]->edges);
+}
+
 TEST_CASE("stage inputs: size_weight scales the size channels' loss weight only", "[train][inputs]") {
   Fixture& f = fx();
   TrainBatch tb = f.data.train_batch(3, 16);
