@@ -2,6 +2,7 @@
 // through the one Trainer, with a live progress line, checkpoints, Ctrl-C
 // handling (the SIGINT handler only sets a flag; the loop checkpoints and
 // returns) and exact --resume.
+#include <time.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -29,11 +30,27 @@ namespace caslayout::cli {
 namespace {
 
 std::atomic<bool> g_stop{false};
+std::atomic<int64_t> g_first_signal_ns{0};
+
+int64_t monotonic_ns() {  // clock_gettime is async-signal-safe (POSIX), std::chrono is not promised to be
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return int64_t(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
 
 extern "C" void on_sigint(int) {
   // A second Ctrl-C while the checkpoint is being written kills the process the
   // default way (the checkpoint write is atomic, so nothing is left half-written).
-  if (g_stop.exchange(true)) std::_Exit(130);
+  // Signals within a second of the first count as one: `pkill -f` hitting both
+  // timeout(1) and this process, or Ctrl-C reaching the whole process group while
+  // timeout forwards its own copy, deliver two at once, and the user asked to stop
+  // once, with a checkpoint.
+  const int64_t now = monotonic_ns();
+  if (!g_stop.exchange(true)) {
+    g_first_signal_ns = now;
+    return;
+  }
+  if (now - g_first_signal_ns.load() >= 1000000000) std::_Exit(130);
 }
 
 std::string default_out(const std::string& config) {
