@@ -1,18 +1,11 @@
 #include "relation/graph_noise.h"
 
-#include <cmath>
 #include <set>
 #include <tuple>
 
 namespace caslayout::relation {
 
 namespace {
-
-bool can_hold(const RelationGraph& g, Category c, int subj, int ref) {
-  if (subj == ref || g.nodes[size_t(subj)].kind != NodeKind::Furniture) return false;
-  const bool ref_furniture = g.nodes[size_t(ref)].kind == NodeKind::Furniture;
-  return c == Category::ArchDistance ? !ref_furniture : ref_furniture;
-}
 
 // A value of c other than `old` (any value when old is 0); c must have 2 or more
 // values when old != 0 (symmetry, with one value, is removed instead).
@@ -32,12 +25,11 @@ RelationGraph perturb_relation_values(const RelationGraph& g, const GraphNoise& 
   std::set<std::tuple<int, int, int>> held;  // (cat, subj, ref) with a value in g
   int removed = 0;
   for (const RelationEdge& e : g.edges) {
+    held.insert({int(e.cat), e.subj, e.ref});  // kept, changed or removed: no addition may take its place
     if (unif(rng) >= noise.rate) {
       out.edges.push_back(e);
-      held.insert({int(e.cat), e.subj, e.ref});
       continue;
     }
-    held.insert({int(e.cat), e.subj, e.ref});  // removed or changed: no addition may restore it
     if (num_values(e.cat) > 1 && unif(rng) < 0.5) {
       RelationEdge changed = e;
       changed.sub = other_value(e.cat, e.sub, rng);
@@ -56,7 +48,8 @@ RelationGraph perturb_relation_values(const RelationGraph& g, const GraphNoise& 
     for (int draw = 0; added < removed && draw < 50 * (removed + 1); ++draw) {
       const Category c = Category(cat(rng));
       const int s = node(rng), r = node(rng);
-      if (!can_hold(g, c, s, r) || held.count({int(c), s, r})) continue;
+      if (s == r || !category_joins(c, g.nodes[size_t(s)].kind, g.nodes[size_t(r)].kind) || held.count({int(c), s, r}))
+        continue;
       out.edges.push_back({s, r, c, other_value(c, 0, rng)});
       held.insert({int(c), s, r});
       ++added;

@@ -131,6 +131,11 @@ int subcategory_index(Category c, int sub) {
   return offset + sub - 1;
 }
 
+bool category_joins(Category c, NodeKind subj, NodeKind ref) {
+  if (subj != NodeKind::Furniture) return false;
+  return c == Category::ArchDistance ? ref != NodeKind::Furniture : ref == NodeKind::Furniture;
+}
+
 const char* node_kind_name(NodeKind k) {
   switch (k) {
     case NodeKind::Furniture:

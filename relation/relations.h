@@ -53,6 +53,10 @@ int subcategory_index(Category c, int sub);
 
 enum class NodeKind : uint8_t { Furniture, Wall, Door, Window };
 const char* node_kind_name(NodeKind k);  // "furniture", "wall", "door", "window"
+// Whether category c can join a subject of kind `subj` to a reference of kind
+// `ref`: furniture -> furniture for direction, distance, alignment and symmetry;
+// furniture -> wall, door or window for arch distance.
+bool category_joins(Category c, NodeKind subj, NodeKind ref);
 
 struct Node {
   std::string id;     // stable id: "<label>_<k>" for furniture, "wall_<k>", "door_<k>", ...

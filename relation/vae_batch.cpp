@@ -11,16 +11,6 @@ namespace caslayout::relation {
 
 namespace {
 
-bool is_element(int kind) {
-  return kind == int(NodeKind::Wall) || kind == int(NodeKind::Door) || kind == int(NodeKind::Window);
-}
-
-// Whether category c can hold the ordered pair (subject kind, reference kind).
-bool valid_pair(Category c, int ks, int kr) {
-  if (ks != int(NodeKind::Furniture)) return false;
-  return c == Category::ArchDistance ? is_element(kr) : kr == int(NodeKind::Furniture);
-}
-
 [[noreturn]] void room_error(const std::string& uid, const std::string& what) {
   throw InputError(SourceLoc{"", 0, 0, "room " + uid}, what);
 }
@@ -220,7 +210,7 @@ VaeBatch make_vae_batch(const std::vector<VaeRoom>& rooms, const VaeBatchSpec& s
       auto& t = vb.targets[size_t(c)];
       for (int i = 0; i < n; ++i)
         for (int j = 0; j < n; ++j)
-          if (i != j && valid_pair(c, int(g.nodes[size_t(i)].kind), int(g.nodes[size_t(j)].kind)))
+          if (i != j && category_joins(c, g.nodes[size_t(i)].kind, g.nodes[size_t(j)].kind))
             t[(b * N + i) * N + j] = 0;
     }
     for (const RelationEdge& e : g.edges) {

@@ -153,8 +153,7 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
     ro.progress_tty = opt.progress_tty;
     ro.header = dheader;
     data.set_mirror(needs_graphs(name));  // cfg.p_mirror: relation stages only (train_data.h)
-    data.set_drop_furniture(name == "vae");  // cfg.p_drop_furniture: the VAE alone (train_data.h)
-    data.set_relation_noise(name == "vae");  // cfg.p_relation_noise: the VAE alone too
+    data.set_vae_augmentations(name == "vae");  // furniture drop, relation noise: the VAE alone (train_data.h)
     TaskSummary sum;
     sum.task = name;
     for (const auto& p : task->parameters()) sum.parameters += p.second.numel();

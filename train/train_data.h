@@ -93,16 +93,14 @@ class TrainData {
   // only, so type and property train exactly as without it.
   void set_mirror(bool on) { mirror_on_ = on; }
   bool mirror() const { return mirror_on_ && !mirrored_.empty(); }
-  // Furniture drop (cfg.p_drop_furniture) applies to train batches while this is
-  // on (default off); the recipe turns it on for the vae stage only: the box and
-  // relation-latent stages would learn the layouts and latents of partial rooms.
-  void set_drop_furniture(bool on) { drop_on_ = on; }
-  bool drop_furniture() const { return drop_on_ && cfg_.augment && cfg_.p_drop_furniture > 0 && extractor_; }
-  // Relation-value noise (cfg.p_relation_noise, relation/graph_noise.h) applies to
-  // train batches while this is on (default off); the recipe turns it on for the
-  // vae stage only: an edited graph no longer describes the room's boxes.
-  void set_relation_noise(bool on) { noise_on_ = on; }
-  bool relation_noise() const { return noise_on_ && cfg_.augment && cfg_.p_relation_noise > 0 && extractor_; }
+  // Furniture drop (cfg.p_drop_furniture) and relation-value noise
+  // (cfg.p_relation_noise, relation/graph_noise.h) apply to train batches while
+  // this is on (default off); the recipe turns it on for the vae stage only: the
+  // box and relation-latent stages would learn partial rooms, and an edited graph
+  // no longer describes the room's boxes.
+  void set_vae_augmentations(bool on) { vae_aug_on_ = on; }
+  bool drop_furniture() const { return vae_aug_on_ && cfg_.augment && cfg_.p_drop_furniture > 0 && extractor_; }
+  bool relation_noise() const { return vae_aug_on_ && cfg_.augment && cfg_.p_relation_noise > 0 && extractor_; }
   // A batch of the given rooms of a split, augmentation (if enabled) drawn from `seed`.
   TrainBatch make(Split s, const std::vector<size_t>& ids, uint64_t seed) const;
 
@@ -121,8 +119,7 @@ class TrainData {
   std::vector<data::Room> mirrored_;
   std::vector<relation::RelationGraph> mirrored_graphs_;
   bool mirror_on_ = true;
-  bool drop_on_ = false;
-  bool noise_on_ = false;
+  bool vae_aug_on_ = false;
   std::unique_ptr<relation::RelationExtractor> extractor_;
 };
 

@@ -267,7 +267,7 @@ TEST_CASE("train data: rooms with furniture dropped carry a freshly extracted gr
     const TrainBatch tb = data.train_batch(0, 8);
     CHECK(tb.rooms[b].objects.size() == data.rooms(Split::Train)[tb.room_ids[b]].objects.size());
   }
-  data.set_drop_furniture(true);
+  data.set_vae_augmentations(true);
   int shrunk = 0;
   for (int64_t step = 0; step < 3; ++step) {
     const TrainBatch tb = data.train_batch(step, 8);
@@ -316,7 +316,7 @@ TEST_CASE("train data: relation noise edits train graphs of the vae stage only",
   // Off until asked for: the stored graphs.
   const TrainBatch off = data.train_batch(0, 8), ref = plain.train_batch(0, 8);
   for (size_t b = 0; b < off.graphs.size(); ++b) CHECK(off.graphs[b]->edges == ref.graphs[b]->edges);
-  data.set_relation_noise(true);
+  data.set_vae_augmentations(true);
   int edited = 0;
   for (int64_t step = 0; step < 3; ++step) {
     const TrainBatch tb = data.train_batch(step, 8), pb = plain.train_batch(step, 8);
