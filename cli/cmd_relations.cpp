@@ -338,7 +338,7 @@ int run_check(const std::vector<std::string>& args) {
   ArgParser p("relations check",
               "Compliance of a layout with a relation graph (fraction of edges reproduced).");
   std::string graph_path, src, uid;
-  bool swap = false;
+  bool swap = false, edges = false;
   RoomFlags rf;
   p.positional("GRAPH", &graph_path,
                "graph JSON (LLM/VLM form); entry k of object_list is object k of the room");
@@ -346,6 +346,7 @@ int run_check(const std::vector<std::string>& args) {
            "the layout: an ATISS room folder or tree, or canonical room JSON");
   p.option("--uid", &uid, "UID", "the room to use when ROOM holds several");
   p.flag("--swap-left-right", &swap, "GRAPH uses the prompts' convention (+X = right)");
+  p.flag("--edges", &edges, "also list every edge the layout does not meet, with the value it has");
   rf.add(p, false);
   p.epilog(
       "Prints the graph's warnings (edges the sparse rule would not produce) and, per category, "
@@ -375,6 +376,17 @@ int run_check(const std::vector<std::string>& args) {
   const RowCount all = rep.overall();
   std::cout << "  " << std::left << std::setw(22) << "all" << std::right << std::setw(8)
             << pct(all.rate()) << "  (" << all.satisfied << "/" << all.total << ")\n";
+  if (edges) {
+    std::cout << "edges not met (subject -> reference: category wanted, has):\n";
+    const RelationGraph& g = gr.graph;
+    for (size_t k = 0; k < g.edges.size(); ++k) {
+      const RelationEdge& e = g.edges[k];
+      if (rep.got[k] == e.sub) continue;
+      std::cout << "  " << g.nodes[size_t(e.subj)].id << " -> " << g.nodes[size_t(e.ref)].id << ": "
+                << category_name(e.cat) << " " << value_name(e.cat, e.sub) << ", has "
+                << (rep.got[k] ? value_name(e.cat, rep.got[k]) : "None") << "\n";
+    }
+  }
   return 0;
 }
 

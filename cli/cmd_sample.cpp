@@ -46,6 +46,7 @@ struct Flags {
   std::string model_table, relations, graph, first_stage, last_stage, compliance_json;
   int n = 1, steps = 0, seed = 0, batch = 16, threads = 1, limit = 0, keep_objects = -1, render_px = 256;
   int refine_steps = 40;
+  int refine_restarts = infer::RefineOptions{}.restarts;
   double guidance = 1.0;
   bool no_floor_plan = false, no_png = false, no_sheet = false, graph_from_room = false, no_complete = false;
   bool add = false, quiet = false, no_clip = false, no_ties = false;
@@ -118,6 +119,9 @@ int run_task(Task task, const std::vector<std::string>& args) {
     p.option("--refine-steps", &f.refine_steps, "N",
              "relation refinement after sampling: at most N sweeps moving the graph's objects towards its edges "
              "(0 = the model's layout as sampled; see docs/inference.md)");
+    p.option("--refine-restarts", &f.refine_restarts, "R",
+             "refinement runs per scene, each visiting the objects in another order; the one meeting the most "
+             "edges is kept (fewer = faster, lower compliance)");
     p.flag("--no-symmetry-ties", &f.no_ties,
            "do not give the two objects of a symmetry edge one size and one set of feature codes after the "
            "property stage");
@@ -151,6 +155,9 @@ int run_task(Task task, const std::vector<std::string>& args) {
   if (f.refine_steps < 0 || f.refine_steps > 10000)
     throw UsageError("--refine-steps expects a number of sweeps from 0 (off) to 10000, found " +
                      std::to_string(f.refine_steps));
+  if (f.refine_restarts < 1 || f.refine_restarts > 100)
+    throw UsageError("--refine-restarts expects a number of runs from 1 to 100, found " +
+                     std::to_string(f.refine_restarts));
   if (f.mesh == "none") f.mesh = "";
   set_num_threads(f.threads);
 
@@ -175,6 +182,7 @@ int run_task(Task task, const std::vector<std::string>& args) {
     throw UsageError("--first-stage comes after --last-stage");
   po.guidance_weight = task == Task::Complete ? f.guidance : 0.0;
   po.refine.steps = task == Task::Graph ? f.refine_steps : 0;
+  po.refine.restarts = f.refine_restarts;
   po.symmetry_ties = task == Task::Graph && !f.no_ties;
   if (po.guidance_weight < 0) throw UsageError("--guidance expects a weight >= 0");
 
@@ -307,7 +315,8 @@ int run_task(Task task, const std::vector<std::string>& args) {
               << " total, " << ms_text(rf.seconds / static_cast<double>(rf.scenes)) << " per scene; kept in "
               << rf.applied << " of " << rf.scenes << " scenes; graph edges met " << rf.satisfied_before << " -> "
               << rf.satisfied_after << " of " << rf.edges << "; " << std::setprecision(1)
-              << static_cast<double>(rf.sweeps) / static_cast<double>(rf.scenes) << " sweeps per scene\n";
+              << static_cast<double>(rf.sweeps) / static_cast<double>(rf.scenes) << " sweeps per scene (summed over up to "
+              << po.refine.restarts << (po.refine.restarts == 1 ? " run)\n" : " runs)\n");
   }
   if (task == Task::Complete && po.guidance_weight > 0 && res.guidance_loss_first > 0)
     std::cerr << "  guidance: relation CE of the kept objects " << std::setprecision(4) << res.guidance_loss_first

@@ -4,6 +4,8 @@
 #include <array>
 #include <cmath>
 #include <numeric>
+#include <random>
+#include <string>
 
 #include "core/error.h"
 #include "core/timer.h"
@@ -219,6 +221,7 @@ struct Term {
   int sub = 0;
   const Box* element = nullptr;  // Element terms
   double base = 0;               // Overlap: the sampled layout's overlap
+  bool same_model = false;       // Symmetry: class and model agree (poses decide the rest)
 };
 
 class Problem {
@@ -234,6 +237,18 @@ class Problem {
     init_.resize(static_cast<size_t>(n));
     for (int k = 0; k < n; ++k) init_[static_cast<size_t>(k)] = layout.objects[static_cast<size_t>(k)].obb;
     pose_ = init_;
+    if (polygon_.size() >= 3) {
+      double a2 = 0, cx = 0, cy = 0;
+      for (size_t v = 0; v < polygon_.size(); ++v) {
+        const auto& p0 = polygon_[v];
+        const auto& p1 = polygon_[(v + 1) % polygon_.size()];
+        const double c = p0[0] * p1[1] - p1[0] * p0[1];
+        a2 += c, cx += (p0[0] + p1[0]) * c, cy += (p0[1] + p1[1]) * c;
+      }
+      if (std::abs(a2) > 1e-12) centre_ = {cx / (3 * a2), cy / (3 * a2)}, has_centre_ = true;
+    }
+    order_.resize(static_cast<size_t>(n));
+    std::iota(order_.begin(), order_.end(), 0);
     std::vector<std::vector<bool>> stacked(static_cast<size_t>(n), std::vector<bool>(static_cast<size_t>(n), false));
     needs_z_.assign(static_cast<size_t>(n), false);
     for (const relation::RelationEdge& e : g.edges) {
@@ -257,6 +272,12 @@ class Problem {
         if (b.kind != NodeKind::Furniture || b.source == a.source) continue;
         t.kind = Term::Furniture;
         t.j = b.source;
+        if (e.cat == Category::Symmetry) {
+          const data::Object& oa = layout.objects[static_cast<size_t>(t.i)];
+          const data::Object& ob = layout.objects[static_cast<size_t>(t.j)];
+          t.same_model = oa.label == ob.label &&
+                         !(cfg.symmetry.same_jid && !oa.jid.empty() && !ob.jid.empty() && oa.jid != ob.jid);
+        }
         const bool vertical = e.cat == Category::Direction &&
                               (e.sub == int(relation::Direction::Above) || e.sub == int(relation::Direction::Under));
         if (vertical) stacked[static_cast<size_t>(t.i)][static_cast<size_t>(t.j)] =
@@ -312,7 +333,7 @@ class Problem {
     for (; sweeps < opt_.steps; ++sweeps) {
       double moved = 0;
       const bool jumps = opt_.jump_every > 0 && sweeps % opt_.jump_every == 0;
-      for (int k = 0; k < n; ++k) {
+      for (const int k : order_) {
         const auto& fr = free[static_cast<size_t>(k)];
         if (!fr[0] && !fr[2]) continue;
         if (jumps && jump(k, fr)) moved = 1;
@@ -355,120 +376,312 @@ class Problem {
         break;
       }
     }
+    if (opt_.polish_rounds > 0) polish(free, opt_.polish_rounds);
     return sweeps;
   }
 
   const std::vector<data::Obb>& poses() const { return pose_; }
 
-  // Discrete moves for object k that descent cannot find (it stops where a sector or
-  // an overlap lies between the sampled pose and the requested one): its yaw turned
-  // by 90°, 180°, 270°; for each violated wall / door / window edge, k slid along
-  // the element's normal into the requested band; for each violated edge with k as
-  // subject, the pose that edge asks for (the point of the requested side or centre
-  // line nearest to k in the reference's frame, the yaw snapped to the reference's
-  // axes, the mirrored front of a symmetric partner). The best candidate is taken if
-  // it lowers k's local energy.
-  bool jump(int k, const std::array<bool, 4>& fr) {
+  // Visit the objects in a seeded random order instead of 0, 1, ... (restarts):
+  // Gauss-Seidel and the greedy moves depend on it. Fisher-Yates on mt19937_64,
+  // whose output the standard fixes, so every platform gets the same order.
+  void shuffle_order(uint64_t seed) {
+    std::mt19937_64 rng(seed);
+    for (size_t i = order_.size(); i > 1; --i) std::swap(order_[i - 1], order_[rng() % i]);
+  }
+
+  // Candidate poses for object k that descent cannot reach (it stops where a
+  // sector or an overlap lies between the sampled pose and the requested one).
+  // Yaws: the current one turned by 0/90/180/270 degrees, every furniture
+  // partner's axes, the mirrored front of each symmetric partner. For each yaw,
+  // k as it stands and, for each edge of k not met, the pose that edge asks for:
+  // for wall / door / window edges k slid along the element's normal into the
+  // band; with k as subject, the point of the requested side or centre line
+  // nearest to k in the reference's frame, an edge line of k on one of the
+  // reference's, or the symmetric partner's floor height.
+  void candidates(int k, const std::array<bool, 4>& fr, std::vector<data::Obb>* out) {
+    out->clear();
     const size_t kk = static_cast<size_t>(k);
     const data::Obb start = pose_[kk];
-    const double e0 = local_energy(k, start);
-    if (e0 <= 0) return false;
-    std::vector<data::Obb> cand;
-    if (fr[2])
-      for (double t : {0.5 * kPi, kPi, -0.5 * kPi}) {
-        data::Obb o = start;
-        o.theta = wrap_angle(o.theta + t);
-        cand.push_back(o);
-      }
-    if (fr[0])
+    std::vector<double> yaws{start.theta};
+    if (fr[2]) {
+      for (double t : {0.5 * kPi, kPi, -0.5 * kPi}) yaws.push_back(wrap_angle(start.theta + t));
       for (const Term* t : adj_[kk]) {
-        // Wall, door and window edges: k slid along the element's inward normal to
-        // a distance inside the requested band (the nearest wall for wall edges).
-        if ((t->kind != Term::Wall && t->kind != Term::Element) || term_energy(*t) <= 0) continue;
-        const Box& a = box_[kk];
-        double d = INFINITY;
-        const Box* el = t->element;
-        if (t->kind == Term::Wall)
-          for (const Box& w : geo_.walls) {
-            const double dw = signed_footprint(a, w);
-            if (dw < d) d = dw, el = &w;
+        if (t->kind != Term::Furniture) continue;
+        const int other = t->i == k ? t->j : t->i;
+        const data::Obb& po = pose_[static_cast<size_t>(other)];
+        for (int q = 0; q < 4; ++q) yaws.push_back(wrap_angle(po.theta + q * 0.5 * kPi));
+        if (t->cat == Category::Symmetry) {
+          const Box& b = box_[static_cast<size_t>(other)];
+          const double dx = b.cx - start.cx, dy = b.cy - start.cy, sep = std::hypot(dx, dy);
+          if (sep > 1e-9) {
+            const double nx = dx / sep, ny = dy / sep, vn = b.vx * nx + b.vy * ny;
+            yaws.push_back(std::atan2(b.vx - 2 * vn * nx, b.vy - 2 * vn * ny));  // v = (sin θ, cos θ)
           }
-        else
-          d = signed_footprint(a, *el);
-        if (!el || !std::isfinite(d)) continue;
-        const double att = cfg_.arch_distance.attach_m, adj = cfg_.arch_distance.adjacent_m;
-        // Attach: half the attach distance; adjacent: a quarter of attach + adjacent
-        // (0.425 m at the defaults, in the band, nearer its inner end); distant: 0.3 m past it.
-        const double target = t->sub == int(relation::Distance::Attach)     ? 0.5 * att
-                              : t->sub == int(relation::Distance::Adjacent) ? 0.25 * (att + adj)
-                                                                            : adj + 0.3;
-        data::Obb o = start;
-        o.cx += (target - d) * el->vx;
-        o.cy += (target - d) * el->vy;
-        cand.push_back(o);
+        }
       }
-    if (fr[0])
+      std::sort(yaws.begin(), yaws.end());
+      std::vector<double> uniq;
+      for (double y : yaws)
+        if (uniq.empty() || y - uniq.back() > 1e-3) uniq.push_back(y);
+      if (uniq.size() > 1 && uniq.front() + 2 * kPi - uniq.back() <= 1e-3) uniq.pop_back();
+      yaws.swap(uniq);
+    }
+    auto consider = [&](const data::Obb& o) { out->push_back(o); };
+    for (double yaw : yaws) {
+      data::Obb turned = start;
+      turned.theta = yaw;
+      if (yaw != start.theta) consider(turned);
+      if (!fr[0]) continue;
+      const Box a = Box::from_obb(turned);
       for (const Term* t : adj_[kk]) {
-        if (t->kind != Term::Furniture || t->i != k) continue;
         if (term_energy(*t) <= 0) continue;
-        const Box& a = box_[kk];
+        if (t->kind == Term::Wall || t->kind == Term::Element) {
+          // k slid along the element's inward normal to a distance inside the
+          // requested band (the nearest wall for wall edges).
+          double d = INFINITY;
+          const Box* el = t->element;
+          if (t->kind == Term::Wall)
+            for (const Box& w : geo_.walls) {
+              const double dw = signed_footprint(a, w);
+              if (dw < d) d = dw, el = &w;
+            }
+          else
+            d = signed_footprint(a, *el);
+          if (!el || !std::isfinite(d)) continue;
+          const double att = cfg_.arch_distance.attach_m, adj = cfg_.arch_distance.adjacent_m;
+          // Attach: half the attach distance; adjacent: a quarter of attach + adjacent
+          // (0.425 m at the defaults, in the band, nearer its inner end); distant: 0.3 m past it.
+          const double target = t->sub == int(relation::Distance::Attach)     ? 0.5 * att
+                                : t->sub == int(relation::Distance::Adjacent) ? 0.25 * (att + adj)
+                                                                              : adj + 0.3;
+          data::Obb o = turned;
+          o.cx += (target - d) * el->vx;
+          o.cy += (target - d) * el->vy;
+          consider(o);
+          if (t->kind == Term::Wall && t->sub == int(relation::Distance::Distant) && has_centre_)
+            // Far from every wall: towards the middle of the floor.
+            for (double f : {0.25, 0.5, 1.0}) {
+              data::Obb c = turned;
+              c.cx += f * (centre_[0] - c.cx);
+              c.cy += f * (centre_[1] - c.cy);
+              consider(c);
+            }
+          continue;
+        }
+        if (t->kind != Term::Furniture || t->i != k) continue;
         const Box& b = box_[static_cast<size_t>(t->j)];
         const auto p = b.to_local(a.cx, a.cy);
         const double ra = radius_on(a, b.ux, b.uy), rb = radius_on(a, b.vx, b.vy);
         const double gap = 0.5 * (cfg_.distance.attach_m + mg_.m);
-        auto place = [&](double lx, double ly, double theta) {
-          data::Obb o = start;
+        auto place = [&](double lx, double ly) {
+          data::Obb o = turned;
           o.cx = b.cx + lx * b.ux + ly * b.vx;
           o.cy = b.cy + lx * b.uy + ly * b.vy;
-          o.theta = theta;
-          cand.push_back(o);
+          consider(o);
         };
         const double px = std::clamp(p[0], -b.a, b.a), py = std::clamp(p[1], -b.b, b.b);
         using relation::Direction;
         if (t->cat == Category::Direction) {
           switch (static_cast<Direction>(t->sub)) {
-            case Direction::Left: place(b.a + ra + gap, py, start.theta); break;
-            case Direction::Right: place(-(b.a + ra + gap), py, start.theta); break;
-            case Direction::Front: place(px, b.b + rb + gap, start.theta); break;
-            case Direction::Behind: place(px, -(b.b + rb + gap), start.theta); break;
-            default: place(0, 0, start.theta); break;
+            case Direction::Left: place(b.a + ra + gap, py); break;
+            case Direction::Right: place(-(b.a + ra + gap), py); break;
+            case Direction::Front: place(px, b.b + rb + gap); break;
+            case Direction::Behind: place(px, -(b.b + rb + gap)); break;
+            default: place(0, 0); break;
           }
         } else if (t->cat == Category::Alignment) {
-          if (t->sub == int(relation::Alignment::XCenter)) place(0, p[1], start.theta);
-          if (t->sub == int(relation::Alignment::YCenter)) place(p[0], 0, start.theta);
-          if (t->sub == int(relation::Alignment::Edge) && fr[2]) {
-            // The yaw of B plus the nearest multiple of 90°, then the nearest x line
-            // of A onto the nearest x line of B.
-            const double rel = wrap_angle(start.theta - b.theta);
+          if (t->sub == int(relation::Alignment::XCenter)) place(0, p[1]);
+          if (t->sub == int(relation::Alignment::YCenter)) place(p[0], 0);
+          if (t->sub == int(relation::Alignment::Edge)) {
+            // With the yaw on B's axes, the nearest x line of A onto the nearest x line of B.
+            const double rel = wrap_angle(yaw - b.theta);
             const double q = std::round(rel / (0.5 * kPi)) * 0.5 * kPi;
-            const bool turned = std::abs(std::remainder(q, kPi)) > 0.25 * kPi;
-            const double ax = turned ? a.b : a.a;
-            const double side = p[0] >= 0 ? 1.0 : -1.0;
-            place(side * (b.a + ax), p[1], wrap_angle(b.theta + q));
-            place(side * (b.a - ax), p[1], wrap_angle(b.theta + q));
+            if (std::abs(rel - q) > deg2rad(cfg_.align.yaw_tol_deg) - mg_.rad) continue;
+            const bool side_turned = std::abs(std::remainder(q, kPi)) > 0.25 * kPi;
+            const double ax = side_turned ? a.b : a.a, ay = side_turned ? a.a : a.b;
+            const double sx = p[0] >= 0 ? 1.0 : -1.0, sy = p[1] >= 0 ? 1.0 : -1.0;
+            // An x line of A on an x line of B, or a y line on a y line.
+            place(sx * (b.a + ax), p[1]);
+            place(sx * (b.a - ax), p[1]);
+            place(p[0], sy * (b.b + ay));
+            place(p[0], sy * (b.b - ay));
           }
-        } else if (t->cat == Category::Symmetry && fr[2]) {
-          const double dx = b.cx - a.cx, dy = b.cy - a.cy, sep = std::hypot(dx, dy);
-          if (sep > 1e-9) {
-            const double nx = dx / sep, ny = dy / sep, vn = b.vx * nx + b.vy * ny;
-            const double vx = b.vx - 2 * vn * nx, vy = b.vy - 2 * vn * ny;
-            data::Obb o = start;
-            o.theta = std::atan2(vx, vy);  // v = (sin θ, cos θ)
-            o.cz = pose_[static_cast<size_t>(t->j)].cz - pose_[static_cast<size_t>(t->j)].hz + o.hz;
-            if (!fr[3]) o.cz = start.cz;
-            cand.push_back(o);
-          }
+        } else if (t->cat == Category::Distance) {
+          // Along the line between the centres to a distance inside the band.
+          const double d = signed_box_distance(a, b);
+          const double dx = a.cx - b.cx, dy = a.cy - b.cy, r = std::hypot(dx, dy);
+          if (r < 1e-9 || !std::isfinite(d)) continue;
+          const double att = cfg_.distance.attach_m, adj = cfg_.distance.adjacent_m;
+          const double target = t->sub == int(relation::Distance::Attach)     ? 0.5 * att
+                                : t->sub == int(relation::Distance::Adjacent) ? 0.25 * (att + adj)
+                                                                              : adj + 0.3;
+          data::Obb o = turned;
+          o.cx += (target - d) * dx / r;
+          o.cy += (target - d) * dy / r;
+          consider(o);
+        } else if (t->cat == Category::Symmetry && fr[3]) {
+          data::Obb o = turned;
+          o.cz = pose_[static_cast<size_t>(t->j)].cz - pose_[static_cast<size_t>(t->j)].hz + o.hz;
+          consider(o);
         }
       }
-    double best = e0;
+    }
+  }
+
+  // The best candidate by local_score, taken if it beats k's current pose.
+  bool jump(int k, const std::array<bool, 4>& fr) {
+    const size_t kk = static_cast<size_t>(k);
+    if (local_energy(k, pose_[kk]) <= 0) return false;
+    candidates(k, fr, &cand_);
+    double best = local_energy(k, pose_[kk]);
     int pick = -1;
-    for (size_t c = 0; c < cand.size(); ++c) {
-      const double e = local_energy(k, cand[c]);
-      if (e < best) best = e, pick = static_cast<int>(c);
+    for (size_t c = 0; c < cand_.size(); ++c) {
+      const double sc = local_energy(k, cand_[c]);
+      if (sc < best) best = sc, pick = static_cast<int>(c);
     }
     if (pick < 0) return false;
-    set_pose(k, cand[static_cast<size_t>(pick)]);
+    set_pose(k, cand_[static_cast<size_t>(pick)]);
     return true;
+  }
+
+  // Rounds over the movable objects that judge the candidates on the extractor's
+  // own labels: a candidate is taken when it meets more of k's edges exactly,
+  // or as many with a lower local energy. Only k's edges change when k moves, so
+  // the number of graph edges met never falls. Returns the moves taken.
+  int polish(const std::vector<std::array<bool, 4>>& free, int rounds) {
+    int moves = 0;
+    for (int r = 0; r < rounds; ++r) {
+      int moved = 0;
+      for (const int k : order_) {
+        const auto& fr = free[static_cast<size_t>(k)];
+        if (!fr[0] && !fr[2]) continue;
+        const size_t kk = static_cast<size_t>(k);
+        int best_met = exact_met(k, pose_[kk]);
+        if (best_met == exact_total(k)) continue;
+        double best_e = local_energy(k, pose_[kk]);
+        const data::Obb start = pose_[kk];
+        data::Obb pick = start;
+        bool found = false;
+        // Level 1: the candidates from k's pose. Level 2: the candidates from each
+        // of the best `second` level-1 poses, so that one move can meet two edges
+        // (a side of the table, then the band to the wall).
+        struct Scored {
+          data::Obb o;
+          int met;
+          double e;
+        };
+        std::vector<Scored> level1;
+        candidates(k, fr, &cand_);
+        for (const data::Obb& o : cand_) level1.push_back({o, exact_met(k, o), local_energy(k, o)});
+        // With the floor term on, the floor is a hard limit here: a move judged on
+        // labels alone would walk through a wall for an edge.
+        const double out0 = floor_excess(k, start);
+        auto take = [&](const Scored& c) {
+          if (c.met < best_met || (c.met == best_met && !(c.e < best_e))) return;
+          if (use_floor() && floor_excess(k, c.o) > out0 + 1e-9) return;
+          best_met = c.met, best_e = c.e, pick = c.o, found = true;
+        };
+        for (const Scored& c : level1) take(c);
+        const size_t second = std::min(level1.size(), static_cast<size_t>(opt_.polish_branch));
+        std::partial_sort(level1.begin(), level1.begin() + static_cast<std::ptrdiff_t>(second), level1.end(),
+                          [](const Scored& x, const Scored& y) { return x.met != y.met ? x.met > y.met : x.e < y.e; });
+        for (size_t c = 0; c < second; ++c) {
+          set_pose(k, level1[c].o);
+          candidates(k, fr, &cand_);
+          set_pose(k, start);
+          for (const data::Obb& o : cand_) take({o, exact_met(k, o), local_energy(k, o)});
+        }
+        if (found) set_pose(k, pick), ++moved;
+      }
+      if (opt_.group_moves) moved += group_moves(free);
+      moves += moved;
+      if (!moved) break;
+    }
+    return moves;
+  }
+
+  // Rigid translations of a reference with every object that refers to it (a
+  // table with its chairs): the edges inside the group keep their values, so a
+  // group can reach a wall or door band that none of its members can reach
+  // alone. Candidates: each member's unmet wall / door / window edge asks for a
+  // shift along the element's normal. Taken only when the graph edges touching the
+  // group met exactly grow.
+  int group_moves(const std::vector<std::array<bool, 4>>& free) {
+    const int n = static_cast<int>(pose_.size());
+    int moved = 0;
+    for (int k = 0; k < n; ++k) {
+      if (!free[static_cast<size_t>(k)][0]) continue;
+      std::vector<int> members{k};
+      for (const Term* t : adj_[static_cast<size_t>(k)])
+        if (t->kind == Term::Furniture && t->j == k && free[static_cast<size_t>(t->i)][0] &&
+            std::find(members.begin(), members.end(), t->i) == members.end())
+          members.push_back(t->i);
+      if (members.size() < 2) continue;
+      std::vector<const Term*> terms;
+      for (int m : members)
+        for (const Term* t : adj_[static_cast<size_t>(m)])
+          if (t->kind != Term::Overlap && std::find(terms.begin(), terms.end(), t) == terms.end())
+            terms.push_back(t);
+      auto met = [&]() {
+        int c = 0;
+        for (const Term* t : terms) c += exact_holds(*t);
+        return c;
+      };
+      auto shift = [&](double dx, double dy) {
+        for (int m : members) {
+          data::Obb o = pose_[static_cast<size_t>(m)];
+          o.cx += dx, o.cy += dy;
+          set_pose(m, o);
+        }
+      };
+      const int base = met();
+      if (base == static_cast<int>(terms.size())) continue;
+      std::vector<std::array<double, 2>> shifts;
+      for (int m : members)
+        for (const Term* t : adj_[static_cast<size_t>(m)]) {
+          if ((t->kind != Term::Wall && t->kind != Term::Element) || t->i != m || exact_holds(*t)) continue;
+          const Box& a = box_[static_cast<size_t>(m)];
+          double d = INFINITY;
+          const Box* el = t->element;
+          if (t->kind == Term::Wall)
+            for (const Box& w : geo_.walls) {
+              const double dw = signed_footprint(a, w);
+              if (dw < d) d = dw, el = &w;
+            }
+          else
+            d = signed_footprint(a, *el);
+          if (!el || !std::isfinite(d)) continue;
+          const double target = band_target(t->sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
+          shifts.push_back({(target - d) * el->vx, (target - d) * el->vy});
+        }
+      int best = base;
+      std::array<double, 2> pick{0, 0};
+      auto outside_sum = [&]() {
+        double o = 0;
+        if (use_floor())
+          for (int m : members) o += floor_excess(m, pose_[static_cast<size_t>(m)]);
+        return o;
+      };
+      const double out0 = outside_sum();
+      for (const auto& sh : shifts) {
+        shift(sh[0], sh[1]);
+        const int c = met();
+        const double out = outside_sum();
+        shift(-sh[0], -sh[1]);
+        if (c > best && out <= out0 + 1e-9) best = c, pick = sh;
+      }
+      if (best > base) shift(pick[0], pick[1]), ++moved;
+    }
+    return moved;
+  }
+
+  static double band_target(int sub, double attach, double adjacent) {
+    // Attach: half the attach distance; adjacent: a quarter of attach + adjacent
+    // (0.425 m at the defaults, in the band, nearer its inner end); distant: 0.3 m past it.
+    return sub == int(relation::Distance::Attach)     ? 0.5 * attach
+           : sub == int(relation::Distance::Adjacent) ? 0.25 * (attach + adjacent)
+                                                      : adjacent + 0.3;
   }
 
  private:
@@ -545,6 +758,58 @@ class Problem {
     return 0.0;
   }
 
+  // Whether edge term t holds as relation::score_compliance measures it.
+  bool exact_holds(const Term& t) const {
+    const Box& a = box_[static_cast<size_t>(t.i)];
+    const double att = cfg_.arch_distance.attach_m, adj = cfg_.arch_distance.adjacent_m;
+    switch (t.kind) {
+      case Term::Furniture: {
+        const Box& b = box_[static_cast<size_t>(t.j)];
+        switch (t.cat) {
+          case Category::Direction: return int(relation::direction_of(a, b, cfg_)) == t.sub;
+          case Category::Distance:
+            return int(relation::distance_label(relation::box_distance(a, b), cfg_.distance.attach_m,
+                                                cfg_.distance.adjacent_m)) == t.sub;
+          case Category::Alignment: return int(relation::alignment_of(a, b, cfg_)) == t.sub;
+          case Category::Symmetry: return t.same_model && relation::mirror_symmetric(a, b, cfg_);
+          case Category::ArchDistance: return false;
+        }
+        return false;
+      }
+      case Term::Wall: {
+        double d = INFINITY;
+        for (const Box& w : geo_.walls) d = std::min(d, relation::footprint_distance(a, w));
+        return int(relation::distance_label(d, att, adj)) == t.sub;
+      }
+      case Term::Element:
+        return int(relation::distance_label(relation::footprint_distance(a, *t.element), att, adj)) == t.sub;
+      case Term::Overlap: return true;
+    }
+    return false;
+  }
+
+  // The edges of k met exactly with k at pose o, and the number of k's edges.
+  int exact_met(int k, const data::Obb& o) {
+    const size_t kk = static_cast<size_t>(k);
+    const Box saved = box_[kk];
+    box_[kk] = Box::from_obb(o);
+    int met = 0;
+    for (const Term* t : adj_[kk])
+      if (t->kind != Term::Overlap && exact_holds(*t)) ++met;
+    box_[kk] = saved;
+    return met;
+  }
+  int exact_total(int k) const {
+    int n = 0;
+    for (const Term* t : adj_[static_cast<size_t>(k)]) n += t->kind != Term::Overlap;
+    return n;
+  }
+
+  // How much further outside the floor polygon k's corners are at pose o than sampled.
+  double floor_excess(int k, const data::Obb& o) const {
+    return std::max(0.0, outside(Box::from_obb(o)) - floor_base_[static_cast<size_t>(k)]);
+  }
+
   // Every term that depends on object k, with k at pose o.
   double local_energy(int k, const data::Obb& o) {
     const size_t kk = static_cast<size_t>(k);
@@ -578,6 +843,10 @@ class Problem {
   std::vector<Term> edges_, overlaps_;
   std::vector<std::vector<const Term*>> adj_;
   std::vector<double> floor_base_;
+  std::vector<data::Obb> cand_;  // candidates(), reused
+  std::vector<int> order_;            // the objects' visiting order
+  std::array<double, 2> centre_{0, 0};  // the floor polygon's area centroid
+  bool has_centre_ = false;
 };
 
 }  // namespace
@@ -604,17 +873,25 @@ RefineStats refine_layout(const relation::RelationGraph& g, const std::vector<ui
     return st;
   }
   const relation::RoomGeometry geo = relation::RoomGeometry::build(*layout, extractor.rules());
-  Problem pb(g, *layout, geo, extractor.config(), opt);
-  st.sweeps = pb.solve(keep);
-  data::Room refined = *layout;
-  for (size_t k = 0; k < refined.objects.size(); ++k) {
-    const uint8_t kb = k < keep.size() ? keep[k] : 0;
-    data::Obb& o = refined.objects[k].obb;
-    const data::Obb& p = pb.poses()[k];
-    if (!(kb & kKeepPosition)) o.cx = p.cx, o.cy = p.cy, o.cz = p.cz;
-    if (!(kb & kKeepRotation) && p.theta != o.theta) o.theta = wrap_angle(p.theta);
+  data::Room refined;
+  int after = -1;
+  for (int r = 0; r < std::max(1, opt.restarts); ++r) {
+    Problem pb(g, *layout, geo, extractor.config(), opt);
+    if (r > 0) pb.shuffle_order(static_cast<uint64_t>(r));
+    const int sweeps = pb.solve(keep);
+    data::Room cand = *layout;
+    for (size_t k = 0; k < cand.objects.size(); ++k) {
+      const uint8_t kb = k < keep.size() ? keep[k] : 0;
+      data::Obb& o = cand.objects[k].obb;
+      const data::Obb& p = pb.poses()[k];
+      if (!(kb & kKeepPosition)) o.cx = p.cx, o.cy = p.cy, o.cz = p.cz;
+      if (!(kb & kKeepRotation) && p.theta != o.theta) o.theta = wrap_angle(p.theta);
+    }
+    const int met = static_cast<int>(relation::score_compliance(g, cand, extractor).overall().satisfied);
+    st.sweeps += sweeps;
+    if (met > after) after = met, refined = std::move(cand);
+    if (after == st.edges) break;
   }
-  const int after = static_cast<int>(relation::score_compliance(g, refined, extractor).overall().satisfied);
   // The hinges trade edges against each other and against the proximity term; a
   // scene that ends up meeting no more edges keeps the model's layout.
   if (after > st.satisfied_before) {

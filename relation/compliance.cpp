@@ -11,6 +11,7 @@ RowCount ComplianceReport::overall() const {
 }
 
 void ComplianceReport::add(const ComplianceReport& o) {
+  got.clear();
   for (size_t k = 0; k < rows.size(); ++k) {
     rows[k].total += o.rows[k].total;
     rows[k].satisfied += o.rows[k].satisfied;
@@ -47,6 +48,7 @@ ComplianceReport score_compliance(const RelationGraph& g, const data::Room& layo
   }
   const RelationConfig& cfg = extractor.config();
   ComplianceReport rep;
+  rep.got.reserve(g.edges.size());
   for (const auto& e : g.edges) {
     const Node& a = g.nodes[size_t(e.subj)];
     const Node& b = g.nodes[size_t(e.ref)];
@@ -67,6 +69,7 @@ ComplianceReport score_compliance(const RelationGraph& g, const data::Room& layo
       got = furniture_value(layout.objects[size_t(a.source)], ba, layout.objects[size_t(b.source)],
                             geo.objects[size_t(b.source)], e.cat, cfg);
     }
+    rep.got.push_back(got);
     RowCount& row = rep[report_row(g, e)];
     ++row.total;
     if (got == e.sub) ++row.satisfied;

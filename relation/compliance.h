@@ -4,6 +4,7 @@
 // relations are measured with the same extractor.
 #include <array>
 #include <string>
+#include <vector>
 
 #include "data/layout.h"
 #include "relation/extract.h"
@@ -19,6 +20,9 @@ struct RowCount {
 
 struct ComplianceReport {
   std::array<RowCount, kNumReportRows> rows{};
+  // The value the layout has, per edge of the graph in its order (0 = None); an
+  // edge is met when got[k] == g.edges[k].sub. Empty after add().
+  std::vector<int> got;
   RowCount& operator[](ReportRow r) { return rows[size_t(r)]; }
   const RowCount& operator[](ReportRow r) const { return rows[size_t(r)]; }
   RowCount overall() const;

@@ -51,6 +51,23 @@ json.dump(g, open(sys.argv[2], "w"))
 EOF
 out="$("$bin" relations check "$tmp/warn.json" --room "$rooms" --uid "$uid" --config "$cfg" 2>&1)" || fail "warned graph exits 0"
 grep -q "warning: .*sparse rule" <<<"$out" || fail "sparsity warning printed: $out"
+# --edges lists the edges a layout does not meet: one direction value changed in
+# the room's own graph is the one edge listed, with the value the room has.
+read -r subj ref new old < <(python3 - "$tmp/g.json" "$tmp/one_off.json" <<'EOF'
+import json, sys
+g = json.load(open(sys.argv[1]))
+e = g["relationships"]["direction"][0]
+old = e[2]
+e[2] = "behind" if old != "behind" else "front"
+json.dump(g, open(sys.argv[2], "w"))
+print(e[0], e[1], e[2], old)
+EOF
+)
+out="$("$bin" relations check "$tmp/one_off.json" --room "$rooms" --uid "$uid" --config "$cfg" --edges 2>&1)" || fail "check --edges exits 0"
+[[ $(grep -c -- "^  .* -> " <<<"$out") -eq 1 ]] || fail "--edges lists exactly the changed edge: $out"
+grep -q -- "^  $subj -> $ref: direction $new, has $old$" <<<"$out" || fail "--edges names the edge and both values: $out"
+out="$("$bin" relations check "$tmp/one_off.json" --room "$rooms" --uid "$uid" --config "$cfg" 2>&1)"
+grep -q -- "^  .* -> " <<<"$out" && fail "without --edges no edge is listed: $out"
 "$bin" relations stats "$tmp/nonexistent" --config "$cfg" >/dev/null 2>&1
 [[ $? -eq 2 ]] || fail "missing input exits 2"
 echo "ok"

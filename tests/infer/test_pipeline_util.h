@@ -20,13 +20,18 @@ inline const ModelSet& tiny_models() {
   return *ms;
 }
 
-inline std::vector<data::Room> sample_bedrooms(const std::string& split, size_t limit) {
+// The first `limit` bundled rooms of a type (samples/ssr3dfront/<type>) in one split.
+inline std::vector<data::Room> sample_rooms(const std::string& type, const std::string& split, size_t limit) {
   data::LoadOptions lo;
-  lo.room_type = "bedroom";
+  lo.room_type = type;
   lo.split = split;
-  auto rooms = data::load_rooms(std::string(CASLAYOUT_SOURCE_DIR) + "/samples/ssr3dfront/bedroom", lo);
+  auto rooms = data::load_rooms(std::string(CASLAYOUT_SOURCE_DIR) + "/samples/ssr3dfront/" + type, lo);
   if (rooms.size() > limit) rooms.resize(limit);
   return rooms;
+}
+
+inline std::vector<data::Room> sample_bedrooms(const std::string& split, size_t limit) {
+  return sample_rooms("bedroom", split, limit);
 }
 
 inline std::string scratch_dir(const std::string& name) {

@@ -315,6 +315,93 @@ TEST_CASE("refine: real rooms with shuffled poses get their own graphs back", "[
   CHECK(after >= 0.9 * edges);
 }
 
+TEST_CASE("refine: polish and restarts only add edges, and add some on shuffled living rooms", "[infer][refine]") {
+  // Living rooms (14+ objects, dining sets) with every pose thrown far (±1.5 m,
+  // any yaw): the hinge sweeps alone leave many edges unmet. Polish starts from the
+  // sweeps' result and never lowers the count, and restart 0 is the single run, so
+  // both hold per scene; in total each must add edges.
+  static const relation::RelationExtractor living(
+      relation::load_relation_config(std::string(CASLAYOUT_SOURCE_DIR) + "/configs/relations/livingroom.json"));
+  uint64_t state = 777;
+  auto uniform = [&]() {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / static_cast<double>(1ull << 53) * 2.0 - 1.0;
+  };
+  RefineOptions sweeps_only;
+  sweeps_only.polish_rounds = 0;
+  sweeps_only.restarts = 1;
+  RefineOptions polish = sweeps_only;
+  polish.polish_rounds = RefineOptions{}.polish_rounds;
+  RefineOptions restarts = polish;
+  restarts.restarts = 3;
+  long edges = 0, met_sweeps = 0, met_polish = 0, met_restarts = 0;
+  for (const data::Room& room : testing::sample_rooms("livingroom", "test", 3)) {
+    const relation::RelationGraph g = living.extract(room, relation::GraphKind::Sparse);
+    data::Room moved = room;
+    for (auto& o : moved.objects) {
+      o.obb.cx += 1.5 * uniform();
+      o.obb.cy += 1.5 * uniform();
+      o.obb.theta = 3.14159 * uniform();
+    }
+    data::Room a = moved, b = moved, c = moved;
+    const RefineStats sa = refine_layout(g, {}, living, sweeps_only, &a);
+    const RefineStats sb = refine_layout(g, {}, living, polish, &b);
+    const RefineStats sc = refine_layout(g, {}, living, restarts, &c);
+    CHECK(sb.satisfied_after >= sa.satisfied_after);
+    CHECK(sc.satisfied_after >= sb.satisfied_after);
+    // The reported count is the extractor's.
+    CHECK(relation::score_compliance(g, c, living).overall().satisfied == sc.satisfied_after);
+    edges += sa.edges;
+    met_sweeps += sa.satisfied_after, met_polish += sb.satisfied_after, met_restarts += sc.satisfied_after;
+  }
+  INFO(met_sweeps << " / " << met_polish << " / " << met_restarts << " of " << edges);
+  REQUIRE(edges > 100);
+  CHECK(met_polish > met_sweeps);
+  CHECK(met_restarts > met_polish);
+  // Deterministic: the same options give the same layout.
+  const data::Room room = testing::sample_rooms("livingroom", "test", 1).front();
+  const relation::RelationGraph g = living.extract(room, relation::GraphKind::Sparse);
+  data::Room x = room, y = room;
+  for (size_t k = 0; k < x.objects.size(); ++k) x.objects[k].obb.theta = y.objects[k].obb.theta += 1.0;
+  refine_layout(g, {}, living, restarts, &x);
+  refine_layout(g, {}, living, restarts, &y);
+  for (size_t k = 0; k < x.objects.size(); ++k) CHECK(same_pose(x.objects[k].obb, y.objects[k].obb));
+}
+
+TEST_CASE("refine: a reference and the objects referring to it move as a group", "[infer][refine]") {
+  // A bed 0.35 m from the wall y = -4 with a nightstand attached behind it, which
+  // sticks out through the wall. The graph wants the nightstand attached behind the
+  // bed but 0.2-1.5 m from the wall, and the bed adjacent to the wall: the
+  // nightstand cannot get clear of the wall alone without leaving the bed; bed
+  // and nightstand shifted together can.
+  data::Room r = room_with(object("nightstand", 0, -3.5 - 0.1 - 0.3, 0, 0.3, 0.3, 0.3), object("double_bed", 0, -2.4, 0, 1.0, 1.1, 0.5));
+  relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Behind));
+  g.edges.push_back({0, 1, Category::Distance, int(relation::Distance::Attach)});
+  relation::Node wall;
+  wall.kind = NodeKind::Wall;
+  wall.label = "wall";
+  wall.id = "wall_1";
+  wall.source = 0;
+  g.nodes.push_back(wall);
+  const int w = static_cast<int>(g.nodes.size()) - 1;
+  g.edges.push_back({0, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
+  g.edges.push_back({1, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
+  g.sort_edges();
+  // One sweep only: over many sweeps descent can inch both along; the polish has
+  // to make the move in one go.
+  RefineOptions grouped;
+  grouped.steps = 1;
+  RefineOptions alone = grouped;
+  alone.group_moves = false;
+  data::Room a = r, b = r;
+  const RefineStats sa = refine_layout(g, {}, extractor(), alone, &a);
+  const RefineStats sb = refine_layout(g, {}, extractor(), grouped, &b);
+  INFO(sa.satisfied_before << " -> " << sa.satisfied_after << " alone, " << sb.satisfied_after << " with groups, of "
+                           << sb.edges);
+  REQUIRE(sa.satisfied_after < sa.edges);
+  CHECK(sb.satisfied_after == sb.edges);
+}
+
 TEST_CASE("refine: the floor term holds objects inside the polygon", "[infer][refine]") {
   // The bed (kept) ends 0.1 m from the wall x = 4 on its left side (+x): a nightstand
   // to its left has to leave the room, unless the floor term stops it.
