@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <numeric>
 #include <random>
 #include <string>
@@ -573,7 +574,21 @@ class Problem {
         };
         std::vector<Scored> level1;
         candidates(k, fr, &cand_);
-        for (const data::Obb& o : cand_) level1.push_back({o, exact_met(k, o), local_energy(k, o)});
+        for (const data::Obb& o : cand_) level1.push_back({o, exact_met(k, o), INFINITY});
+        // Energies only where they can matter (the expensive part): candidates that
+        // tie the best count so far or beat it, and the level-1 poses that may be
+        // among the `second` expanded.
+        const size_t second = std::min(level1.size(), static_cast<size_t>(opt_.polish_branch));
+        int cut = best_met;
+        if (second > 0) {
+          std::vector<int> mets;
+          for (const Scored& c : level1) mets.push_back(c.met);
+          std::nth_element(mets.begin(), mets.begin() + static_cast<std::ptrdiff_t>(second - 1), mets.end(),
+                           std::greater<int>());
+          cut = std::min(cut, mets[second - 1]);
+        }
+        for (Scored& c : level1)
+          if (c.met >= cut) c.e = local_energy(k, c.o);
         // With the floor term on, the floor is a hard limit here: a move judged on
         // labels alone would walk through a wall for an edge.
         const double out0 = floor_excess(k, start);
@@ -583,14 +598,16 @@ class Problem {
           best_met = c.met, best_e = c.e, pick = c.o, found = true;
         };
         for (const Scored& c : level1) take(c);
-        const size_t second = std::min(level1.size(), static_cast<size_t>(opt_.polish_branch));
         std::partial_sort(level1.begin(), level1.begin() + static_cast<std::ptrdiff_t>(second), level1.end(),
                           [](const Scored& x, const Scored& y) { return x.met != y.met ? x.met > y.met : x.e < y.e; });
         for (size_t c = 0; c < second; ++c) {
           set_pose(k, level1[c].o);
           candidates(k, fr, &cand_);
           set_pose(k, start);
-          for (const data::Obb& o : cand_) take({o, exact_met(k, o), local_energy(k, o)});
+          for (const data::Obb& o : cand_) {
+            const int met = exact_met(k, o);
+            if (met >= best_met) take({o, met, local_energy(k, o)});
+          }
         }
         if (found) set_pose(k, pick), ++moved;
       }
@@ -654,6 +671,12 @@ class Problem {
           if (!el || !std::isfinite(d)) continue;
           const double target = band_target(t->sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
           shifts.push_back({(target - d) * el->vx, (target - d) * el->vy});
+          if (t->kind == Term::Wall && has_centre_) {
+            // Towards the middle of the floor, e.g. a table and its chairs that
+            // should all be clear of the walls.
+            const data::Obb& ref = pose_[static_cast<size_t>(k)];
+            for (double f : {0.25, 0.5, 1.0}) shifts.push_back({f * (centre_[0] - ref.cx), f * (centre_[1] - ref.cy)});
+          }
         }
       int best = base;
       std::array<double, 2> pick{0, 0};
@@ -767,9 +790,14 @@ class Problem {
         const Box& b = box_[static_cast<size_t>(t.j)];
         switch (t.cat) {
           case Category::Direction: return int(relation::direction_of(a, b, cfg_)) == t.sub;
-          case Category::Distance:
+          case Category::Distance: {
+            // Centres further apart than both reaches plus the adjacent limit: distant
+            // for sure (a lower bound on the footprint distance), no corner search.
+            const double far = norm2(a.cx - b.cx, a.cy - b.cy) - norm2(a.a, a.b) - norm2(b.a, b.b);
+            if (far > cfg_.distance.adjacent_m) return t.sub == int(relation::Distance::Distant);
             return int(relation::distance_label(relation::box_distance(a, b), cfg_.distance.attach_m,
                                                 cfg_.distance.adjacent_m)) == t.sub;
+          }
           case Category::Alignment: return int(relation::alignment_of(a, b, cfg_)) == t.sub;
           case Category::Symmetry: return t.same_model && relation::mirror_symmetric(a, b, cfg_);
           case Category::ArchDistance: return false;
@@ -778,7 +806,12 @@ class Problem {
       }
       case Term::Wall: {
         double d = INFINITY;
-        for (const Box& w : geo_.walls) d = std::min(d, relation::footprint_distance(a, w));
+        const double reach = norm2(a.a, a.b);
+        for (const Box& w : geo_.walls) {
+          // Pruned as in term_energy: a lower bound on the distance to w.
+          if (point_box_distance(w, a.cx, a.cy) - reach >= d) continue;
+          d = std::min(d, relation::footprint_distance(a, w));
+        }
         return int(relation::distance_label(d, att, adj)) == t.sub;
       }
       case Term::Element:
