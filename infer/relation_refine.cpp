@@ -618,12 +618,14 @@ class Problem {
     return moves;
   }
 
-  // Rigid translations of a reference with every object that refers to it (a
-  // table with its chairs): the edges inside the group keep their values, so a
-  // group can reach a wall or door band that none of its members can reach
-  // alone. Candidates: each member's unmet wall / door / window edge asks for a
-  // shift along the element's normal. Taken only when the graph edges touching the
-  // group met exactly grow.
+  // Rigid motions of a reference with every object that refers to it (a table
+  // with its chairs): the edges inside the group keep their values (every relation
+  // lives in the reference's frame), so a group can reach a wall or door band that
+  // none of its members can reach alone. Candidates: the group turned about the
+  // reference's centre by 0/90/180/270 degrees, then shifted as each member's unmet
+  // wall / door / window edge asks (along the element's normal, or towards the
+  // floor's centre). Taken only when the graph edges touching the group met
+  // exactly grow.
   int group_moves(const std::vector<std::array<bool, 4>>& free) {
     const int n = static_cast<int>(pose_.size());
     int moved = 0;
@@ -635,6 +637,9 @@ class Problem {
             std::find(members.begin(), members.end(), t->i) == members.end())
           members.push_back(t->i);
       if (members.size() < 2) continue;
+      // A turn needs every member's yaw free.
+      bool can_turn = opt_.group_turns;
+      for (int m : members) can_turn = can_turn && free[static_cast<size_t>(m)][2];
       std::vector<const Term*> terms;
       for (int m : members)
         for (const Term* t : adj_[static_cast<size_t>(m)])
@@ -645,56 +650,76 @@ class Problem {
         for (const Term* t : terms) c += exact_holds(*t);
         return c;
       };
-      auto shift = [&](double dx, double dy) {
-        for (int m : members) {
-          data::Obb o = pose_[static_cast<size_t>(m)];
-          o.cx += dx, o.cy += dy;
-          set_pose(m, o);
+      std::vector<data::Obb> saved;
+      for (int m : members) saved.push_back(pose_[static_cast<size_t>(m)]);
+      const double ox = saved[0].cx, oy = saved[0].cy;
+      // The saved group turned by `turn` about the reference's centre, then shifted.
+      auto place = [&](double turn, double dx, double dy) {
+        const double c = std::cos(turn), sn = std::sin(turn);
+        for (size_t i = 0; i < members.size(); ++i) {
+          data::Obb o = saved[i];
+          const double rx = o.cx - ox, ry = o.cy - oy;
+          // theta turns the axes clockwise in (X, Y) (u = (cos θ, -sin θ)): turn
+          // the offsets the same way so that the group moves as one body.
+          o.cx = ox + c * rx + sn * ry + dx;
+          o.cy = oy - sn * rx + c * ry + dy;
+          o.theta = wrap_angle(o.theta + turn);
+          set_pose(members[i], o);
         }
       };
-      const int base = met();
-      if (base == static_cast<int>(terms.size())) continue;
-      std::vector<std::array<double, 2>> shifts;
-      for (int m : members)
-        for (const Term* t : adj_[static_cast<size_t>(m)]) {
-          if ((t->kind != Term::Wall && t->kind != Term::Element) || t->i != m || exact_holds(*t)) continue;
-          const Box& a = box_[static_cast<size_t>(m)];
-          double d = INFINITY;
-          const Box* el = t->element;
-          if (t->kind == Term::Wall)
-            for (const Box& w : geo_.walls) {
-              const double dw = signed_footprint(a, w);
-              if (dw < d) d = dw, el = &w;
-            }
-          else
-            d = signed_footprint(a, *el);
-          if (!el || !std::isfinite(d)) continue;
-          const double target = band_target(t->sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
-          shifts.push_back({(target - d) * el->vx, (target - d) * el->vy});
-          if (t->kind == Term::Wall && has_centre_) {
-            // Towards the middle of the floor, e.g. a table and its chairs that
-            // should all be clear of the walls.
-            const data::Obb& ref = pose_[static_cast<size_t>(k)];
-            for (double f : {0.25, 0.5, 1.0}) shifts.push_back({f * (centre_[0] - ref.cx), f * (centre_[1] - ref.cy)});
-          }
-        }
-      int best = base;
-      std::array<double, 2> pick{0, 0};
       auto outside_sum = [&]() {
         double o = 0;
         if (use_floor())
           for (int m : members) o += floor_excess(m, pose_[static_cast<size_t>(m)]);
         return o;
       };
+      // The shifts the members' unmet element edges ask for, at the current poses.
+      auto shifts = [&]() {
+        std::vector<std::array<double, 2>> out;
+        for (int m : members)
+          for (const Term* t : adj_[static_cast<size_t>(m)]) {
+            if ((t->kind != Term::Wall && t->kind != Term::Element) || t->i != m || exact_holds(*t)) continue;
+            const Box& a = box_[static_cast<size_t>(m)];
+            double d = INFINITY;
+            const Box* el = t->element;
+            if (t->kind == Term::Wall)
+              for (const Box& w : geo_.walls) {
+                const double dw = signed_footprint(a, w);
+                if (dw < d) d = dw, el = &w;
+              }
+            else
+              d = signed_footprint(a, *el);
+            if (!el || !std::isfinite(d)) continue;
+            const double target = band_target(t->sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
+            out.push_back({(target - d) * el->vx, (target - d) * el->vy});
+            if (t->kind == Term::Wall && has_centre_) {
+              // Towards the middle of the floor, e.g. a table and its chairs that
+              // should all be clear of the walls.
+              for (double f : {0.25, 0.5, 1.0}) out.push_back({f * (centre_[0] - ox), f * (centre_[1] - oy)});
+            }
+          }
+        return out;
+      };
+      const int base = met();
+      if (base == static_cast<int>(terms.size())) continue;
       const double out0 = outside_sum();
-      for (const auto& sh : shifts) {
-        shift(sh[0], sh[1]);
+      int best = base;
+      std::array<double, 3> pick{0, 0, 0};
+      auto score = [&](double turn, double dx, double dy) {
+        place(turn, dx, dy);
         const int c = met();
-        const double out = outside_sum();
-        shift(-sh[0], -sh[1]);
-        if (c > best && out <= out0 + 1e-9) best = c, pick = sh;
+        if (c > best && outside_sum() <= out0 + 1e-9) best = c, pick = {turn, dx, dy};
+      };
+      for (int q = 0; q < (can_turn ? 4 : 1); ++q) {
+        const double turn = q * 0.5 * kPi;
+        place(turn, 0, 0);
+        const auto sh = shifts();
+        if (q > 0) score(turn, 0, 0);
+        for (const auto& s : sh) score(turn, s[0], s[1]);
       }
-      if (best > base) shift(pick[0], pick[1]), ++moved;
+      place(0, 0, 0);
+      for (size_t i = 0; i < members.size(); ++i) set_pose(members[i], saved[i]);  // bit for bit
+      if (best > base) place(pick[0], pick[1], pick[2]), ++moved;
     }
     return moved;
   }

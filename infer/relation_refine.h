@@ -70,6 +70,7 @@ struct RefineOptions {
   // Polish also shifts each reference together with the objects referring to it
   // (a table with its chairs) towards the wall bands its members ask for.
   bool group_moves = true;
+  bool group_turns = true;  // ... and turns the group by 90/180/270 degrees first
   // Whole refinements from the sampled layout, each visiting the objects in another
   // (seeded) order; the one meeting the most edges is kept. Living rooms, 66 test
   // rooms: 1 run 88.4 %, 3: 91.7 %, 6: 92.6 %, 10: 93.2 % of the edges; on the 20

@@ -13,6 +13,7 @@
 #include "infer/tasks.h"
 #include "relation/compliance.h"
 #include "relation/extract.h"
+#include "relation/extract_geometry.h"
 #include "relation/relation_config.h"
 #include "tests/infer/test_pipeline_util.h"
 
@@ -400,6 +401,46 @@ TEST_CASE("refine: a reference and the objects referring to it move as a group",
                            << sb.edges);
   REQUIRE(sa.satisfied_after < sa.edges);
   CHECK(sb.satisfied_after == sb.edges);
+}
+
+TEST_CASE("refine: a group turns as one body where only the turned group fits", "[infer][refine]") {
+  // A 2.8 m wide corridor. The bed (2.0 m wide, 2.2 m long) faces +y with a
+  // nightstand attached behind it: 2.9 m along y, so bed and nightstand cannot both
+  // keep 0.2 m from the walls. Turned by 90 degrees about the bed, the set lies
+  // along the corridor and both can. The sweep is held still (one, no jumps, a
+  // strong pull to the start): the polish has to turn bed and nightstand together,
+  // which a move of either alone cannot do.
+  data::Room r = room_with(object("nightstand", 0, 0.3 - 1.1 - 0.1 - 0.3, 0, 0.3, 0.3, 0.3),
+                           object("double_bed", 0, 0.3, 0, 1.0, 1.1, 0.5));
+  r.floor_polygon = {{-4, -1.4}, {4, -1.4}, {4, 1.4}, {-4, 1.4}};
+  relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Behind));
+  g.edges.push_back({0, 1, Category::Distance, int(relation::Distance::Attach)});
+  relation::Node wall;
+  wall.kind = NodeKind::Wall;
+  wall.label = "wall";
+  wall.id = "wall_1";
+  wall.source = 0;
+  g.nodes.push_back(wall);
+  const int w = static_cast<int>(g.nodes.size()) - 1;
+  g.edges.push_back({0, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
+  g.edges.push_back({1, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
+  g.sort_edges();
+  RefineOptions turns;
+  turns.steps = 1;
+  turns.jump_every = 0;
+  turns.proximity = 1e3;  // the sweep leaves the poses (nearly) where they are
+  RefineOptions shifts_only = turns;
+  shifts_only.group_turns = false;
+  data::Room a = r, b = r;
+  const RefineStats sa = refine_layout(g, {}, extractor(), shifts_only, &a);
+  const RefineStats sb = refine_layout(g, {}, extractor(), turns, &b);
+  INFO(sa.satisfied_after << " without turns, " << sb.satisfied_after << " with, of " << sb.edges);
+  REQUIRE(sa.satisfied_after < sa.edges);
+  CHECK(sb.satisfied_after == sb.edges);
+  // The bed now lies along the corridor (its front on the x axis) and the
+  // nightstand is still behind it.
+  CHECK(std::abs(std::cos(b.objects[1].obb.theta)) < 0.1);
+  CHECK(std::abs(relation::Box::from_obb(b.objects[1].obb).to_local(b.objects[0].obb.cx, b.objects[0].obb.cy)[0]) < 1.0);
 }
 
 TEST_CASE("refine: the floor term holds objects inside the polygon", "[infer][refine]") {
