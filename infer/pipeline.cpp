@@ -380,8 +380,12 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
   return true;
 }
 
-// After S2 on a graph request: the symmetric ties of symmetry_tie_sources. Returns
-// the objects that took another's property.
+// After S2 on a graph request: the symmetric ties of symmetry_tie_sources. Each
+// group takes the property of its medoid: the member whose sampled size is nearest
+// (squared scaled units) to the group's per-axis median, the root on a tie, so a
+// pair takes the reference's. One outlying draw among six dining chairs then no
+// longer sets the size of all six (a 1.5 m wide chair set seen in the dining-room
+// test samples). Returns the objects that took another's property.
 int tie_symmetric_sizes(SceneState& sc) {
   if (!sc.req->graph) return 0;
   const std::vector<int> src = symmetry_tie_sources(*sc.req->graph, sc.req->objects);
@@ -390,15 +394,51 @@ int tie_symmetric_sizes(SceneState& sc) {
     const Slot& s = sc.slots[n];
     if (s.kind == SlotKind::Furniture && s.obj >= 0) slot_of[static_cast<size_t>(s.obj)] = static_cast<int>(n);
   }
-  int tied = 0;
+  // Groups: root -> its sized member slots, the root's own first.
+  std::vector<std::vector<Slot*>> groups(src.size());
+  auto sized_slot = [&](size_t k) -> Slot* {
+    if (slot_of[k] < 0) return nullptr;
+    Slot* s = &sc.slots[static_cast<size_t>(slot_of[k])];
+    return s->sized ? s : nullptr;
+  };
   for (size_t k = 0; k < src.size(); ++k) {
-    if (src[k] < 0 || slot_of[k] < 0 || slot_of[static_cast<size_t>(src[k])] < 0) continue;
-    Slot& s = sc.slots[static_cast<size_t>(slot_of[k])];
-    const Slot& r = sc.slots[static_cast<size_t>(slot_of[static_cast<size_t>(src[k])])];
-    if (!s.sized || !r.sized) continue;
-    s.size = r.size;
-    s.feat = r.feat;
-    ++tied;
+    if (src[k] < 0) continue;
+    const size_t root = static_cast<size_t>(src[k]);
+    Slot* r = sized_slot(root);
+    Slot* m = sized_slot(k);
+    if (!r || !m) continue;
+    if (groups[root].empty()) groups[root].push_back(r);
+    groups[root].push_back(m);
+  }
+  int tied = 0;
+  for (auto& grp : groups) {
+    if (grp.size() < 2) continue;
+    std::array<float, 3> median{};
+    for (int d = 0; d < 3; ++d) {
+      std::vector<float> v;
+      for (const Slot* s : grp) v.push_back(s->size[static_cast<size_t>(d)]);
+      std::sort(v.begin(), v.end());
+      const size_t h = v.size() / 2;
+      median[static_cast<size_t>(d)] = v.size() % 2 ? v[h] : 0.5f * (v[h - 1] + v[h]);
+    }
+    const Slot* pick = grp[0];
+    double best = INFINITY;
+    for (const Slot* s : grp) {
+      double e = 0;
+      for (int d = 0; d < 3; ++d) {
+        const double x = s->size[static_cast<size_t>(d)] - median[static_cast<size_t>(d)];
+        e += x * x;
+      }
+      if (e < best - 1e-12) best = e, pick = s;
+    }
+    const std::array<float, 3> size = pick->size;
+    const std::vector<float> feat = pick->feat;
+    for (Slot* s : grp) {
+      if (s == pick) continue;
+      s->size = size;
+      s->feat = feat;
+      ++tied;
+    }
   }
   return tied;
 }

@@ -554,6 +554,7 @@ class Problem {
     int moves = 0;
     for (int r = 0; r < rounds; ++r) {
       int moved = 0;
+      if (opt_.layout_moves) moved += layout_move(free);
       for (const int k : order_) {
         const auto& fr = free[static_cast<size_t>(k)];
         if (!fr[0] && !fr[2]) continue;
@@ -722,6 +723,67 @@ class Problem {
       if (best > base) place(pick[0], pick[1], pick[2]), ++moved;
     }
     return moved;
+  }
+
+  // The whole furniture layout turned by 0/90/180/270 degrees about the floor's
+  // centre and moved so that its bounding box is centred on it, as one body: every
+  // furniture relation keeps its value and only the wall / door / window edges
+  // change. The networks sometimes lay a room out across a long, narrow floor.
+  // Only when nothing is kept; taken when more edges are met.
+  int layout_move(const std::vector<std::array<bool, 4>>& free) {
+    if (!has_centre_ || pose_.empty()) return 0;
+    for (const auto& fr : free)
+      if (!fr[0] || !fr[2]) return 0;
+    std::vector<const Term*> terms;
+    for (const Term& t : edges_)
+      if (t.kind == Term::Wall || t.kind == Term::Element) terms.push_back(&t);
+    if (terms.empty()) return 0;
+    auto met = [&]() {
+      int c = 0;
+      for (const Term* t : terms) c += exact_holds(*t);
+      return c;
+    };
+    const std::vector<data::Obb> saved = pose_;
+    const int base = met();
+    if (base == static_cast<int>(terms.size())) return 0;
+    const double ox = centre_[0], oy = centre_[1];
+    auto place = [&](double turn, bool centred) {
+      const double c = std::cos(turn), sn = std::sin(turn);
+      std::vector<data::Obb> moved = saved;
+      double lo_x = INFINITY, hi_x = -INFINITY, lo_y = INFINITY, hi_y = -INFINITY;
+      for (data::Obb& o : moved) {
+        const double rx = o.cx - ox, ry = o.cy - oy;
+        o.cx = ox + c * rx + sn * ry;  // the offsets turn with the yaws (see group_moves)
+        o.cy = oy - sn * rx + c * ry;
+        o.theta = wrap_angle(o.theta + turn);
+        lo_x = std::min(lo_x, o.cx), hi_x = std::max(hi_x, o.cx);
+        lo_y = std::min(lo_y, o.cy), hi_y = std::max(hi_y, o.cy);
+      }
+      const double dx = centred ? ox - 0.5 * (lo_x + hi_x) : 0, dy = centred ? oy - 0.5 * (lo_y + hi_y) : 0;
+      for (size_t k = 0; k < moved.size(); ++k) {
+        moved[k].cx += dx, moved[k].cy += dy;
+        set_pose(static_cast<int>(k), moved[k]);
+      }
+    };
+    auto outside_sum = [&]() {
+      double o = 0;
+      if (use_floor())
+        for (size_t k = 0; k < pose_.size(); ++k) o += floor_excess(static_cast<int>(k), pose_[k]);
+      return o;
+    };
+    const double out0 = outside_sum();
+    int best = base, pick = -1;
+    for (int q = 1; q < 8; ++q) {  // q = 0: no turn, not centred, the layout as it is
+      place((q / 2) * 0.5 * kPi, q % 2 == 1);
+      const int c = met();
+      if (c > best && outside_sum() <= out0 + 1e-9) best = c, pick = q;
+    }
+    if (pick >= 0) {
+      place((pick / 2) * 0.5 * kPi, pick % 2 == 1);
+      return 1;
+    }
+    for (size_t k = 0; k < saved.size(); ++k) set_pose(static_cast<int>(k), saved[k]);
+    return 0;
   }
 
   static double band_target(int sub, double attach, double adjacent) {

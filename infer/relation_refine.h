@@ -71,6 +71,8 @@ struct RefineOptions {
   // (a table with its chairs) towards the wall bands its members ask for.
   bool group_moves = true;
   bool group_turns = true;  // ... and turns the group by 90/180/270 degrees first
+  // Polish also tries the whole layout turned and centred on the floor as one body.
+  bool layout_moves = true;
   // Whole refinements from the sampled layout, each visiting the objects in another
   // (seeded) order; the one meeting the most edges is kept. Living rooms, 66 test
   // rooms: 1 run 88.4 %, 3: 91.7 %, 6: 92.6 %, 10: 93.2 % of the edges; on the 20

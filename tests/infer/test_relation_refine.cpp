@@ -403,7 +403,8 @@ TEST_CASE("refine: a reference and the objects referring to it move as a group",
   CHECK(sb.satisfied_after == sb.edges);
 }
 
-TEST_CASE("refine: a group turns as one body where only the turned group fits", "[infer][refine]") {
+TEST_CASE("refine: a group, or the whole layout, turns as one body where only the turned set fits",
+          "[infer][refine]") {
   // A 2.8 m wide corridor. The bed (2.0 m wide, 2.2 m long) faces +y with a
   // nightstand attached behind it: 2.9 m along y, so bed and nightstand cannot both
   // keep 0.2 m from the walls. Turned by 90 degrees about the bed, the set lies
@@ -425,18 +426,31 @@ TEST_CASE("refine: a group turns as one body where only the turned group fits", 
   g.edges.push_back({0, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
   g.edges.push_back({1, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
   g.sort_edges();
-  RefineOptions turns;
-  turns.steps = 1;
-  turns.jump_every = 0;
-  turns.proximity = 1e3;  // the sweep leaves the poses (nearly) where they are
-  RefineOptions shifts_only = turns;
+  RefineOptions still;
+  still.steps = 1;
+  still.jump_every = 0;
+  still.proximity = 1e3;  // the sweep leaves the poses (nearly) where they are
+  still.layout_moves = false;
+  RefineOptions turns = still, shifts_only = still, whole_layout = still;
   shifts_only.group_turns = false;
-  data::Room a = r, b = r;
+  whole_layout.group_moves = false;
+  whole_layout.layout_moves = true;
+  RefineOptions neither = whole_layout;
+  neither.layout_moves = false;
+  data::Room a = r, b = r, c = r, d = r;
   const RefineStats sa = refine_layout(g, {}, extractor(), shifts_only, &a);
   const RefineStats sb = refine_layout(g, {}, extractor(), turns, &b);
-  INFO(sa.satisfied_after << " without turns, " << sb.satisfied_after << " with, of " << sb.edges);
+  const RefineStats sc = refine_layout(g, {}, extractor(), whole_layout, &c);
+  const RefineStats sd = refine_layout(g, {}, extractor(), neither, &d);
+  INFO(sa.satisfied_after << " without turns, " << sb.satisfied_after << " with, " << sc.satisfied_after
+                          << " turning the whole layout, " << sd.satisfied_after << " with no group or layout move, of "
+                          << sb.edges);
   REQUIRE(sa.satisfied_after < sa.edges);
   CHECK(sb.satisfied_after == sb.edges);
+  // The same set is the whole layout here: turning the layout about the floor's
+  // centre and centring it does it too.
+  REQUIRE(sd.satisfied_after < sd.edges);
+  CHECK(sc.satisfied_after == sc.edges);
   // The bed now lies along the corridor (its front on the x axis) and the
   // nightstand is still behind it.
   CHECK(std::abs(std::cos(b.objects[1].obb.theta)) < 0.1);
