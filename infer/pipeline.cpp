@@ -381,11 +381,10 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
 }
 
 // After S2 on a graph request: the symmetric ties of symmetry_tie_sources. Each
-// group takes the property of its medoid: the member whose sampled size is nearest
-// (squared scaled units) to the group's per-axis median, the root on a tie, so a
-// pair takes the reference's. One outlying draw among six dining chairs then no
-// longer sets the size of all six (a 1.5 m wide chair set seen in the dining-room
-// test samples). Returns the objects that took another's property.
+// group takes the property of its size_medoid (the root first, so a pair takes the
+// reference's). One outlying draw among six dining chairs then no longer sets the
+// size of all six (a 1.5 m wide chair set seen in the dining-room test samples).
+// Returns the objects that took another's property.
 int tie_symmetric_sizes(SceneState& sc) {
   if (!sc.req->graph) return 0;
   const std::vector<int> src = symmetry_tie_sources(*sc.req->graph, sc.req->objects);
@@ -413,24 +412,9 @@ int tie_symmetric_sizes(SceneState& sc) {
   int tied = 0;
   for (auto& grp : groups) {
     if (grp.size() < 2) continue;
-    std::array<float, 3> median{};
-    for (int d = 0; d < 3; ++d) {
-      std::vector<float> v;
-      for (const Slot* s : grp) v.push_back(s->size[static_cast<size_t>(d)]);
-      std::sort(v.begin(), v.end());
-      const size_t h = v.size() / 2;
-      median[static_cast<size_t>(d)] = v.size() % 2 ? v[h] : 0.5f * (v[h - 1] + v[h]);
-    }
-    const Slot* pick = grp[0];
-    double best = INFINITY;
-    for (const Slot* s : grp) {
-      double e = 0;
-      for (int d = 0; d < 3; ++d) {
-        const double x = s->size[static_cast<size_t>(d)] - median[static_cast<size_t>(d)];
-        e += x * x;
-      }
-      if (e < best - 1e-12) best = e, pick = s;
-    }
+    std::vector<std::array<float, 3>> sizes;
+    for (const Slot* s : grp) sizes.push_back(s->size);
+    const Slot* pick = grp[static_cast<size_t>(size_medoid(sizes))];
     const std::array<float, 3> size = pick->size;
     const std::vector<float> feat = pick->feat;
     for (Slot* s : grp) {

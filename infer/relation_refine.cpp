@@ -55,6 +55,29 @@ std::vector<int> symmetry_tie_sources(const relation::RelationGraph& g, const st
   return src;
 }
 
+int size_medoid(const std::vector<std::array<float, 3>>& sizes) {
+  CL_CHECK(!sizes.empty(), "size_medoid of no sizes");
+  std::array<float, 3> median{};
+  for (size_t d = 0; d < 3; ++d) {
+    std::vector<float> v;
+    for (const auto& s : sizes) v.push_back(s[d]);
+    std::sort(v.begin(), v.end());
+    const size_t h = v.size() / 2;
+    median[d] = v.size() % 2 ? v[h] : 0.5f * (v[h - 1] + v[h]);
+  }
+  int pick = 0;
+  double best = INFINITY;
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    double e = 0;
+    for (size_t d = 0; d < 3; ++d) {
+      const double x = double(sizes[k][d]) - double(median[d]);
+      e += x * x;
+    }
+    if (e < best - 1e-12) best = e, pick = static_cast<int>(k);
+  }
+  return pick;
+}
+
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;

@@ -18,6 +18,7 @@
 //    run is repeated with other object orders and the best kept. Kept
 //    positions / rotations (KeepBits) never move. The result is kept only if the
 //    re-extracted graph meets more of the request's edges than the sampled layout.
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -37,6 +38,11 @@ namespace caslayout::infer {
 // Furniture node n stands for request object g.nodes[n].source.
 std::vector<int> symmetry_tie_sources(const relation::RelationGraph& g,
                                       const std::vector<ObjectRequest>& objects);
+
+// The member of a symmetric tie group whose size every member takes: the one
+// nearest (squared distance) to the per-axis median of the sizes; the earliest on
+// a tie, so of a pair the first. Requires at least one size.
+int size_medoid(const std::vector<std::array<float, 3>>& sizes);
 
 struct RefineOptions {
   int steps = 40;            // sweeps over the movable objects (0 = off)

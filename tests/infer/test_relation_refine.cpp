@@ -520,6 +520,19 @@ TEST_CASE("symmetric ties: groups take the reference's property", "[infer][refin
   }
 }
 
+TEST_CASE("symmetric ties: a group takes its medoid's size, not an outlier's", "[infer][refine]") {
+  // Six chairs, the first (the root) drawn three times too wide: the group takes
+  // the chair nearest the median, not the root.
+  const std::vector<std::array<float, 3>> six{{0.9f, 0.4f, 0.3f}, {0.30f, 0.42f, 0.28f}, {0.31f, 0.41f, 0.29f},
+                                              {0.29f, 0.43f, 0.27f}, {0.33f, 0.40f, 0.30f}, {0.28f, 0.44f, 0.26f}};
+  const int m = size_medoid(six);
+  CHECK(m != 0);
+  CHECK(six[static_cast<size_t>(m)][0] < 0.35f);
+  // A pair: equally near their mean, so the first (the reference) as before.
+  CHECK(size_medoid({{0.9f, 0.4f, 0.3f}, {0.3f, 0.4f, 0.3f}}) == 0);
+  CHECK(size_medoid({{0.5f, 0.5f, 0.5f}}) == 0);
+}
+
 TEST_CASE("symmetric ties: through the pipeline the pair comes out with one size", "[infer][refine]") {
   const ModelSet& ms = testing::tiny_models();
   data::Room room = testing::sample_bedrooms("test", 1).at(0);
