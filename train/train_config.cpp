@@ -147,11 +147,15 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
     if (std::find(names.begin(), names.end(), k) == names.end())
       o.at(k).fail("unknown stage \"" + k + "\" (expected type, property, relation_latent, box, vae or cotrain)");
     JsonCursor s = o.at(k);
-    s.reject_unknown_keys({"steps", "batch_size", "init_vae"});
+    s.reject_unknown_keys({"steps", "batch_size", "init_vae", "cosine_restart_at"});
     StageRun r;
     r.steps = get_int(s, "steps", 0, 1);
     if (!s.has("steps")) s.fail("expected \"steps\"");
     r.batch_size = static_cast<int>(get_int(s, "batch_size", 0, 1));
+    r.cosine_restart_at = get_int(s, "cosine_restart_at", 0, 0);
+    if (r.cosine_restart_at != 0 && r.cosine_restart_at >= r.steps)
+      s.at("cosine_restart_at").fail("expected a step before the stage's last (" + std::to_string(r.steps) +
+                                     " steps), got " + std::to_string(r.cosine_restart_at));
     if (s.has("init_vae")) {
       r.init_vae = s.at("init_vae").as_string();
       if (k != "cotrain") s.at("init_vae").fail("only the cotrain stage starts from a trained VAE");
@@ -242,6 +246,7 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
   for (const auto& [k, s] : c.stages) {
     stages[k] = {{"steps", s.steps}, {"batch_size", s.batch_size}};
     if (!s.init_vae.empty()) stages[k]["init_vae"] = s.init_vae;
+    if (s.cosine_restart_at > 0) stages[k]["cosine_restart_at"] = s.cosine_restart_at;
   }
   const auto& g = c.augmentations;
   return json{

@@ -55,6 +55,11 @@ struct StageRun {
   // before cotrain. "" = both from scratch. The VAE alone runs ~8x faster per
   // step than co-training, so most of its steps are cheap there.
   std::string init_vae;
+  // A warm restart of the cosine schedule at this step (nn::LrSchedule::restart_at;
+  // 0 = none): the run follows the schedule of a `cosine_restart_at`-step run up to
+  // there, then that of a `steps`-step run, as the living-room vae stage of the
+  // session-6 set was trained (8000 steps, then resumed to 16000).
+  int64_t cosine_restart_at = 0;
 };
 
 struct TrainConfig {

@@ -140,6 +140,18 @@ TEST_CASE("learning-rate schedules", "[nn][optim]") {
   CHECK(cos.lr(7) == Approx(0.01 + 0.09 * 0.5));  // halfway through the cosine
   CHECK(cos.lr(12) == Approx(0.01));
   CHECK(cos.lr(50) == Approx(0.01));
+  // A warm restart at 8000 of a 16000-step cosine: the 8000-step schedule up to
+  // there, the 16000-step one after (a finished run resumed with more steps).
+  LrSchedule first{LrShape::Cosine, 5e-4, 100, 8000, 2e-5}, full{LrShape::Cosine, 5e-4, 100, 16000, 2e-5};
+  LrSchedule restarted = full;
+  restarted.restart_at = 8000;
+  restarted.validate();
+  for (int64_t s : {0, 99, 100, 4000, 7999}) CHECK(restarted.lr(s) == first.lr(s));
+  for (int64_t s : {8000, 12000, 15999, 16000}) CHECK(restarted.lr(s) == full.lr(s));
+  CHECK(restarted.lr(8000) > 10 * restarted.lr(7999));  // the jump back up
+  LrSchedule late = full;
+  late.restart_at = 16000;
+  CHECK_THROWS_AS(late.validate(), InternalError);
   LrSchedule per_epoch;
   per_epoch.base_lr = 1e-4;
   per_epoch.decay_per_epoch = 0.02;

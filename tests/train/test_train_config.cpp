@@ -88,6 +88,11 @@ TEST_CASE("train config: bad configs name the file, the field and the fix", "[tr
   REQUIRE(e.find("bedroom") != std::string::npos);
   e = error_of(write_config("time", cfg(", \"diffusion\": {\"time_input\": \"seconds\"}")));
   REQUIRE(e.find("seconds") != std::string::npos);
+  e = error_of(write_config("restart", cfg(", \"stages\": {\"vae\": {\"steps\": 100, \"cosine_restart_at\": 100}}")));
+  REQUIRE(e.find("/stages/vae/cosine_restart_at") != std::string::npos);
+  const TrainConfig warm =
+      load_train_config(write_config("restart_ok", cfg(", \"stages\": {\"vae\": {\"steps\": 100, \"cosine_restart_at\": 40}}")));
+  CHECK(warm.stages.at("vae").cosine_restart_at == 40);
   TrainConfig ok = load_train_config(write_config("nosteps", cfg("")));
   REQUIRE_THROWS_WITH(ok.stage("type"), Catch::Contains("\"steps\""));
 }
