@@ -463,22 +463,10 @@ class Problem {
         if (t->kind == Term::Wall || t->kind == Term::Element) {
           // k slid along the element's inward normal to a distance inside the
           // requested band (the nearest wall for wall edges).
-          double d = INFINITY;
-          const Box* el = t->element;
-          if (t->kind == Term::Wall)
-            for (const Box& w : geo_.walls) {
-              const double dw = signed_footprint(a, w);
-              if (dw < d) d = dw, el = &w;
-            }
-          else
-            d = signed_footprint(a, *el);
+          const Box* el = nullptr;
+          const double d = element_gap(a, *t, &el);
           if (!el || !std::isfinite(d)) continue;
-          const double att = cfg_.arch_distance.attach_m, adj = cfg_.arch_distance.adjacent_m;
-          // Attach: half the attach distance; adjacent: a quarter of attach + adjacent
-          // (0.425 m at the defaults, in the band, nearer its inner end); distant: 0.3 m past it.
-          const double target = t->sub == int(relation::Distance::Attach)     ? 0.5 * att
-                                : t->sub == int(relation::Distance::Adjacent) ? 0.25 * (att + adj)
-                                                                              : adj + 0.3;
+          const double target = band_target(t->sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
           data::Obb o = turned;
           o.cx += (target - d) * el->vx;
           o.cy += (target - d) * el->vy;
@@ -536,10 +524,7 @@ class Problem {
           const double d = signed_box_distance(a, b);
           const double dx = a.cx - b.cx, dy = a.cy - b.cy, r = std::hypot(dx, dy);
           if (r < 1e-9 || !std::isfinite(d)) continue;
-          const double att = cfg_.distance.attach_m, adj = cfg_.distance.adjacent_m;
-          const double target = t->sub == int(relation::Distance::Attach)     ? 0.5 * att
-                                : t->sub == int(relation::Distance::Adjacent) ? 0.25 * (att + adj)
-                                                                              : adj + 0.3;
+          const double target = band_target(t->sub, cfg_.distance.attach_m, cfg_.distance.adjacent_m);
           data::Obb o = turned;
           o.cx += (target - d) * dx / r;
           o.cy += (target - d) * dy / r;
@@ -703,16 +688,8 @@ class Problem {
         for (int m : members)
           for (const Term* t : adj_[static_cast<size_t>(m)]) {
             if ((t->kind != Term::Wall && t->kind != Term::Element) || t->i != m || exact_holds(*t)) continue;
-            const Box& a = box_[static_cast<size_t>(m)];
-            double d = INFINITY;
-            const Box* el = t->element;
-            if (t->kind == Term::Wall)
-              for (const Box& w : geo_.walls) {
-                const double dw = signed_footprint(a, w);
-                if (dw < d) d = dw, el = &w;
-              }
-            else
-              d = signed_footprint(a, *el);
+            const Box* el = nullptr;
+            const double d = element_gap(box_[static_cast<size_t>(m)], *t, &el);
             if (!el || !std::isfinite(d)) continue;
             const double target = band_target(t->sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
             out.push_back({(target - d) * el->vx, (target - d) * el->vy});
@@ -807,6 +784,22 @@ class Problem {
     }
     for (size_t k = 0; k < saved.size(); ++k) set_pose(static_cast<int>(k), saved[k]);
     return 0;
+  }
+
+  // The signed footprint distance from a to wall / door / window term t's element
+  // (for wall terms the nearest wall, as compliance measures it), and that element.
+  double element_gap(const Box& a, const Term& t, const Box** el) const {
+    if (t.kind != Term::Wall) {
+      *el = t.element;
+      return signed_footprint(a, *t.element);
+    }
+    double d = INFINITY;
+    *el = nullptr;
+    for (const Box& w : geo_.walls) {
+      const double dw = signed_footprint(a, w);
+      if (dw < d) d = dw, *el = &w;
+    }
+    return d;
   }
 
   static double band_target(int sub, double attach, double adjacent) {

@@ -88,6 +88,24 @@ relation::RelationGraph one_edge(const data::Room& r, Category cat, int sub, Nod
   return g;
 }
 
+// Object 0 (a nightstand) attached behind object 1 (a bed), both 0.2-1.5 m from
+// the nearest wall.
+relation::RelationGraph nightstand_behind_bed_graph(const data::Room& r) {
+  relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Behind));
+  g.edges.push_back({0, 1, Category::Distance, int(relation::Distance::Attach)});
+  relation::Node wall;
+  wall.kind = NodeKind::Wall;
+  wall.label = "wall";
+  wall.id = "wall_1";
+  wall.source = 0;
+  g.nodes.push_back(wall);
+  const int w = static_cast<int>(g.nodes.size()) - 1;
+  g.edges.push_back({0, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
+  g.edges.push_back({1, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
+  g.sort_edges();
+  return g;
+}
+
 // The label the extractor gives the graph's single edge in `layout`.
 int measured(const relation::RelationGraph& g, const data::Room& layout) {
   const relation::ComplianceReport rep = relation::score_compliance(g, layout, extractor());
@@ -376,18 +394,7 @@ TEST_CASE("refine: a reference and the objects referring to it move as a group",
   // nightstand cannot get clear of the wall alone without leaving the bed; bed
   // and nightstand shifted together can.
   data::Room r = room_with(object("nightstand", 0, -3.5 - 0.1 - 0.3, 0, 0.3, 0.3, 0.3), object("double_bed", 0, -2.4, 0, 1.0, 1.1, 0.5));
-  relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Behind));
-  g.edges.push_back({0, 1, Category::Distance, int(relation::Distance::Attach)});
-  relation::Node wall;
-  wall.kind = NodeKind::Wall;
-  wall.label = "wall";
-  wall.id = "wall_1";
-  wall.source = 0;
-  g.nodes.push_back(wall);
-  const int w = static_cast<int>(g.nodes.size()) - 1;
-  g.edges.push_back({0, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
-  g.edges.push_back({1, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
-  g.sort_edges();
+  const relation::RelationGraph g = nightstand_behind_bed_graph(r);
   // One sweep only: over many sweeps descent can inch both along; the polish has
   // to make the move in one go.
   RefineOptions grouped;
@@ -414,18 +421,7 @@ TEST_CASE("refine: a group, or the whole layout, turns as one body where only th
   data::Room r = room_with(object("nightstand", 0, 0.3 - 1.1 - 0.1 - 0.3, 0, 0.3, 0.3, 0.3),
                            object("double_bed", 0, 0.3, 0, 1.0, 1.1, 0.5));
   r.floor_polygon = {{-4, -1.4}, {4, -1.4}, {4, 1.4}, {-4, 1.4}};
-  relation::RelationGraph g = one_edge(r, Category::Direction, int(relation::Direction::Behind));
-  g.edges.push_back({0, 1, Category::Distance, int(relation::Distance::Attach)});
-  relation::Node wall;
-  wall.kind = NodeKind::Wall;
-  wall.label = "wall";
-  wall.id = "wall_1";
-  wall.source = 0;
-  g.nodes.push_back(wall);
-  const int w = static_cast<int>(g.nodes.size()) - 1;
-  g.edges.push_back({0, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
-  g.edges.push_back({1, w, Category::ArchDistance, int(relation::Distance::Adjacent)});
-  g.sort_edges();
+  const relation::RelationGraph g = nightstand_behind_bed_graph(r);
   RefineOptions still;
   still.steps = 1;
   still.jump_every = 0;
