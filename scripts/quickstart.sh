@@ -6,7 +6,7 @@
 #   scripts/quickstart.sh [ROOM ...]      (default: every room type with a shipped model set)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-"$root/scripts/setup.sh"
+SETUP_TARGET=caslayout "$root/scripts/setup.sh"
 bin="$root/build/caslayout"
 
 rooms=("$@")

@@ -2,6 +2,8 @@
 # Installs the Debian packages caslayout needs (only those missing), then
 # configures a Release build (-O3 -march=native) into build/ and builds it.
 # Usage: scripts/setup.sh [extra cmake -D options]
+# SETUP_TARGET=caslayout builds the command only (the quickstart: the tests are
+# about a third of the build); unset, everything is built (scripts/test.sh).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 pkgs=(cmake g++ make libeigen3-dev nlohmann-json3-dev libstb-dev catch2 zlib1g-dev)
@@ -18,5 +20,7 @@ if ((${#missing[@]})); then
 fi
 jobs="$(nproc)"
 cmake -S "$root" -B "$root/build" -DCMAKE_BUILD_TYPE=Release -DCASLAYOUT_NATIVE=ON "$@" >/dev/null
-cmake --build "$root/build" -j "$jobs"
+target=()
+[[ -n "${SETUP_TARGET:-}" ]] && target=(--target "$SETUP_TARGET")
+cmake --build "$root/build" -j "$jobs" "${target[@]}"
 echo "setup: built $root/build/caslayout"
