@@ -40,6 +40,20 @@ double signed_area(const Polygon& p) {
   return 0.5 * a;
 }
 
+bool area_centroid(const Polygon& p, Vec2* c) {
+  if (p.size() < 3) return false;
+  double a2 = 0, cx = 0, cy = 0;
+  for (size_t i = 0, n = p.size(); i < n; ++i) {
+    const Vec2& u = p[i];
+    const Vec2& v = p[(i + 1) % n];
+    const double w = u[0] * v[1] - v[0] * u[1];
+    a2 += w, cx += (u[0] + v[0]) * w, cy += (u[1] + v[1]) * w;
+  }
+  if (std::abs(a2) <= 1e-12) return false;
+  *c = {cx / (3 * a2), cy / (3 * a2)};
+  return true;
+}
+
 std::array<double, 4> bounds(const Polygon& p) {
   CL_CHECK(!p.empty(), "bounds of an empty polygon");
   std::array<double, 4> b = {p[0][0], p[0][1], p[0][0], p[0][1]};

@@ -16,6 +16,8 @@ using Vec2 = std::array<double, 2>;
 using Polygon = std::vector<Vec2>;
 
 double signed_area(const Polygon& p);  // > 0 counter-clockwise in (X, Y)
+// The area centroid; false (c untouched) for fewer than 3 vertices or zero area.
+bool area_centroid(const Polygon& p, Vec2* c);
 // Axis-aligned bounds: {min_x, min_y, max_x, max_y}. Requires a non-empty polygon.
 std::array<double, 4> bounds(const Polygon& p);
 bool point_in_polygon(const Polygon& p, double x, double y);  // even-odd rule

@@ -261,16 +261,7 @@ class Problem {
     init_.resize(static_cast<size_t>(n));
     for (int k = 0; k < n; ++k) init_[static_cast<size_t>(k)] = layout.objects[static_cast<size_t>(k)].obb;
     pose_ = init_;
-    if (polygon_.size() >= 3) {
-      double a2 = 0, cx = 0, cy = 0;
-      for (size_t v = 0; v < polygon_.size(); ++v) {
-        const auto& p0 = polygon_[v];
-        const auto& p1 = polygon_[(v + 1) % polygon_.size()];
-        const double c = p0[0] * p1[1] - p1[0] * p0[1];
-        a2 += c, cx += (p0[0] + p1[0]) * c, cy += (p0[1] + p1[1]) * c;
-      }
-      if (std::abs(a2) > 1e-12) centre_ = {cx / (3 * a2), cy / (3 * a2)}, has_centre_ = true;
-    }
+    has_centre_ = data::area_centroid(polygon_, &centre_);
     order_.resize(static_cast<size_t>(n));
     std::iota(order_.begin(), order_.end(), 0);
     std::vector<std::vector<bool>> stacked(static_cast<size_t>(n), std::vector<bool>(static_cast<size_t>(n), false));
@@ -296,12 +287,9 @@ class Problem {
         if (b.kind != NodeKind::Furniture || b.source == a.source) continue;
         t.kind = Term::Furniture;
         t.j = b.source;
-        if (e.cat == Category::Symmetry) {
-          const data::Object& oa = layout.objects[static_cast<size_t>(t.i)];
-          const data::Object& ob = layout.objects[static_cast<size_t>(t.j)];
-          t.same_model = oa.label == ob.label &&
-                         !(cfg.symmetry.same_jid && !oa.jid.empty() && !ob.jid.empty() && oa.jid != ob.jid);
-        }
+        if (e.cat == Category::Symmetry)
+          t.same_model = relation::same_model(layout.objects[static_cast<size_t>(t.i)],
+                                              layout.objects[static_cast<size_t>(t.j)], cfg);
         const bool vertical = e.cat == Category::Direction &&
                               (e.sub == int(relation::Direction::Above) || e.sub == int(relation::Direction::Under));
         if (vertical) stacked[static_cast<size_t>(t.i)][static_cast<size_t>(t.j)] =
@@ -538,12 +526,12 @@ class Problem {
     }
   }
 
-  // The best candidate by local_score, taken if it beats k's current pose.
+  // The candidate of lowest local energy, taken if it beats k's current pose.
   bool jump(int k, const std::array<bool, 4>& fr) {
     const size_t kk = static_cast<size_t>(k);
-    if (local_energy(k, pose_[kk]) <= 0) return false;
-    candidates(k, fr, &cand_);
     double best = local_energy(k, pose_[kk]);
+    if (best <= 0) return false;
+    candidates(k, fr, &cand_);
     int pick = -1;
     for (size_t c = 0; c < cand_.size(); ++c) {
       const double sc = local_energy(k, cand_[c]);
@@ -654,34 +642,19 @@ class Problem {
         for (const Term* t : adj_[static_cast<size_t>(m)])
           if (t->kind != Term::Overlap && std::find(terms.begin(), terms.end(), t) == terms.end())
             terms.push_back(t);
-      auto met = [&]() {
-        int c = 0;
-        for (const Term* t : terms) c += exact_holds(*t);
-        return c;
-      };
+      auto met = [&]() { return holding(terms); };
       std::vector<data::Obb> saved;
       for (int m : members) saved.push_back(pose_[static_cast<size_t>(m)]);
       const double ox = saved[0].cx, oy = saved[0].cy;
       // The saved group turned by `turn` about the reference's centre, then shifted.
       auto place = [&](double turn, double dx, double dy) {
-        const double c = std::cos(turn), sn = std::sin(turn);
         for (size_t i = 0; i < members.size(); ++i) {
-          data::Obb o = saved[i];
-          const double rx = o.cx - ox, ry = o.cy - oy;
-          // theta turns the axes clockwise in (X, Y) (u = (cos θ, -sin θ)): turn
-          // the offsets the same way so that the group moves as one body.
-          o.cx = ox + c * rx + sn * ry + dx;
-          o.cy = oy - sn * rx + c * ry + dy;
-          o.theta = wrap_angle(o.theta + turn);
+          data::Obb o = turned_about(saved[i], ox, oy, turn);
+          o.cx += dx, o.cy += dy;
           set_pose(members[i], o);
         }
       };
-      auto outside_sum = [&]() {
-        double o = 0;
-        if (use_floor())
-          for (int m : members) o += floor_excess(m, pose_[static_cast<size_t>(m)]);
-        return o;
-      };
+      auto outside_sum = [&]() { return floor_excess_sum(members); };
       // The shifts the members' unmet element edges ask for, at the current poses.
       auto shifts = [&]() {
         std::vector<std::array<double, 2>> out;
@@ -738,24 +711,16 @@ class Problem {
     for (const Term& t : edges_)
       if (t.kind == Term::Wall || t.kind == Term::Element) terms.push_back(&t);
     if (terms.empty()) return 0;
-    auto met = [&]() {
-      int c = 0;
-      for (const Term* t : terms) c += exact_holds(*t);
-      return c;
-    };
+    auto met = [&]() { return holding(terms); };
     const std::vector<data::Obb> saved = pose_;
     const int base = met();
     if (base == static_cast<int>(terms.size())) return 0;
     const double ox = centre_[0], oy = centre_[1];
     auto place = [&](double turn, bool centred) {
-      const double c = std::cos(turn), sn = std::sin(turn);
       std::vector<data::Obb> moved = saved;
       double lo_x = INFINITY, hi_x = -INFINITY, lo_y = INFINITY, hi_y = -INFINITY;
       for (data::Obb& o : moved) {
-        const double rx = o.cx - ox, ry = o.cy - oy;
-        o.cx = ox + c * rx + sn * ry;  // the offsets turn with the yaws (see group_moves)
-        o.cy = oy - sn * rx + c * ry;
-        o.theta = wrap_angle(o.theta + turn);
+        o = turned_about(o, ox, oy, turn);
         lo_x = std::min(lo_x, o.cx), hi_x = std::max(hi_x, o.cx);
         lo_y = std::min(lo_y, o.cy), hi_y = std::max(hi_y, o.cy);
       }
@@ -765,12 +730,9 @@ class Problem {
         set_pose(static_cast<int>(k), moved[k]);
       }
     };
-    auto outside_sum = [&]() {
-      double o = 0;
-      if (use_floor())
-        for (size_t k = 0; k < pose_.size(); ++k) o += floor_excess(static_cast<int>(k), pose_[k]);
-      return o;
-    };
+    std::vector<int> everyone(pose_.size());
+    std::iota(everyone.begin(), everyone.end(), 0);
+    auto outside_sum = [&]() { return floor_excess_sum(everyone); };
     const double out0 = outside_sum();
     int best = base, pick = -1;
     for (int q = 1; q < 8; ++q) {  // q = 0: no turn, not centred, the layout as it is
@@ -784,6 +746,33 @@ class Problem {
     }
     for (size_t k = 0; k < saved.size(); ++k) set_pose(static_cast<int>(k), saved[k]);
     return 0;
+  }
+
+  // o turned by `turn` about (ox, oy), as part of a rigid body: theta turns the
+  // axes clockwise in (X, Y) (u = (cos θ, -sin θ)), so the offset from (ox, oy)
+  // turns the same way.
+  static data::Obb turned_about(data::Obb o, double ox, double oy, double turn) {
+    const double c = std::cos(turn), s = std::sin(turn);
+    const double rx = o.cx - ox, ry = o.cy - oy;
+    o.cx = ox + c * rx + s * ry;
+    o.cy = oy - s * rx + c * ry;
+    o.theta = wrap_angle(o.theta + turn);
+    return o;
+  }
+
+  // How many of the terms hold exactly (exact_holds) at the current poses.
+  int holding(const std::vector<const Term*>& terms) const {
+    int c = 0;
+    for (const Term* t : terms) c += exact_holds(*t);
+    return c;
+  }
+
+  // floor_excess summed over the objects at their current poses (0 with the floor term off).
+  double floor_excess_sum(const std::vector<int>& objects) const {
+    double o = 0;
+    if (use_floor())
+      for (int k : objects) o += floor_excess(k, pose_[static_cast<size_t>(k)]);
+    return o;
   }
 
   // The signed footprint distance from a to wall / door / window term t's element

@@ -149,11 +149,14 @@ bool mirror_symmetric(const Box& a, const Box& b, const RelationConfig& cfg) {
   return std::acos(c) < deg2rad(cfg.symmetry.mirror_tol_deg);
 }
 
+bool same_model(const data::Object& oa, const data::Object& ob, const RelationConfig& cfg) {
+  if (oa.label != ob.label) return false;
+  return !(cfg.symmetry.same_jid && !oa.jid.empty() && !ob.jid.empty() && oa.jid != ob.jid);
+}
+
 bool symmetric_objects(const data::Object& oa, const Box& a, const data::Object& ob, const Box& b,
                        const RelationConfig& cfg) {
-  if (oa.label != ob.label) return false;
-  if (cfg.symmetry.same_jid && !oa.jid.empty() && !ob.jid.empty() && oa.jid != ob.jid) return false;
-  return mirror_symmetric(a, b, cfg);
+  return same_model(oa, ob, cfg) && mirror_symmetric(a, b, cfg);
 }
 
 int furniture_value(const data::Object& oa, const Box& a, const data::Object& ob, const Box& b,

@@ -38,6 +38,9 @@ Distance distance_label(double d, double attach_m, double adjacent_m);
 Alignment alignment_of(const Box& a, const Box& b, const RelationConfig& cfg);
 // The §3.4 tests on boxes plus class/jid equality decided by the caller.
 bool mirror_symmetric(const Box& a, const Box& b, const RelationConfig& cfg);
+// The §3.4 tests that do not depend on poses: same class, and the same model
+// (jid) when both name one and cfg.symmetry.same_jid.
+bool same_model(const data::Object& oa, const data::Object& ob, const RelationConfig& cfg);
 bool symmetric_objects(const data::Object& oa, const Box& a, const data::Object& ob, const Box& b,
                        const RelationConfig& cfg);
 

@@ -18,6 +18,11 @@ Polygon ell() { return {{0, 0}, {4, 0}, {4, 1.5}, {2, 1.5}, {2, 3}, {0, 3}}; }
 
 TEST_CASE("polygon basics and problems", "[data][geometry]") {
   CHECK(signed_area(ell()) == Approx(4 * 3 - 2 * 1.5));
+  Vec2 c{};
+  REQUIRE(area_centroid(ell(), &c));  // the 4 x 3 block's (2, 1.5) less the cut 2 x 1.5 one's (3, 2.25)
+  CHECK(c[0] == Approx((12 * 2.0 - 3 * 3.0) / 9));
+  CHECK(c[1] == Approx((12 * 1.5 - 3 * 2.25) / 9));
+  CHECK_FALSE(area_centroid({{0, 0}, {1, 1}, {2, 2}}, &c));
   CHECK(polygon_problem(ell()).empty());
   CHECK_THAT(polygon_problem({{0, 0}, {1, 0}}), Catch::Contains("at least 3"));
   CHECK_THAT(polygon_problem({{0, 0}, {1, 1}, {2, 2}}), Catch::Contains("zero area"));
