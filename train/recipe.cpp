@@ -123,7 +123,7 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
     }
     if (name == "cotrain") {
       cotrain = std::make_unique<CoTrainTask>(*vae, *stage, cfg.cotrain_vae_weight, cfg.cotrain_box_weight,
-                                              cfg.cotrain_latent);
+                                              cfg.cotrain_latent, cfg.cotrain_noisy_vae_weight);
       task = cotrain.get();
     } else if (stage && stage->reads_latents()) {
       std::string which;
@@ -155,6 +155,7 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
     ro.header = dheader;
     data.set_mirror(needs_graphs(name));  // cfg.p_mirror: relation stages only (train_data.h)
     data.set_vae_augmentations(name == "vae");  // furniture drop, relation noise: the VAE alone (train_data.h)
+    data.set_noisy_graph_copies(name == "cotrain" && cfg.cotrain_noisy_vae_weight > 0);
     TaskSummary sum;
     sum.task = name;
     for (const auto& p : task->parameters()) sum.parameters += p.second.numel();

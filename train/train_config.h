@@ -17,7 +17,8 @@
 //    "lr_schedule": {"shape", "warmup_steps", "min_lr", "decay_per_epoch"},
 //    "ema": {"max_decay", "power"},
 //    "diffusion": {"beta_schedule", "num_train_steps", "beta_start", "beta_end", "prediction", "time_input", "t_min"},
-//    "losses": {"recon_weight", "size_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent"},
+//    "losses": {"recon_weight", "size_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent",
+//               "cotrain_noisy_vae_weight"},
 //    "stages": {"<stage>": {"steps", "batch_size"[, "init_vae" (cotrain)]}, ...},
 //    "logging": {"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every"}}
 #include <cstdint>
@@ -121,6 +122,13 @@ struct TrainConfig {
   // short CPU schedules then leave sizes nearly class-blind). 1 = MODEL.md.
   double size_weight = 1.0;
   double cotrain_vae_weight = 1.0, cotrain_box_weight = 1.0;  // paper: 1 : 1
+  // Weight of a second, VAE-only term in co-training: the relation loss of the same
+  // rooms' graphs with their values edited at random (data.augmentations
+  // p_relation_noise / relation_noise_rate, relation/graph_noise.h). The box stage
+  // keeps reading the latents of the real graphs; this term only stops co-training
+  // from undoing what the noise taught the vae stage (docs/relation_vae.md,
+  // session 7). 0 = off, the paper's loss.
+  double cotrain_noisy_vae_weight = 0.0;
   CotrainLatent cotrain_latent = CotrainLatent::Sample;
 
   std::map<std::string, StageRun> stages;  // by task name

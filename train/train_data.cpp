@@ -197,6 +197,8 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
   std::mt19937_64 drop_rng(seed ^ 0x64726f70ULL);
   std::deque<data::Room> dropped;
   std::mt19937_64 noise_rng(seed ^ 0x6e6f697365ULL);
+  std::mt19937_64 copy_rng(seed ^ 0x636f7079ULL);  // edited copies: own stream, the other draws unchanged
+  std::vector<const relation::RelationGraph*> noisy_of;  // per room, with noisy_graph_copies()
   TrainBatch tb;
   std::vector<const relation::RelationGraph*> graph_of;  // per room, with graphs
   const bool graphs = extractor_ != nullptr;
@@ -216,6 +218,15 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
       tb.owned_graphs.push_back(std::make_shared<const relation::RelationGraph>(relation::perturb_relation_values(
           *graph_of.back(), relation::GraphNoise{cfg_.relation_noise_rate}, noise_rng)));
       graph_of.back() = tb.owned_graphs.back().get();
+    }
+    if (s == Split::Train && noisy_graph_copies()) {
+      if (unif(copy_rng) < cfg_.p_relation_noise) {
+        tb.owned_graphs.push_back(std::make_shared<const relation::RelationGraph>(relation::perturb_relation_values(
+            *graph_of.back(), relation::GraphNoise{cfg_.relation_noise_rate}, copy_rng)));
+        noisy_of.push_back(tb.owned_graphs.back().get());
+      } else {
+        noisy_of.push_back(graph_of.back());
+      }
     }
     ptrs.push_back(r);
   }
@@ -249,6 +260,7 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
     std::vector<int> slots;
     for (int pos : graph_node_positions(src, g, N)) slots.push_back(perm[size_t(pos)]);
     tb.graphs.push_back(&g);
+    if (!noisy_of.empty()) tb.noisy_graphs.push_back(noisy_of[static_cast<size_t>(b)]);
     tb.graph_slots.push_back(std::move(slots));
   }
   return tb;

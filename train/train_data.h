@@ -37,8 +37,12 @@ struct TrainBatch {
   // the batch has no slot for, e.g. walls taken from a polygon, get a free padding slot).
   std::vector<const relation::RelationGraph*> graphs;
   std::vector<std::vector<int>> graph_slots;
-  // Graphs extracted for this batch only (rooms with furniture dropped); `graphs`
-  // points into them (shared_ptr: stable when the batch is moved).
+  // With TrainData::set_noisy_graph_copies on (train batches only): per room a copy
+  // of graphs[b] with its values edited at random, same nodes and slots (the
+  // VAE-only term of co-training); empty otherwise.
+  std::vector<const relation::RelationGraph*> noisy_graphs;
+  // Graphs made for this batch only (rooms with furniture dropped, edited copies);
+  // `graphs` and `noisy_graphs` point into them (shared_ptr: stable when the batch is moved).
   std::vector<std::shared_ptr<const relation::RelationGraph>> owned_graphs;
   std::vector<size_t> room_ids;     // indices into the split's rooms
   uint64_t seed = 0;                // the augmentation seed the batch was drawn with
@@ -101,6 +105,14 @@ class TrainData {
   void set_vae_augmentations(bool on) { vae_aug_on_ = on; }
   bool drop_furniture() const { return vae_aug_on_ && cfg_.augment && cfg_.p_drop_furniture > 0 && extractor_; }
   bool relation_noise() const { return vae_aug_on_ && cfg_.augment && cfg_.p_relation_noise > 0 && extractor_; }
+  // Edited copies of the real graphs beside them (TrainBatch::noisy_graphs), with
+  // cfg.p_relation_noise / relation_noise_rate, while this is on (default off; the
+  // recipe turns it on for co-training with losses.cotrain_noisy_vae_weight > 0).
+  // The rooms, their real graphs and every other draw stay as they are.
+  void set_noisy_graph_copies(bool on) { noisy_copies_on_ = on; }
+  bool noisy_graph_copies() const {
+    return noisy_copies_on_ && cfg_.augment && cfg_.p_relation_noise > 0 && extractor_;
+  }
   // A batch of the given rooms of a split, augmentation (if enabled) drawn from `seed`.
   TrainBatch make(Split s, const std::vector<size_t>& ids, uint64_t seed) const;
 
@@ -120,6 +132,7 @@ class TrainData {
   std::vector<relation::RelationGraph> mirrored_graphs_;
   bool mirror_on_ = true;
   bool vae_aug_on_ = false;
+  bool noisy_copies_on_ = false;
   std::unique_ptr<relation::RelationExtractor> extractor_;
 };
 

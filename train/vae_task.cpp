@@ -35,11 +35,14 @@ RelationVaeTask::RelationVaeTask(const relation::VaeConfig& cfg, const data::Voc
     : cfg_(cfg), vocab_(vocab), spec_(relation::vae_batch_spec(cfg, vocab, element_bounds)),
       vae_(std::make_unique<relation::RelationVae>(cfg, rng)) {}
 
-relation::VaeBatch RelationVaeTask::vae_batch(const TrainBatch& batch) const {
+relation::VaeBatch RelationVaeTask::vae_batch(const TrainBatch& batch, bool noisy) const {
   CL_CHECK(batch.graphs.size() == batch.rooms.size() && batch.graph_slots.size() == batch.rooms.size(),
            "the relation VAE needs batches with relation graphs (TrainDataOptions::graphs)");
+  CL_CHECK(!noisy || batch.noisy_graphs.size() == batch.rooms.size(),
+           "the VAE's noisy term needs batches with edited graph copies (TrainData::set_noisy_graph_copies)");
+  const auto& graphs = noisy ? batch.noisy_graphs : batch.graphs;
   std::vector<relation::VaeRoom> rooms(batch.rooms.size());
-  for (size_t b = 0; b < rooms.size(); ++b) rooms[b] = {&batch.rooms[b], batch.graphs[b], batch.graph_slots[b]};
+  for (size_t b = 0; b < rooms.size(); ++b) rooms[b] = {&batch.rooms[b], graphs[b], batch.graph_slots[b]};
   return relation::make_vae_batch(rooms, spec_);
 }
 
@@ -77,8 +80,8 @@ nlohmann::json RelationVaeTask::header() const {
 // ---- CoTrainTask --------------------------------------------------------------------
 
 CoTrainTask::CoTrainTask(RelationVaeTask& vae, StageTask& box, double vae_weight, double box_weight,
-                         CotrainLatent latent)
-    : vae_(vae), box_(box), w_vae_(vae_weight), w_box_(box_weight), latent_(latent) {
+                         CotrainLatent latent, double noisy_vae_weight)
+    : vae_(vae), box_(box), w_vae_(vae_weight), w_box_(box_weight), latent_(latent), w_noisy_(noisy_vae_weight) {
   CL_CHECK(box.spec().given.has(diffusion::Field::RelLatent), "co-training needs a stage that is given relation "
            "latents; ", box.spec().name, " is not");
 }
@@ -104,6 +107,12 @@ LossTerms CoTrainTask::loss(const TrainBatch& batch, const TaskRandom& r) {
   lt.terms = bt.terms;
   lt.terms.emplace_back("loss_rel_ce", vt.rel_ce);
   lt.terms.emplace_back("loss_kl", vt.kl);
+  // The edited copies exist in training batches only; validation stays the paper's loss.
+  if (w_noisy_ > 0 && vae_.training()) {
+    relation::VaeLossTerms nt = vae_.vae_loss(vae_.vae_batch(batch, /*noisy=*/true), r.rng);
+    lt.total = add(lt.total, scale(nt.total, static_cast<float>(w_noisy_)));
+    lt.terms.emplace_back("loss_rel_ce_noisy", nt.rel_ce);
+  }
   lt.metrics = bt.metrics;
   for (relation::Category c : relation::all_categories())
     lt.metrics.emplace_back(std::string("ce_") + relation::category_name(c), vt.ce_per_category[size_t(c)]);
@@ -130,7 +139,7 @@ nlohmann::json CoTrainTask::header() const {
           {"stage", box_.spec().name},
           {"box", box_.header()},
           {"vae", vae_.header()},
-          {"weights", {{"vae", w_vae_}, {"box", w_box_}}},
+          {"weights", {{"vae", w_vae_}, {"box", w_box_}, {"noisy_vae", w_noisy_}}},
           {"latent", latent_ == CotrainLatent::Sample ? "sample" : "mean"}};
 }
 

@@ -7,6 +7,8 @@
 //    1 : 1 in the paper; the box stage reads the VAE's latents (samples while
 //    training, the posterior mean for validation) moved to its slots, so the
 //    diffusion loss backpropagates through the latents into the encoder;
+//    optionally plus w_noisy·(VAE loss of randomly edited copies of the graphs),
+//    a VAE-only term the box stage never sees;
 //  - EncoderLatents: the frozen (co-trained) encoder's posterior means per slot,
 //    standardised per channel by their training-set mean and std — the
 //    relation_latent stage's targets.
@@ -43,8 +45,9 @@ class RelationVaeTask : public TrainTask {
   bool needs_graphs() const override { return true; }
 
   bool training() const { return training_; }
-  // The batch's graphs as VAE tensors, node slot ids = the stage networks' slots.
-  relation::VaeBatch vae_batch(const TrainBatch& batch) const;
+  // The batch's graphs as VAE tensors, node slot ids = the stage networks' slots;
+  // noisy: its edited copies (TrainBatch::noisy_graphs) instead.
+  relation::VaeBatch vae_batch(const TrainBatch& batch, bool noisy = false) const;
   // Encode, sample (in training mode; the mean otherwise), decode, loss.
   relation::VaeLossTerms vae_loss(const relation::VaeBatch& vb, Rng& rng) const;
   relation::RelationVae& vae() { return *vae_; }
@@ -61,7 +64,10 @@ class RelationVaeTask : public TrainTask {
 class CoTrainTask : public TrainTask {
  public:
   // box: a StageTask whose spec reads relation latents as a given field. Neither is owned.
-  CoTrainTask(RelationVaeTask& vae, StageTask& box, double vae_weight, double box_weight, CotrainLatent latent);
+  // noisy_vae_weight > 0 adds w·(VAE loss of the batch's edited graph copies) while
+  // training (TrainConfig::cotrain_noisy_vae_weight); the batches must carry them.
+  CoTrainTask(RelationVaeTask& vae, StageTask& box, double vae_weight, double box_weight, CotrainLatent latent,
+              double noisy_vae_weight = 0.0);
 
   std::string name() const override { return "cotrain"; }
   std::vector<nn::NamedParam> parameters() const override;
@@ -77,6 +83,7 @@ class CoTrainTask : public TrainTask {
   StageTask& box_;
   double w_vae_, w_box_;
   CotrainLatent latent_;
+  double w_noisy_;
 };
 
 // Posterior means of a frozen encoder in slot order, standardised per channel.

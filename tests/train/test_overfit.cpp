@@ -117,3 +117,34 @@ TEST_CASE("co-training: the box-diffusion loss reaches the VAE encoder through t
   for (const auto& [n, v] : both.terms) names.push_back(n);
   REQUIRE(names == std::vector<std::string>{"loss_eps", "loss_recon", "loss_rel_ce", "loss_kl"});
 }
+
+TEST_CASE("co-training: the noisy VAE term adds the edited copies' VAE loss, in training only", "[train][cotrain]") {
+  TrainConfig cfg = testing::tiny_config();
+  cfg.p_relation_noise = 1.0;
+  cfg.relation_noise_rate = 0.5;
+  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  data.set_noisy_graph_copies(true);
+  Tasks t = make_tasks("cotrain", cfg, data);
+  CoTrainTask noisy(*t.vae, *t.stage, 1.0, 1.0, CotrainLatent::Sample, 0.5);
+  TrainBatch batch = data.train_batch(0, 4);
+  // The same draws in the same order: the paper's loss, then the copies' VAE loss.
+  diffusion::SeededRandom noise(1);
+  Rng rng(2);
+  LossTerms plain = t.co->loss(batch, TaskRandom{noise, rng});
+  relation::VaeLossTerms copies = t.vae->vae_loss(t.vae->vae_batch(batch, /*noisy=*/true), rng);
+  diffusion::SeededRandom noise2(1);
+  Rng rng2(2);
+  LossTerms both = noisy.loss(batch, TaskRandom{noise2, rng2});
+  REQUIRE(both.total.value()[0] ==
+          Approx(plain.total.value()[0] + 0.5 * copies.total.value()[0]).epsilon(1e-6));
+  REQUIRE(copies.rel_ce.value()[0] != Approx(plain.terms[2].second.value()[0]).epsilon(1e-3));  // other targets
+  REQUIRE(both.terms.back().first == "loss_rel_ce_noisy");
+  // Validation: the paper's loss alone (val batches carry no copies).
+  noisy.set_training(false);
+  TrainBatch vb = data.val_batch(0, 4);
+  diffusion::SeededRandom noise3(1);
+  Rng rng3(2);
+  LossTerms val = noisy.loss(vb, TaskRandom{noise3, rng3});
+  REQUIRE(val.terms.size() == 4);
+  noisy.set_training(true);
+}

@@ -336,6 +336,35 @@ TEST_CASE("train data: relation noise edits train graphs of the vae stage only",
   for (size_t b = 0; b < vb.graphs.size(); ++b) CHECK(vb.graphs[b]->edges == pvb.graphs[b]->edges);
 }
 
+TEST_CASE("train data: edited graph copies sit beside the real graphs, which stay as they were", "[train][data]") {
+  TrainConfig cfg = testing::tiny_config();
+  cfg.p_relation_noise = 1.0;
+  cfg.relation_noise_rate = 0.5;
+  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  TrainData plain(testing::tiny_config(), cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  CHECK(data.train_batch(0, 8).noisy_graphs.empty());  // off until asked for
+  data.set_noisy_graph_copies(true);
+  int edited = 0;
+  for (int64_t step = 0; step < 3; ++step) {
+    const TrainBatch tb = data.train_batch(step, 8), pb = plain.train_batch(step, 8);
+    REQUIRE(tb.noisy_graphs.size() == tb.graphs.size());
+    for (size_t b = 0; b < tb.graphs.size(); ++b) {
+      // The rooms, real graphs and slots of a batch without copies ...
+      CHECK(tb.room_ids[b] == pb.room_ids[b]);
+      CHECK(tb.rooms[b].objects.size() == pb.rooms[b].objects.size());
+      CHECK(tb.graphs[b]->edges == pb.graphs[b]->edges);
+      CHECK(tb.graph_slots[b] == pb.graph_slots[b]);
+      // ... and a copy with the same nodes, values edited.
+      CHECK(tb.noisy_graphs[b]->nodes == tb.graphs[b]->nodes);
+      edited += tb.noisy_graphs[b]->edges != tb.graphs[b]->edges;
+    }
+    const TrainBatch again = data.train_batch(step, 8);  // resume stays exact
+    for (size_t b = 0; b < tb.graphs.size(); ++b) CHECK(again.noisy_graphs[b]->edges == tb.noisy_graphs[b]->edges);
+  }
+  CHECK(edited > 12);  // of 24 graphs at rate 0.5
+  CHECK(data.val_batch(0, 4).noisy_graphs.empty());
+}
+
 TEST_CASE("stage inputs: size_weight scales the size channels' loss weight only", "[train][inputs]") {
   Fixture& f = fx();
   TrainBatch tb = f.data.train_batch(3, 16);
