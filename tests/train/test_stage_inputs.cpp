@@ -307,12 +307,24 @@ TEST_CASE("train data: rooms with furniture dropped carry a freshly extracted gr
     CHECK(vb.rooms[b].objects.size() == data.rooms(Split::Val)[vb.room_ids[b]].objects.size());
 }
 
+// Train data of the tiny config with relation-value noise on every train graph (half
+// its edges edited) beside that of the plain config. TrainData keeps a reference to
+// its config, so both configs live here with it.
+struct NoisyAndPlain {
+  TrainConfig noisy_cfg = [] {
+    TrainConfig c = testing::tiny_config();
+    c.p_relation_noise = 1.0;
+    c.relation_noise_rate = 0.5;
+    return c;
+  }();
+  TrainConfig plain_cfg = testing::tiny_config();
+  TrainData data{noisy_cfg, noisy_cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr};
+  TrainData plain{plain_cfg, plain_cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr};
+};
+
 TEST_CASE("train data: relation noise edits train graphs of the vae stage only", "[train][data]") {
-  TrainConfig cfg = testing::tiny_config();
-  cfg.p_relation_noise = 1.0;
-  cfg.relation_noise_rate = 0.5;
-  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
-  TrainData plain(testing::tiny_config(), cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  NoisyAndPlain both;
+  TrainData &data = both.data, &plain = both.plain;
   // Off until asked for: the stored graphs.
   const TrainBatch off = data.train_batch(0, 8), ref = plain.train_batch(0, 8);
   for (size_t b = 0; b < off.graphs.size(); ++b) CHECK(off.graphs[b]->edges == ref.graphs[b]->edges);
@@ -337,11 +349,8 @@ TEST_CASE("train data: relation noise edits train graphs of the vae stage only",
 }
 
 TEST_CASE("train data: edited graph copies sit beside the real graphs, which stay as they were", "[train][data]") {
-  TrainConfig cfg = testing::tiny_config();
-  cfg.p_relation_noise = 1.0;
-  cfg.relation_noise_rate = 0.5;
-  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
-  TrainData plain(testing::tiny_config(), cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  NoisyAndPlain both;
+  TrainData &data = both.data, &plain = both.plain;
   CHECK(data.train_batch(0, 8).noisy_graphs.empty());  // off until asked for
   data.set_noisy_graph_copies(true);
   int edited = 0;
