@@ -193,6 +193,28 @@ int TrainConfig::batch_size_for(const std::string& task) const {
   return it != stages.end() && it->second.batch_size > 0 ? it->second.batch_size : batch_size;
 }
 
+// The learning-rate schedule against each stage's length, so a short stage fails
+// here, naming the field, rather than inside nn::LrSchedule.
+static void check_schedule_lengths(const JsonCursor& root, const TrainConfig& c) {
+  const bool cosine = c.lr.shape == nn::LrShape::Cosine;
+  const std::string warm = std::to_string(c.lr.warmup_steps);
+  if (cosine && c.lr.total_steps > 0 && c.lr.total_steps <= c.lr.warmup_steps)
+    root.at("lr_schedule").at("total_steps").fail("a cosine schedule needs more steps than warmup_steps (" + warm +
+                                                  "), got " + std::to_string(c.lr.total_steps));
+  for (const auto& [name, run] : c.stages) {
+    const JsonCursor s = root.at("stages").at(name);
+    const int64_t total = cosine && c.lr.total_steps > 0 ? c.lr.total_steps : run.steps;
+    if (cosine && total <= c.lr.warmup_steps)
+      s.at("steps").fail("a cosine schedule needs more steps than lr_schedule.warmup_steps (" + warm + "), got " +
+                         std::to_string(total));
+    if (run.cosine_restart_at == 0) continue;
+    if (!cosine) s.at("cosine_restart_at").fail("a warm restart needs lr_schedule.shape \"cosine\"");
+    if (run.cosine_restart_at <= c.lr.warmup_steps || run.cosine_restart_at >= total)
+      s.at("cosine_restart_at").fail("expected a step after lr_schedule.warmup_steps (" + warm + ") and before " +
+                                     std::to_string(total) + ", got " + std::to_string(run.cosine_restart_at));
+  }
+}
+
 TrainConfig load_train_config(const std::string& path) {
   JsonCursor root = JsonCursor::parse_file(path);
   root.reject_unknown_keys({"format", "version", "comment", "room_type", "model", "vae", "relations", "data", "seed",
@@ -237,6 +259,7 @@ TrainConfig load_train_config(const std::string& path) {
   if (root.has("diffusion")) parse_diffusion(root.at("diffusion"), c);
   if (root.has("losses")) parse_losses(root.at("losses"), c);
   if (root.has("stages")) parse_stages(root.at("stages"), c);
+  check_schedule_lengths(root, c);
   if (root.has("logging")) parse_logging(root.at("logging"), c);
   c.resolved = train_config_to_json(c);
   return c;

@@ -90,9 +90,18 @@ TEST_CASE("train config: bad configs name the file, the field and the fix", "[tr
   REQUIRE(e.find("seconds") != std::string::npos);
   e = error_of(write_config("restart", cfg(", \"stages\": {\"vae\": {\"steps\": 100, \"cosine_restart_at\": 100}}")));
   REQUIRE(e.find("/stages/vae/cosine_restart_at") != std::string::npos);
-  const TrainConfig warm =
-      load_train_config(write_config("restart_ok", cfg(", \"stages\": {\"vae\": {\"steps\": 100, \"cosine_restart_at\": 40}}")));
-  CHECK(warm.stages.at("vae").cosine_restart_at == 40);
+  const std::string cosine = ", \"lr_schedule\": {\"shape\": \"cosine\", \"warmup_steps\": 100}";
+  const TrainConfig warm = load_train_config(write_config(
+      "restart_ok", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": 200}}")));
+  CHECK(warm.stages.at("vae").cosine_restart_at == 200);
+  // A stage too short for its schedule fails at load, naming the stage (not inside the trainer).
+  e = error_of(write_config("short", cfg(cosine + ", \"stages\": {\"cotrain\": {\"steps\": 100}}")));
+  REQUIRE(e.find("/stages/cotrain/steps") != std::string::npos);
+  REQUIRE(e.find("warmup_steps (100)") != std::string::npos);
+  e = error_of(write_config("early", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": 50}}")));
+  REQUIRE(e.find("/stages/vae/cosine_restart_at") != std::string::npos);
+  e = error_of(write_config("flat", cfg(", \"stages\": {\"vae\": {\"steps\": 100, \"cosine_restart_at\": 40}}")));
+  REQUIRE(e.find("\"cosine\"") != std::string::npos);
   TrainConfig ok = load_train_config(write_config("nosteps", cfg("")));
   REQUIRE_THROWS_WITH(ok.stage("type"), Catch::Contains("\"steps\""));
 }
