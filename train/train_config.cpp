@@ -155,9 +155,7 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
     if (!s.has("steps")) s.fail("expected \"steps\"");
     r.batch_size = static_cast<int>(get_int(s, "batch_size", 0, 1));
     r.cosine_restart_at = get_int(s, "cosine_restart_at", 0, 0);
-    if (r.cosine_restart_at != 0 && r.cosine_restart_at >= r.steps)
-      s.at("cosine_restart_at").fail("expected a step before the stage's last (" + std::to_string(r.steps) +
-                                     " steps), got " + std::to_string(r.cosine_restart_at));
+    // Its range against the schedule: check_schedule_lengths, once the lr schedule is known too.
     if (s.has("init_vae")) {
       r.init_vae = s.at("init_vae").as_string();
       if (k != "cotrain") s.at("init_vae").fail("only the cotrain stage starts from a trained VAE");

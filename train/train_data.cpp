@@ -202,6 +202,14 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
   TrainBatch tb;
   std::vector<const relation::RelationGraph*> graph_of;  // per room, with graphs
   const bool graphs = extractor_ != nullptr;
+  // Graphs made for this batch live in tb.owned_graphs (shared_ptr: stable when the batch moves).
+  auto own = [&](relation::RelationGraph g) {
+    tb.owned_graphs.push_back(std::make_shared<const relation::RelationGraph>(std::move(g)));
+    return tb.owned_graphs.back().get();
+  };
+  auto edited = [&](const relation::RelationGraph& g, std::mt19937_64& draws) {
+    return own(relation::perturb_relation_values(g, relation::GraphNoise{cfg_.relation_noise_rate}, draws));
+  };
   for (size_t i : ids) {
     CL_CHECK(i < rooms.size(), "room ", i, " of ", rooms.size());
     const bool m = s == Split::Train && mirror() && unif(mirror_rng) < cfg_.p_mirror;
@@ -210,24 +218,12 @@ TrainBatch TrainData::make(Split s, const std::vector<size_t>& ids, uint64_t see
     if (s == Split::Train && drop_furniture() && unif(drop_rng) < cfg_.p_drop_furniture && r->objects.size() > 1) {
       dropped.push_back(drop_some_furniture(*r, cfg_.drop_furniture_rate, drop_rng));
       r = &dropped.back();
-      tb.owned_graphs.push_back(
-          std::make_shared<const relation::RelationGraph>(extractor_->extract(*r, relation::GraphKind::Sparse)));
-      graph_of.back() = tb.owned_graphs.back().get();
+      graph_of.back() = own(extractor_->extract(*r, relation::GraphKind::Sparse));
     }
-    if (s == Split::Train && relation_noise() && unif(noise_rng) < cfg_.p_relation_noise) {
-      tb.owned_graphs.push_back(std::make_shared<const relation::RelationGraph>(relation::perturb_relation_values(
-          *graph_of.back(), relation::GraphNoise{cfg_.relation_noise_rate}, noise_rng)));
-      graph_of.back() = tb.owned_graphs.back().get();
-    }
-    if (s == Split::Train && noisy_graph_copies()) {
-      if (unif(copy_rng) < cfg_.p_relation_noise) {
-        tb.owned_graphs.push_back(std::make_shared<const relation::RelationGraph>(relation::perturb_relation_values(
-            *graph_of.back(), relation::GraphNoise{cfg_.relation_noise_rate}, copy_rng)));
-        noisy_of.push_back(tb.owned_graphs.back().get());
-      } else {
-        noisy_of.push_back(graph_of.back());
-      }
-    }
+    if (s == Split::Train && relation_noise() && unif(noise_rng) < cfg_.p_relation_noise)
+      graph_of.back() = edited(*graph_of.back(), noise_rng);
+    if (s == Split::Train && noisy_graph_copies())
+      noisy_of.push_back(unif(copy_rng) < cfg_.p_relation_noise ? edited(*graph_of.back(), copy_rng) : graph_of.back());
     ptrs.push_back(r);
   }
   std::mt19937_64 rng(seed);
