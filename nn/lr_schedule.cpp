@@ -15,9 +15,13 @@ void LrSchedule::validate() const {
   CL_CHECK(shape != LrShape::LinearWarmup || warmup_steps > 0, "LrSchedule: linear_warmup needs warmup_steps > 0");
   CL_CHECK(shape != LrShape::Cosine || total_steps > warmup_steps, "LrSchedule: cosine needs total_steps (",
            total_steps, ") > warmup_steps (", warmup_steps, ")");
-  CL_CHECK(restart_at == 0 || (shape == LrShape::Cosine && restart_at > warmup_steps && restart_at < total_steps),
-           "LrSchedule: restart_at ", restart_at, " needs a cosine schedule and warmup_steps (", warmup_steps,
-           ") < restart_at < total_steps (", total_steps, ")");
+  int64_t prev = warmup_steps;
+  for (int64_t r : restarts) {
+    CL_CHECK(shape == LrShape::Cosine && r > prev && r < total_steps, "LrSchedule: restart ", r,
+             " needs a cosine schedule and warmup_steps (", warmup_steps,
+             ") < restarts, increasing, < total_steps (", total_steps, ")");
+    prev = r;
+  }
   CL_CHECK(decay_per_epoch >= 0 && decay_per_epoch < 1, "LrSchedule: decay_per_epoch ", decay_per_epoch,
            " outside [0, 1)");
   CL_CHECK(decay_per_epoch == 0 || steps_per_epoch > 0, "LrSchedule: decay_per_epoch needs steps_per_epoch > 0");
@@ -29,7 +33,12 @@ double LrSchedule::lr(int64_t step) const {
   if (shape != LrShape::Constant && step < warmup_steps) {
     v = base_lr * static_cast<double>(step + 1) / static_cast<double>(warmup_steps);
   } else if (shape == LrShape::Cosine) {
-    const int64_t total = restart_at > 0 && step < restart_at ? restart_at : total_steps;
+    int64_t total = total_steps;
+    for (int64_t r : restarts)
+      if (step < r) {
+        total = r;
+        break;
+      }
     const double u = std::clamp(static_cast<double>(step - warmup_steps) /
                                     static_cast<double>(total - warmup_steps),
                                 0.0, 1.0);

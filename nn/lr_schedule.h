@@ -5,10 +5,10 @@
 //   LinearWarmup  lr = base·(s + 1)/warmup for s < warmup, then base
 //   Cosine        the same warm-up, then min + (base − min)·½(1 + cos(π·u)),
 //                 u = (s − warmup)/(total − warmup) clamped to [0, 1]; with
-//                 restart_at R > 0, steps s < R use total = R (a first cycle
-//                 ending at min), and from R on the full cosine resumes at
-//                 u(R): a warm restart, as when a finished R-step run is resumed
-//                 with more steps.
+//                 warm restarts R1 < R2 < ..., step s uses total = the first
+//                 Rk above s (a cycle ending at min at Rk), or total_steps past
+//                 the last: at each Rk the longer cosine resumes at its u(Rk),
+//                 as when a finished Rk-step run is resumed with more steps.
 // On top of any shape, decay_per_epoch (MODEL.md §7's literal reading of
 // "decays by 0.02 per epoch", default 0 = off) multiplies by
 // (1 − decay_per_epoch)^⌊s / steps_per_epoch⌋.
@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace caslayout::nn {
 
@@ -29,7 +30,7 @@ struct LrSchedule {
   double min_lr = 0.0;        // Cosine
   double decay_per_epoch = 0.0;
   int64_t steps_per_epoch = 0;  // required when decay_per_epoch > 0
-  int64_t restart_at = 0;       // Cosine: end of a first cycle (0 = none)
+  std::vector<int64_t> restarts;  // Cosine: ends of the earlier cycles, increasing (none = one cycle)
 
   // InternalError naming the inconsistent field (configs validate first).
   void validate() const;

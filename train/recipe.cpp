@@ -144,7 +144,7 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
     RunOptions ro;
     ro.dir = opt.out_dir + "/" + name;
     ro.steps = run.steps;
-    ro.cosine_restart_at = run.cosine_restart_at;
+    ro.cosine_restarts = run.cosine_restarts;
     ro.batch_size = cfg.batch_size_for(name);
     ro.resume = opt.resume;
     ro.overfit_one_batch = opt.overfit_one_batch;

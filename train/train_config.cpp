@@ -143,6 +143,25 @@ void parse_losses(const JsonCursor& o, TrainConfig& c) {
   c.cotrain_latent = l == "mean" ? CotrainLatent::Mean : CotrainLatent::Sample;
 }
 
+// cosine_restart_at: one step or a list of them (0 or [] = none), each > 0; the
+// order and the range against the schedule: check_schedule_lengths.
+std::vector<int64_t> get_restarts(const JsonCursor& s) {
+  std::vector<int64_t> out;
+  if (!s.has("cosine_restart_at")) return out;
+  const JsonCursor c = s.at("cosine_restart_at");
+  if (!c.is_array()) {
+    const int64_t v = get_int(s, "cosine_restart_at", 0, 0);
+    if (v > 0) out.push_back(v);
+    return out;
+  }
+  for (size_t i = 0; i < c.size(); ++i) {
+    const int64_t v = c.at(i).as_int();
+    if (v <= 0) c.at(i).fail("expected a step > 0, got " + std::to_string(v));
+    out.push_back(v);
+  }
+  return out;
+}
+
 void parse_stages(const JsonCursor& o, TrainConfig& c) {
   const auto& names = known_task_names();
   for (const std::string& k : o.keys()) {
@@ -154,7 +173,7 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
     r.steps = get_int(s, "steps", 0, 1);
     if (!s.has("steps")) s.fail("expected \"steps\"");
     r.batch_size = static_cast<int>(get_int(s, "batch_size", 0, 1));
-    r.cosine_restart_at = get_int(s, "cosine_restart_at", 0, 0);
+    r.cosine_restarts = get_restarts(s);
     // Its range against the schedule: check_schedule_lengths, once the lr schedule is known too.
     if (s.has("init_vae")) {
       r.init_vae = s.at("init_vae").as_string();
@@ -205,11 +224,19 @@ static void check_schedule_lengths(const JsonCursor& root, const TrainConfig& c)
     if (cosine && total <= c.lr.warmup_steps)
       s.at("steps").fail("a cosine schedule needs more steps than lr_schedule.warmup_steps (" + warm + "), got " +
                          std::to_string(total));
-    if (run.cosine_restart_at == 0) continue;
-    if (!cosine) s.at("cosine_restart_at").fail("a warm restart needs lr_schedule.shape \"cosine\"");
-    if (run.cosine_restart_at <= c.lr.warmup_steps || run.cosine_restart_at >= total)
-      s.at("cosine_restart_at").fail("expected a step after lr_schedule.warmup_steps (" + warm + ") and before " +
-                                     std::to_string(total) + ", got " + std::to_string(run.cosine_restart_at));
+    if (run.cosine_restarts.empty()) continue;
+    const JsonCursor at = s.at("cosine_restart_at");
+    if (!cosine) at.fail("a warm restart needs lr_schedule.shape \"cosine\"");
+    int64_t prev = c.lr.warmup_steps;
+    for (size_t i = 0; i < run.cosine_restarts.size(); ++i) {
+      const int64_t r = run.cosine_restarts[i];
+      if (r <= prev || r >= total)
+        (at.is_array() ? at.at(i) : at)
+            .fail("expected " + std::string(i == 0 ? "a step after lr_schedule.warmup_steps (" + warm + ")"
+                                                   : "steps in increasing order (after " + std::to_string(prev) + ")") +
+                  " and before " + std::to_string(total) + ", got " + std::to_string(r));
+      prev = r;
+    }
   }
 }
 
@@ -269,7 +296,8 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
   for (const auto& [k, s] : c.stages) {
     stages[k] = {{"steps", s.steps}, {"batch_size", s.batch_size}};
     if (!s.init_vae.empty()) stages[k]["init_vae"] = s.init_vae;
-    if (s.cosine_restart_at > 0) stages[k]["cosine_restart_at"] = s.cosine_restart_at;
+    if (s.cosine_restarts.size() == 1) stages[k]["cosine_restart_at"] = s.cosine_restarts.front();
+    if (s.cosine_restarts.size() > 1) stages[k]["cosine_restart_at"] = s.cosine_restarts;
   }
   const auto& g = c.augmentations;
   return json{

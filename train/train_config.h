@@ -56,11 +56,12 @@ struct StageRun {
   // before cotrain. "" = both from scratch. The VAE alone runs ~8x faster per
   // step than co-training, so most of its steps are cheap there.
   std::string init_vae;
-  // A warm restart of the cosine schedule at this step (nn::LrSchedule::restart_at;
-  // 0 = none): the run follows the schedule of a `cosine_restart_at`-step run up to
-  // there, then that of a `steps`-step run, as the living-room vae stage of the
-  // session-6 set was trained (8000 steps, then resumed to 16000).
-  int64_t cosine_restart_at = 0;
+  // Warm restarts of the cosine schedule (nn::LrSchedule::restarts; JSON
+  // cosine_restart_at, one step or an increasing list; empty = none): up to R1 the
+  // run follows an R1-step run's schedule, then an R2-step run's, ..., then that of
+  // a `steps`-step run, as a run finished and resumed with more steps each time
+  // (the living-room vae stage of the session-8 set: 8000, 12000, then 20000).
+  std::vector<int64_t> cosine_restarts;
 };
 
 struct TrainConfig {

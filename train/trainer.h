@@ -60,7 +60,7 @@ struct StepRecord {
 struct RunOptions {
   std::string dir;               // this task's output directory (created)
   int64_t steps = 0;             // total updates of the task
-  int64_t cosine_restart_at = 0;  // nn::LrSchedule::restart_at (cosine schedules only)
+  std::vector<int64_t> cosine_restarts;  // nn::LrSchedule::restarts (cosine schedules only)
   int batch_size = 0;
   bool resume = false;           // continue from the newest step_*.ckpt in dir
   // Overfit check: the same batch and the same noise at every step.

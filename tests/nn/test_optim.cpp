@@ -144,14 +144,26 @@ TEST_CASE("learning-rate schedules", "[nn][optim]") {
   // there, the 16000-step one after (a finished run resumed with more steps).
   LrSchedule first{LrShape::Cosine, 5e-4, 100, 8000, 2e-5}, full{LrShape::Cosine, 5e-4, 100, 16000, 2e-5};
   LrSchedule restarted = full;
-  restarted.restart_at = 8000;
+  restarted.restarts = {8000};
   restarted.validate();
   for (int64_t s : {0, 99, 100, 4000, 7999}) CHECK(restarted.lr(s) == first.lr(s));
   for (int64_t s : {8000, 12000, 15999, 16000}) CHECK(restarted.lr(s) == full.lr(s));
   CHECK(restarted.lr(8000) > 10 * restarted.lr(7999));  // the jump back up
   LrSchedule late = full;
-  late.restart_at = 16000;
+  late.restarts = {16000};
   CHECK_THROWS_AS(late.validate(), InternalError);
+  // Two restarts: an 8000-step run resumed to 12000, then to 20000.
+  LrSchedule mid{LrShape::Cosine, 5e-4, 100, 12000, 2e-5}, longer{LrShape::Cosine, 5e-4, 100, 20000, 2e-5};
+  LrSchedule twice = longer;
+  twice.restarts = {8000, 12000};
+  twice.validate();
+  for (int64_t s : {0, 100, 7999}) CHECK(twice.lr(s) == first.lr(s));
+  for (int64_t s : {8000, 10000, 11999}) CHECK(twice.lr(s) == mid.lr(s));
+  for (int64_t s : {12000, 16000, 20000}) CHECK(twice.lr(s) == longer.lr(s));
+  CHECK(twice.lr(12000) > 5 * twice.lr(11999));
+  LrSchedule unordered = longer;
+  unordered.restarts = {12000, 8000};
+  CHECK_THROWS_AS(unordered.validate(), InternalError);
   LrSchedule per_epoch;
   per_epoch.base_lr = 1e-4;
   per_epoch.decay_per_epoch = 0.02;

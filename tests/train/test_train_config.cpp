@@ -93,7 +93,19 @@ TEST_CASE("train config: bad configs name the file, the field and the fix", "[tr
   const std::string cosine = ", \"lr_schedule\": {\"shape\": \"cosine\", \"warmup_steps\": 100}";
   const TrainConfig warm = load_train_config(write_config(
       "restart_ok", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": 200}}")));
-  CHECK(warm.stages.at("vae").cosine_restart_at == 200);
+  CHECK(warm.stages.at("vae").cosine_restarts == std::vector<int64_t>{200});
+  const TrainConfig twice = load_train_config(write_config(
+      "restarts_ok", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": [150, 200]}}")));
+  CHECK(twice.stages.at("vae").cosine_restarts == std::vector<int64_t>{150, 200});
+  CHECK(train_config_to_json(twice)["stages"]["vae"]["cosine_restart_at"] == nlohmann::json::array({150, 200}));
+  // Out of order: the error points at the entry.
+  e = error_of(write_config(
+      "restarts_order", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": [200, 150]}}")));
+  REQUIRE(e.find("/stages/vae/cosine_restart_at/1") != std::string::npos);
+  REQUIRE(e.find("increasing") != std::string::npos);
+  e = error_of(write_config(
+      "restarts_zero", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": [0]}}")));
+  REQUIRE(e.find("/stages/vae/cosine_restart_at/0") != std::string::npos);
   // A stage too short for its schedule fails at load, naming the stage (not inside the trainer).
   e = error_of(write_config("short", cfg(cosine + ", \"stages\": {\"cotrain\": {\"steps\": 100}}")));
   REQUIRE(e.find("/stages/cotrain/steps") != std::string::npos);

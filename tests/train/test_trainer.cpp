@@ -32,7 +32,7 @@ struct Run {
 // A fresh task of `name` (type, cotrain) trained in dir up to `steps`, stopping
 // (as Ctrl-C does) after update `stop_at` if > 0.
 Run run_task(const std::string& name, const TrainConfig& cfg, const TrainData& data, const std::string& dir,
-             int64_t steps, bool resume, int64_t stop_at, int64_t cosine_restart_at = 0) {
+             int64_t steps, bool resume, int64_t stop_at, std::vector<int64_t> cosine_restarts = {}) {
   Rng init(1);
   std::unique_ptr<StageTask> stage;
   std::unique_ptr<RelationVaeTask> vae;
@@ -52,7 +52,7 @@ Run run_task(const std::string& name, const TrainConfig& cfg, const TrainData& d
   RunOptions ro;
   ro.dir = dir;
   ro.steps = steps;
-  ro.cosine_restart_at = cosine_restart_at;
+  ro.cosine_restarts = cosine_restarts;
   ro.batch_size = cfg.batch_size;
   ro.resume = resume;
   ro.stop = &stop;
@@ -109,9 +109,10 @@ TEST_CASE("trainer: a resumed run reproduces the uninterrupted run's next 20 los
   }
 }
 
-TEST_CASE("trainer: a cosine warm restart at R is an R-step run resumed with more steps", "[train][resume]") {
-  // The recipe of the shipped living-room VAE (8000 steps, then resumed to 16000)
-  // as one run: stages.vae.cosine_restart_at.
+TEST_CASE("trainer: cosine warm restarts at R1, R2 are an R1-step run resumed to R2, then to the end",
+          "[train][resume]") {
+  // The recipe of the shipped living-room VAE (8000 steps, resumed to 12000, then
+  // to 20000) as one run: stages.vae.cosine_restart_at [8000, 12000].
   testing::OneThread one;
   TrainConfig cfg = testing::tiny_config();
   cfg.lr.shape = nn::LrShape::Cosine;
@@ -121,17 +122,20 @@ TEST_CASE("trainer: a cosine warm restart at R is an R-step run resumed with mor
   const std::string a_dir = testing::scratch_dir("restart_a"), b_dir = testing::scratch_dir("restart_b");
   Run first = run_task("type", cfg, data, a_dir, 8, false, 0);
   REQUIRE(first.result.status == RunStatus::Completed);
-  Run more = run_task("type", cfg, data, a_dir, 16, true, 0);
-  REQUIRE(more.steps.size() == 8);
-  Run one_run = run_task("type", cfg, data, b_dir, 16, false, 0, 8);
+  Run second = run_task("type", cfg, data, a_dir, 12, true, 0);
+  REQUIRE(second.steps.size() == 4);
+  Run third = run_task("type", cfg, data, a_dir, 16, true, 0);
+  REQUIRE(third.steps.size() == 4);
+  Run one_run = run_task("type", cfg, data, b_dir, 16, false, 0, {8, 12});
   REQUIRE(one_run.steps.size() == 16);
   for (size_t i = 0; i < 16; ++i) {
-    const StepRecord& r = i < 8 ? first.steps[i] : more.steps[i - 8];
+    const StepRecord& r = i < 8 ? first.steps[i] : i < 12 ? second.steps[i - 8] : third.steps[i - 12];
     INFO("step " << r.step);
     REQUIRE(one_run.steps[i].lr == r.lr);
     REQUIRE(one_run.steps[i].loss == r.loss);  // bit-exact
   }
-  REQUIRE(one_run.steps[8].lr > one_run.steps[7].lr);  // the restart
+  REQUIRE(one_run.steps[8].lr > one_run.steps[7].lr);  // the restarts
+  REQUIRE(one_run.steps[12].lr > one_run.steps[11].lr);
 }
 
 TEST_CASE("trainer: checkpoints rebuild the network from the file alone", "[train][checkpoint]") {
