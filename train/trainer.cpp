@@ -102,12 +102,9 @@ RunResult Trainer::run() {
   lr.base_lr = cfg_.adamw.lr;
   lr.steps_per_epoch = data_.batches_per_epoch(opt_.batch_size);
   if (lr.shape == nn::LrShape::Cosine && lr.total_steps == 0) lr.total_steps = opt_.steps;
-  if (!opt_.cosine_restarts.empty()) {
-    if (lr.shape != nn::LrShape::Cosine)
-      throw InputError(SourceLoc{cfg_.source, 0, 0, "/stages/" + task_.name() + "/cosine_restart_at"},
-                       "a warm restart needs lr_schedule.shape \"cosine\"");
-    lr.restarts = opt_.cosine_restarts;
-  }
+  // The config has checked the restarts against the schedule (check_schedule_lengths);
+  // validate() only guards callers that build RunOptions themselves.
+  lr.restarts = opt_.cosine_restarts;
   lr.validate();
 
   ProgressLine progress(opt_.progress ? *opt_.progress : std::cerr, task_.name(), opt_.steps, opt_.progress_tty,
