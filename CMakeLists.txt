@@ -109,6 +109,7 @@ add_subdirectory(relation)
 add_subdirectory(train)
 add_subdirectory(infer)
 add_subdirectory(eval)
+add_subdirectory(monitor)
 add_subdirectory(cli)
 
 if(CASLAYOUT_TESTS)

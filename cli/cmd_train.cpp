@@ -20,6 +20,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "monitor/sampled_validators.h"
 #include "train/distributed.h"
 #include "train/export_models.h"
 #include "train/progress.h"
@@ -114,6 +115,9 @@ int run_train(const std::vector<std::string>& args) {
   ro.stop = &g_stop;
   ro.progress = lead ? &std::cerr : nullptr;  // rank 0 speaks for the job
   ro.progress_tty = isatty(STDERR_FILENO);
+  ro.make_sampler = [&cfg](const std::string& task, const train::TrainData& d, const std::string& out_dir) {
+    return monitor::make_sampled_validator(task, cfg, d, out_dir);
+  };
   std::filesystem::create_directories(ro.out_dir);
   auto prev = std::signal(SIGINT, on_sigint);
   // SIGTERM (kill, timeout(1), a scheduler's time limit) stops at the next step
@@ -159,7 +163,7 @@ int run_train(const std::vector<std::string>& args) {
 }
 
 int run_export(const std::vector<std::string>& args) {
-  std::string from, to;
+  std::string from, to, which = "last";
   bool f32 = false;
   ArgParser p("train export",
               "Copy the inference files (<stage>/model.ckpt) of a training run into a model-set folder, with\n"
@@ -168,12 +172,20 @@ int run_export(const std::vector<std::string>& args) {
   p.option("--from", &from, "DIR", "a `caslayout train --out` directory (required)");
   p.option("--to", &to, "DIR", "model-set folder to write, e.g. models/bedroom (required)");
   p.flag("--f32", &f32, "keep float32 tensors");
-  p.epilog("example:\n  caslayout train export --from runs/bedroom_cpu --to models/bedroom");
+  p.option("--which", &which, "best|last",
+           "last (default): each stage's finished weights (model.ckpt); best: the weights of the best sampled score "
+           "where the stage kept one (best.ckpt, logging.keep_best), model.ckpt elsewhere");
+  p.epilog("examples:\n  caslayout train export --from runs/bedroom_cpu --to models/bedroom\n"
+           "  caslayout train export --from runs/bedroom_cpu --to models/bedroom --which best");
   if (!p.parse(args)) return 0;
   if (from.empty() || to.empty()) throw UsageError("train export: --from DIR and --to DIR are required");
   size_t total = 0;
-  for (const auto& f : train::export_model_set(from, to, !f32)) {
+  for (const auto& f : train::export_model_set(from, to, !f32, train::parse_export_which(which))) {
     total += f.bytes;
+    if (f.best.is_object())
+      std::cerr << "  " << std::left << std::setw(16) << f.task << std::right << " best " << f.best.value("metric", "")
+                << " " << f.best.value("value", 0.0) << " at step " << f.best.value("step", int64_t{0}) << " ("
+                << f.source << ")\n";
     std::cerr << "  " << std::left << std::setw(16) << f.task << std::right << " " << f.tensors << " tensors, "
               << std::fixed << std::setprecision(2) << f.bytes / 1048576.0 << " MiB, max |error| "
               << std::scientific << std::setprecision(2) << f.max_abs_error << std::defaultfloat << " -> " << f.path

@@ -1,13 +1,11 @@
 #pragma once
 // Contact sheet of a batch of top-down renders: the tiles on a grid, each with
-// a caption (the sample uid) under it in a 5x7 bitmap font of our own. The
-// font has digits, letters (lower case is drawn upper case) and - _ # . : / ( ) +;
-// any other character is drawn as '?'.
-#include <array>
-#include <cstdint>
+// a caption (the sample uid) under it, upper case, in the 5x7 bitmap font of
+// data/bitmap_font.h.
 #include <string>
 #include <vector>
 
+#include "data/bitmap_font.h"
 #include "data/image_io.h"
 
 namespace caslayout::infer {
@@ -23,10 +21,10 @@ struct ContactSheetOptions {
 data::Image contact_sheet(const std::vector<data::Image>& tiles, const std::vector<std::string>& captions,
                           const ContactSheetOptions& opt = {});
 
-// Draws `text` with its top-left corner at (row, col), each font pixel a
-// scale x scale block; characters past the image edge are clipped.
-void draw_text(data::Image* img, int row, int col, const std::string& text, int scale,
-               const std::array<uint8_t, 3>& rgb);
-constexpr int kGlyphWidth = 5, kGlyphHeight = 7, kGlyphAdvance = 6;
+// The font moved to data/bitmap_font.h; these names keep infer:: callers working.
+using data::draw_text;
+using data::kGlyphAdvance;
+using data::kGlyphHeight;
+using data::kGlyphWidth;
 
 }  // namespace caslayout::infer

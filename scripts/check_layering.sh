@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Fails if a source folder includes a header of a folder it must not depend on
-# (STYLE.md B2): core <- nn <- diffusion, relation <- train, infer, eval; data uses core only.
+# (STYLE.md B2): core <- nn <- diffusion, relation <- train, infer, eval <- monitor; data uses core only.
 root="${1:-.}"
 cd "$root" || exit 2
-grep -rHE '^#include "[a-z_]+/' core data nn diffusion relation train infer eval \
+grep -rHE '^#include "[a-z_]+/' core data nn diffusion relation train infer eval monitor \
     --include='*.h' --include='*.cpp' 2>/dev/null |
 awk '
 BEGIN {
@@ -15,6 +15,7 @@ BEGIN {
   allowed["train"] = " core nn data diffusion relation train ";
   allowed["infer"] = " core nn data diffusion relation infer ";
   allowed["eval"] = " core nn data relation eval ";
+  allowed["monitor"] = " core nn data diffusion relation train infer eval monitor ";
   bad = 0;
 }
 {

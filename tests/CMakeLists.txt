@@ -46,6 +46,7 @@ caslayout_tests(relation caslayout_relation)
 caslayout_tests(train caslayout_train)
 caslayout_tests(infer caslayout_infer)
 caslayout_tests(eval caslayout_eval)
+caslayout_tests(monitor caslayout_monitor)
 
 # CLI-level tests: exit codes and messages of the real binary.
 file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)

@@ -61,6 +61,20 @@ nlohmann::json LatentProbeReport::to_json() const {
           {"x0_error", rj}};
 }
 
+std::unique_ptr<TrainData> probe_data(const TrainConfig& cfg_in, const std::string& split, bool augment,
+                                      const data::Normalizer& norm, TrainConfig* probe_cfg) {
+  *probe_cfg = cfg_in;
+  probe_cfg->augment = augment;
+  probe_cfg->featcodes_path.clear();  // the box stage reads no feature codes
+  TrainDataOptions dopt;
+  dopt.graphs = true;
+  dopt.quiet = true;
+  dopt.split_train = split;
+  dopt.split_val = split;
+  dopt.normalizer = &norm;
+  return std::make_unique<TrainData>(*probe_cfg, probe_cfg->model.denoiser.n_max, dopt, nullptr);
+}
+
 LatentProbeReport probe_latent_use(const TrainConfig& cfg_in, const std::string& checkpoint,
                                    const LatentProbeOptions& opt) {
   CheckpointReader reader(checkpoint);
@@ -69,28 +83,24 @@ LatentProbeReport probe_latent_use(const TrainConfig& cfg_in, const std::string&
     throw InputError(SourceLoc{checkpoint, 0, 0, "meta/task_header/task"},
                      "expected the model.ckpt of a cotrain run (relation VAE + box stage)");
   const data::Normalizer norm = checkpoint_normalizer(reader);
-
-  TrainConfig cfg = cfg_in;
-  cfg.augment = opt.augment;
-  cfg.featcodes_path.clear();  // the box stage reads no feature codes
-  TrainDataOptions dopt;
-  dopt.graphs = true;
-  dopt.quiet = true;
-  dopt.split_train = opt.split;
-  dopt.split_val = opt.split;
-  dopt.normalizer = &norm;
-  TrainData data(cfg, cfg.model.denoiser.n_max, dopt, nullptr);
+  TrainConfig cfg;
+  const std::unique_ptr<TrainData> data = probe_data(cfg_in, opt.split, opt.augment, norm, &cfg);
 
   Rng init(0);  // every weight is overwritten by the load
-  RelationVaeTask vae(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, init);
-  const StageTaskOptions sopt = stage_task_options(cfg);
-  StageTask box(diffusion::stage_spec_by_name("box"), cfg.model, sopt, init);
+  RelationVaeTask vae(resolve_vae_config(cfg), data->vocab(), data->normalizer().elements, init);
+  StageTask box(diffusion::stage_spec_by_name("box"), cfg.model, stage_task_options(cfg), init);
   CoTrainTask both(vae, box, 1.0, 1.0, CotrainLatent::Mean);
   both.load_model(reader, "model");
   both.set_training(false);
+  return probe_latents(vae, box, cfg, *data, opt);
+}
 
+LatentProbeReport probe_latents(RelationVaeTask& vae, StageTask& box, const TrainConfig& cfg, const TrainData& data,
+                                const LatentProbeOptions& opt) {
+  const StageTaskOptions sopt = stage_task_options(cfg);
   LatentProbeReport rep;
   rep.modes = {"mean", "sample", "zero", "shuffled"};
+  if (opt.mean_only) rep.modes.resize(1);
   const size_t M = rep.modes.size();
   std::vector<std::vector<double>> tr(opt.timesteps.size(), std::vector<double>(M, 0.0)),
       rot(opt.timesteps.size(), std::vector<double>(M, 0.0));
@@ -148,10 +158,11 @@ LatentProbeReport probe_latent_use(const TrainConfig& cfg_in, const std::string&
         }
       }
     }
-    const std::vector<Tensor> modes = {relation::latents_to_slots(Var(mu), vb, N).value(),
-                                       relation::latents_to_slots(Var(sampled), vb, N).value(),
-                                       Tensor::zeros({B, N, L}),
-                                       relation::latents_to_slots(Var(shifted), vb, N).value()};
+    std::vector<Tensor> modes = {relation::latents_to_slots(Var(mu), vb, N).value(),
+                                 relation::latents_to_slots(Var(sampled), vb, N).value(),
+                                 Tensor::zeros({B, N, L}),
+                                 relation::latents_to_slots(Var(shifted), vb, N).value()};
+    modes.resize(M);
     for (size_t ti = 0; ti < opt.timesteps.size(); ++ti) {
       const int t = opt.timesteps[ti];
       const diffusion::Level lvl = box.schedule().level(t);

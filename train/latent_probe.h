@@ -15,12 +15,16 @@
 // also gives the posterior sigma the box stage saw in training against the
 // spread of the means, and checks that every graph node's latent lands in the
 // slot that holds that node (type one-hot of the slot = the node's type).
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "train/train_config.h"
+#include "train/train_data.h"
+#include "train/stage_task.h"
+#include "train/vae_task.h"
 
 namespace caslayout::train {
 
@@ -31,6 +35,7 @@ struct LatentProbeOptions {
   int max_rooms = 0;                  // 0 = every room of the split
   bool augment = false;               // true: rotations and slot permutation as in training
   uint64_t seed = 1;                  // noise draws (the same for every latent mode)
+  bool mean_only = false;             // only the "mean" mode (sampled validation)
 };
 
 struct LatentProbeRow {
@@ -55,5 +60,17 @@ struct LatentProbeReport {
 // checkpoint: its cotrain model.ckpt (the header's normaliser is used).
 LatentProbeReport probe_latent_use(const TrainConfig& cfg, const std::string& checkpoint,
                                    const LatentProbeOptions& opt);
+
+// The probe on networks already built and loaded (evaluation mode): the rooms are
+// the first opt.max_rooms (0 = all) of data's train split, which the caller fills
+// with the rooms to probe (TrainDataOptions::split_train), without augmentation
+// unless it wants it.
+LatentProbeReport probe_latents(RelationVaeTask& vae, StageTask& box, const TrainConfig& cfg, const TrainData& data,
+                                const LatentProbeOptions& opt);
+
+// The data set the probe reads: the rooms of `split`, scaled with `norm`, with
+// their sparse graphs, augmentation as opt.augment.
+std::unique_ptr<TrainData> probe_data(const TrainConfig& cfg, const std::string& split, bool augment,
+                                      const data::Normalizer& norm, TrainConfig* probe_cfg);
 
 }  // namespace caslayout::train

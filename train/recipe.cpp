@@ -153,6 +153,10 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
     ro.progress = opt.progress;
     ro.progress_tty = opt.progress_tty;
     ro.header = dheader;
+    std::unique_ptr<SampledValidator> sampler;
+    if (cfg.sample_metrics && opt.make_sampler && !opt.overfit_one_batch) sampler = opt.make_sampler(name, data, opt.out_dir);
+    ro.sampler = sampler.get();
+    if (sampler) ro.keep_best = cfg.keep_best_for(name);
     data.set_mirror(needs_graphs(name));  // cfg.p_mirror: relation stages only (train_data.h)
     data.set_vae_augmentations(name == "vae");  // furniture drop, relation noise: the VAE alone (train_data.h)
     data.set_noisy_graph_copies(name == "cotrain" && cfg.cotrain_noisy_vae_weight > 0);

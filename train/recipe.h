@@ -7,6 +7,8 @@
 // no-co-training ablation trains "vae", then "box" on OUT/vae/model.ckpt.
 #include <atomic>
 #include <chrono>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -29,6 +31,12 @@ struct RecipeOptions {
   const std::atomic<bool>* stop = nullptr;
   std::ostream* progress = nullptr;
   bool progress_tty = false;
+  // Sampled validation (train/sample_metrics.h): builds the validator of a task, or
+  // returns nullptr for none. Called once per task, after its data are loaded; the
+  // trainer calls it only when cfg.sample_metrics is on. Empty: no sampled metrics.
+  std::function<std::unique_ptr<SampledValidator>(const std::string& task, const TrainData& data,
+                                                  const std::string& out_dir)>
+      make_sampler;
 };
 
 struct TaskSummary {

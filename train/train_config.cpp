@@ -6,6 +6,7 @@
 #include "data/json_cursor.h"
 #include "data/vocab.h"
 #include "diffusion/sampler_config.h"
+#include "train/sample_metrics.h"
 
 namespace caslayout::train {
 
@@ -185,8 +186,62 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
   }
 }
 
+// logging.keep_best: "metric" (every task that logs it) or {"task": "metric", ...}.
+void parse_keep_best(const JsonCursor& k, TrainConfig& c) {
+  auto names = [] {
+    std::string s;
+    for (const auto& n : all_sample_metric_names()) s += (s.empty() ? "" : ", ") + n;
+    return s;
+  };
+  if (k.is_string()) {
+    const std::string m = k.as_string();
+    if (m.empty()) return;
+    const std::vector<std::string> tasks = tasks_logging(m);
+    if (tasks.empty()) k.fail("unknown sampled metric \"" + m + "\" (expected one of " + names() + ")");
+    for (const auto& t : tasks) c.keep_best[t] = m;
+    return;
+  }
+  if (!k.is_object()) k.fail("expected a metric name or an object {\"<stage>\": \"<metric>\"}, got " + data::json_excerpt(k.raw()));
+  for (const std::string& task : k.keys()) {
+    const JsonCursor e = k.at(task);
+    const auto& ms = sample_metrics_of(task);
+    if (ms.empty()) e.fail("unknown stage \"" + task + "\" (expected type, property, relation_latent, box, vae or cotrain)");
+    const std::string m = e.as_string();
+    std::string of_task;
+    bool found = false;
+    for (const auto& info : ms) {
+      of_task += (of_task.empty() ? "" : ", ") + info.name;
+      found = found || info.name == m;
+    }
+    if (!found) e.fail("stage " + task + " logs no sampled metric \"" + m + "\" (it logs " + of_task + ")");
+    c.keep_best[task] = m;
+  }
+}
+
 void parse_logging(const JsonCursor& o, TrainConfig& c) {
-  o.reject_unknown_keys({"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every"});
+  o.reject_unknown_keys({"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every",
+                         "sample_metrics", "sample_every", "sample_rooms", "sample_steps", "sample_sampler",
+                         "sample_seed", "keep_best"});
+  c.sample_metrics = get_bool(o, "sample_metrics", c.sample_metrics);
+  if (o.has("sample_every") && (!o.at("sample_every").raw().is_number_integer() || o.at("sample_every").as_int() < 1))
+    o.at("sample_every").fail("expected a positive integer (steps between sampled validations; "
+                              "\"sample_metrics\": false turns them off), got " + data::json_excerpt(o.at("sample_every").raw()));
+  c.sample_every = get_int(o, "sample_every", c.sample_every, 1);
+  c.sample_rooms = static_cast<int>(get_int(o, "sample_rooms", c.sample_rooms, 1));
+  c.sample_steps = static_cast<int>(get_int(o, "sample_steps", c.sample_steps, 1));
+  c.sample_seed = static_cast<uint64_t>(get_int(o, "sample_seed", static_cast<int64_t>(c.sample_seed), 0));
+  if (o.has("sample_sampler")) {
+    c.sample_sampler = o.at("sample_sampler").as_string();
+    const auto known = diffusion::sampler_preset_names();
+    if (std::find(known.begin(), known.end(), c.sample_sampler) == known.end()) {
+      std::string list;
+      for (const auto& n : known) list += (list.empty() ? "" : ", ") + n;
+      o.at("sample_sampler").fail("unknown sampler \"" + c.sample_sampler + "\" (expected one of " + list + ")");
+    }
+  }
+  if (o.has("keep_best")) parse_keep_best(o.at("keep_best"), c);
+  if (!c.sample_metrics && !c.keep_best.empty())
+    o.at("keep_best").fail("keep_best picks a checkpoint by its sampled score, but \"sample_metrics\" is false");
   c.val_every = get_int(o, "val_every", c.val_every, 0);
   c.val_batches = static_cast<int>(get_int(o, "val_batches", c.val_batches, 0));
   c.checkpoint_every = get_int(o, "checkpoint_every", c.checkpoint_every, 0);
@@ -203,6 +258,11 @@ const StageRun& TrainConfig::stage(const std::string& task) const {
                      "the config gives no steps for stage \"" + task + "\" (add \"stages\": {\"" + task +
                          "\": {\"steps\": N}})");
   return it->second;
+}
+
+std::string TrainConfig::keep_best_for(const std::string& task) const {
+  const auto it = keep_best.find(task);
+  return it == keep_best.end() ? std::string() : it->second;
 }
 
 int TrainConfig::batch_size_for(const std::string& task) const {
@@ -366,7 +426,14 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
         {"val_batches", c.val_batches},
         {"checkpoint_every", c.checkpoint_every},
         {"keep_checkpoints", c.keep_checkpoints},
-        {"progress_every", c.progress_every}}}};
+        {"progress_every", c.progress_every},
+        {"sample_metrics", c.sample_metrics},
+        {"sample_every", c.sample_every},
+        {"sample_rooms", c.sample_rooms},
+        {"sample_steps", c.sample_steps},
+        {"sample_sampler", c.sample_sampler},
+        {"sample_seed", c.sample_seed},
+        {"keep_best", c.keep_best}}}};
 }
 
 }  // namespace caslayout::train

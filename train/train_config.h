@@ -20,7 +20,9 @@
 //    "losses": {"recon_weight", "size_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent",
 //               "cotrain_noisy_vae_weight"},
 //    "stages": {"<stage>": {"steps", "batch_size"[, "init_vae" (cotrain)]}, ...},
-//    "logging": {"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every"}}
+//    "logging": {"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every",
+//                "sample_metrics", "sample_every", "sample_rooms", "sample_steps", "sample_sampler",
+//                "sample_seed", "keep_best"}}
 #include <cstdint>
 #include <map>
 #include <string>
@@ -139,6 +141,21 @@ struct TrainConfig {
   int64_t checkpoint_every = 1000;
   int keep_checkpoints = 2;
   int64_t progress_every = 50;  // non-terminal stderr: one progress line per this many steps
+
+  // Sampled validation (train/sample_metrics.h, docs/training.md "Sampled metrics"):
+  // every sample_every steps (and at a stage's last step) layouts sampled with the
+  // EMA weights on the first sample_rooms val rooms, sample_sampler with
+  // sample_steps steps, seed sample_seed, scored and logged as "sample" lines.
+  bool sample_metrics = true;
+  int64_t sample_every = 250;
+  int sample_rooms = 32;
+  int sample_steps = 15;
+  std::string sample_sampler = "unipc";
+  uint64_t sample_seed = 1;
+  // logging.keep_best: task -> metric whose best sampled score keeps best.ckpt.
+  // A plain string in the config applies to every task that logs that metric.
+  std::map<std::string, std::string> keep_best;
+  std::string keep_best_for(const std::string& task) const;  // "" = none
 
   nlohmann::json resolved;  // the whole config with defaults filled in (stored in checkpoints)
 

@@ -62,6 +62,19 @@ std::vector<std::pair<int64_t, std::string>> step_files(const std::string& dir) 
   return out;
 }
 
+// The EMA weights in the live tensors for as long as it lives (a save, a sampled
+// validation), swapped back on every exit path.
+class EmaWeightsIn {
+ public:
+  explicit EmaWeightsIn(nn::Ema& ema) : ema_(ema) { ema_.swap(); }
+  ~EmaWeightsIn() { ema_.swap(); }
+  EmaWeightsIn(const EmaWeightsIn&) = delete;
+  EmaWeightsIn& operator=(const EmaWeightsIn&) = delete;
+
+ private:
+  nn::Ema& ema_;
+};
+
 std::vector<std::pair<std::string, double>> values(const LossTerms& lt) {
   std::vector<std::pair<std::string, double>> v;
   for (const auto& [n, var] : lt.terms) v.emplace_back(n, var.value()[0]);
@@ -115,6 +128,9 @@ RunResult Trainer::run() {
 
   // ---- resume ------------------------------------------------------------------
   int64_t step = 0, log_keep = -1;
+  BestTracker best;
+  if (!opt_.keep_best.empty()) best = BestTracker(opt_.keep_best, sample_metric_lower_is_better(opt_.keep_best));
+  bool reference_logged = false;
   const std::string latest = latest_checkpoint(opt_.dir);
   if (!opt_.resume && !latest.empty())
     throw InputError(SourceLoc{opt_.dir, 0, 0, ""},
@@ -139,6 +155,8 @@ RunResult Trainer::run() {
     ema.load_state(r, "ema");
     step = m.value("step", int64_t{0});
     log_keep = m.value("log_bytes", int64_t{-1});
+    if (m.contains("best")) best.restore(m["best"]);
+    reference_logged = m.value("sample_reference_logged", false);
     res.checkpoint = latest;
     if (m.value("completed", false) && step >= opt_.steps) {
       note("already complete at step " + std::to_string(step) + " (" + latest + ")");
@@ -169,6 +187,8 @@ RunResult Trainer::run() {
     m["log_bytes"] = log_file ? log_file->bytes() : int64_t{0};
     m["data_parallel"] = {{"ranks", comm.size()}, {"note", "rank-independent: resume on any number of ranks"}};
     m["inference_weights"] = "ema";
+    m["best"] = best.to_json();
+    m["sample_reference_logged"] = reference_logged;
     m["task_header"] = task_.header();
     m["data"] = opt_.header;
     m["train_config"] = cfg_.resolved;
@@ -199,19 +219,17 @@ RunResult Trainer::run() {
     for (size_t i = 0; i + static_cast<size_t>(cfg_.keep_checkpoints) < files.size(); ++i)
       std::remove(files[i].second.c_str());
   };
+  // The inference file (EMA weights and the header) at `path`; `extra` joins the meta.
+  auto write_inference_to = [&](const std::string& path, bool completed, const nlohmann::json& extra) {
+    EmaWeightsIn in_ema(ema);
+    CheckpointWriter w;
+    w.meta() = header(completed);
+    for (auto it = extra.begin(); it != extra.end(); ++it) w.meta()[it.key()] = it.value();
+    task_.save_model(w, "model");
+    w.write(path);
+  };
   auto write_inference = [&]() {
-    if (!lead) return;
-    ema.swap();  // EMA weights into the live tensors for the save, swapped back below
-    try {
-      CheckpointWriter w;
-      w.meta() = header(true);
-      task_.save_model(w, "model");
-      w.write(opt_.dir + "/model.ckpt");
-    } catch (...) {
-      ema.swap();
-      throw;
-    }
-    ema.swap();
+    if (lead) write_inference_to(opt_.dir + "/model.ckpt", true, nlohmann::json::object());
   };
 
   // ---- validation (EMA weights, no grad, fixed draws) --------------------------------
@@ -265,6 +283,40 @@ RunResult Trainer::run() {
     return total;
   };
 
+  // ---- sampled validation (train/sample_metrics.h) ------------------------------------
+  SampledValidator* const sampler = lead && cfg_.sample_metrics ? opt_.sampler : nullptr;
+  auto log_scores = [&](const char* split, const Scores& sc, double seconds) {
+    nlohmann::json rec = {{"split", split}, {"step", step}};
+    std::ostringstream os;
+    os << (std::string(split) == "sample" ? "sample" : "real val rooms") << " step " << step << ":";
+    for (const auto& [n, v] : sc) rec[n] = v, os << " " << n << " " << v;
+    if (seconds >= 0) rec["seconds"] = seconds, os << " (" << static_cast<int>(seconds * 1000) << " ms)";
+    log_write(rec);
+    note(os.str());
+  };
+  if (sampler && !reference_logged) {
+    note("sampled validation every " + std::to_string(cfg_.sample_every) + " steps: " + sampler->describe());
+    const Scores ref = sampler->reference();
+    if (!ref.empty()) log_scores("sample_reference", ref, -1);
+    reference_logged = true;
+  }
+  auto sample_validate = [&]() {
+    Stopwatch sw;
+    const std::string weights = opt_.dir + "/sample_weights.ckpt";
+    write_inference_to(weights, false, nlohmann::json::object());
+    const Scores sc = sampler->score(weights);
+    const double secs = sw.seconds();
+    res.sample_runs += 1;
+    res.sample_seconds += secs;
+    log_scores("sample", sc, secs);
+    if (best.offer(step, sc)) {
+      write_inference_to(best_checkpoint(opt_.dir), false, {{"best", best.to_json()}});
+      note("best " + best.metric() + " so far: " + std::to_string(best.value()) + " -> " + best_checkpoint(opt_.dir));
+    }
+    std::remove(weights.c_str());
+    res.sample_seconds += sw.seconds() - secs;  // the best.ckpt write
+  };
+
   // ---- the loop ----------------------------------------------------------------------
   task_.set_training(true);
   Stopwatch clock;
@@ -287,6 +339,10 @@ RunResult Trainer::run() {
     res.steps_this_run = step - first;
     res.train_seconds = train_s;
     res.it_per_s = train_s > 0 ? res.steps_this_run / train_s : 0;
+    res.best = best.to_json();
+    if (res.sample_runs > 0)
+      note(detail::cat("sampled validation: ", res.sample_runs, " runs, ", res.sample_seconds, " s (",
+                       100.0 * res.sample_seconds / std::max(1e-9, clock.seconds()), "% of this run's wall time)"));
     if (dist && res.steps_this_run > 0)
       note(detail::cat("allreduce: ", res.reduced_bytes_per_step, " B of gradients per step, ",
                        1000.0 * res.grad_reduce_seconds / res.steps_this_run, " ms per step (",
@@ -407,6 +463,8 @@ RunResult Trainer::run() {
 
     const bool last = step == opt_.steps;
     if (n_val > 0 && cfg_.val_every > 0 && (step % cfg_.val_every == 0 || last)) validate();
+    // Before the checkpoint of this step, so that its log_bytes include the sample line.
+    if (sampler && (step % cfg_.sample_every == 0 || last)) sample_validate();
     if (!last && cfg_.checkpoint_every > 0 && step % cfg_.checkpoint_every == 0) checkpoint(false);
   }
   checkpoint(true);

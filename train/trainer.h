@@ -44,6 +44,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "train/sample_metrics.h"
 #include "train/task.h"
 #include "train/train_config.h"
 #include "train/train_data.h"
@@ -71,6 +72,12 @@ struct RunOptions {
   bool progress_tty = false;
   nlohmann::json header = nlohmann::json::object();  // data facts for the checkpoint header
   std::function<void(const StepRecord&)> on_step;    // after every update (tests, benchmarks)
+  // Sampled validation (train/sample_metrics.h): every cfg.sample_every steps and at
+  // the last step, the EMA weights are written to DIR/sample_weights.ckpt and scored;
+  // one {"split": "sample"} log line each, one {"split": "sample_reference"} line per
+  // run. nullptr: off. keep_best: the metric whose best score keeps DIR/best.ckpt.
+  SampledValidator* sampler = nullptr;
+  std::string keep_best;
 };
 
 enum class RunStatus { Completed, Interrupted, TimeLimit, NonFinite };
@@ -84,6 +91,9 @@ struct RunResult {
   double it_per_s = 0;         // steps_this_run / train_seconds
   double last_loss = 0;        // the last training loss
   std::optional<double> val_loss;  // the last validation loss
+  int sample_runs = 0;             // sampled validations in this run
+  double sample_seconds = 0;       // their wall time (writing the weights included)
+  nlohmann::json best = nullptr;   // BestTracker::to_json() at the end
   std::string checkpoint;      // the last checkpoint written (or resumed from)
   std::string message;         // for NonFinite: what happened and where the debug checkpoint is
   // Data parallel (train/distributed.h): ranks, the gradient bytes each rank
@@ -100,6 +110,8 @@ class Trainer {
 
   // The newest step_*.ckpt in dir, or "" if there is none.
   static std::string latest_checkpoint(const std::string& dir);
+  // DIR/best.ckpt: the inference weights of the best sampled score (keep_best).
+  static std::string best_checkpoint(const std::string& dir) { return dir + "/best.ckpt"; }
 
  private:
   TrainTask& task_;

@@ -67,4 +67,24 @@ grep -q "boxes" <<<"$out" || fail "unknown stage is named"
 echo '{"room_type": "bedroom", "model": "x.json", "batch_sise": 3}' >"$tmp/bad.json"
 out="$("$bin" train --config "$tmp/bad.json" 2>&1)"; [[ $? -eq 2 ]] || fail "bad config exits 2"
 grep -q "batch_sise" <<<"$out" || fail "the bad key is named"
-echo "ok"
+
+# Sampled validation: the finished type run logged sample lines; export --which best
+# needs a best.ckpt, and --which names the values.
+grep -q '"split":"sample"' "$tmp/run/type/log.jsonl" || fail "sample lines in the log"
+grep -q '"split":"sample_reference"' "$tmp/run/type/log.jsonl" || fail "the real rooms' reference line"
+out="$("$bin" train export --from "$tmp/run" --to "$tmp/exp" --which best 2>&1)"; rc=$?
+[[ $rc -eq 2 ]] || fail "export --which best without a best.ckpt exits 2 (got $rc)"
+grep -q "keep_best" <<<"$out" || fail "the message points at logging.keep_best: $out"
+out="$("$bin" train export --from "$tmp/run" --to "$tmp/exp" --which newest 2>&1)"; rc=$?
+[[ $rc -eq 2 ]] || fail "export --which newest exits 2 (got $rc)"
+grep -q -- "--which" <<<"$out" || fail "the message names --which: $out"
+sed -e "s#\"tiny_model.json\"#\"$src/tests/fixtures/train/tiny_model.json\"#" \
+    -e "s#\"../../../#\"$src/#g" \
+    -e 's#"progress_every": 10}#"progress_every": 10, "sample_every": 10, "keep_best": "tkl"}#' "$cfg" >"$tmp/best.json"
+grep -q keep_best "$tmp/best.json" || fail "test set-up: keep_best config"
+"$bin" train --config "$tmp/best.json" --stage type --out "$tmp/bestrun" --threads 1 2>"$tmp/err_best" || { cat "$tmp/err_best"; fail "keep_best run"; }
+[[ -f "$tmp/bestrun/type/best.ckpt" ]] || fail "keep_best writes type/best.ckpt"
+out="$("$bin" train export --from "$tmp/bestrun" --to "$tmp/exp" --which best 2>&1)" || fail "export --which best: $out"
+grep -q "best tkl" <<<"$out" || fail "export says which score it took: $out"
+grep -q "at step" <<<"$out" || fail "export says which step it took: $out"
+echo ok

@@ -106,6 +106,27 @@ TEST_CASE("train config: bad configs name the file, the field and the fix", "[tr
   e = error_of(write_config(
       "restarts_zero", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": [0]}}")));
   REQUIRE(e.find("/stages/vae/cosine_restart_at/0") != std::string::npos);
+  // Sampled validation: sample_every a positive integer, keep_best a metric some stage logs.
+  for (const char* bad : {"0", "-5", "2.5", "\"often\""}) {
+    INFO(bad);
+    e = error_of(write_config("sample_every", cfg(std::string(", \"logging\": {\"sample_every\": ") + bad + "}")));
+    REQUIRE(e.find("/logging/sample_every") != std::string::npos);
+    REQUIRE(e.find("positive integer") != std::string::npos);
+  }
+  e = error_of(write_config("keep_best", cfg(", \"logging\": {\"keep_best\": \"r_outt\"}")));
+  REQUIRE(e.find("/logging/keep_best") != std::string::npos);
+  REQUIRE(e.find("r_outt") != std::string::npos);
+  REQUIRE(e.find("r_out,") != std::string::npos);  // the valid names are listed
+  e = error_of(write_config("keep_best_stage", cfg(", \"logging\": {\"keep_best\": {\"type\": \"r_out\"}}")));
+  REQUIRE(e.find("/logging/keep_best/type") != std::string::npos);
+  REQUIRE(e.find("tkl") != std::string::npos);
+  e = error_of(write_config("sample_sampler", cfg(", \"logging\": {\"sample_sampler\": \"euler\"}")));
+  REQUIRE(e.find("/logging/sample_sampler") != std::string::npos);
+  const TrainConfig kb = load_train_config(write_config("keep_best_ok", cfg(", \"logging\": {\"keep_best\": \"r_out\"}")));
+  CHECK(kb.keep_best_for("cotrain") == "r_out");
+  CHECK(kb.keep_best_for("relation_latent") == "r_out");
+  CHECK(kb.keep_best_for("type").empty());
+  CHECK(kb.sample_every == 250);
   // A stage too short for its schedule fails at load, naming the stage (not inside the trainer).
   e = error_of(write_config("short", cfg(cosine + ", \"stages\": {\"cotrain\": {\"steps\": 100}}")));
   REQUIRE(e.find("/stages/cotrain/steps") != std::string::npos);

@@ -1,0 +1,378 @@
+#include "monitor/sampled_validators.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "core/checkpoint_io.h"
+#include "core/error.h"
+#include "diffusion/sampler_config.h"
+#include "diffusion/stage_spec.h"
+#include "eval/metric_bounds.h"
+#include "eval/metric_category.h"
+#include "eval/metric_overlap.h"
+#include "eval/metric_walk.h"
+#include "infer/model_set.h"
+#include "infer/pipeline.h"
+#include "infer/scene_request.h"
+#include "relation/extract.h"
+#include "relation/vae_eval.h"
+#include "train/latent_probe.h"
+#include "train/stage_task.h"
+#include "train/vae_task.h"
+
+namespace caslayout::monitor {
+
+namespace {
+
+namespace fs = std::filesystem;
+using diffusion::StageId;
+using train::Scores;
+using train::Split;
+
+// The first n val rooms (TrainData has fitted them to the slots as for training).
+std::vector<data::Room> first_val_rooms(const train::TrainConfig& cfg, const train::TrainData& data) {
+  const std::vector<data::Room>& all = data.rooms(Split::Val);
+  if (all.empty())
+    throw InputError(SourceLoc{cfg.data_path, 0, 0, "val_split"},
+                     "sampled validation needs val rooms (split \"" + cfg.val_split + "\" has none); set "
+                     "\"logging\": {\"sample_metrics\": false} to train without it");
+  const ptrdiff_t n = std::min<ptrdiff_t>(cfg.sample_rooms, static_cast<ptrdiff_t>(all.size()));
+  return {all.begin(), all.begin() + n};
+}
+
+// A model-set folder of symbolic links (<stage dir>/model.ckpt -> a file), so that
+// the weights being scored load through infer::ModelSet like any finished run.
+class LinkedModelSet {
+ public:
+  explicit LinkedModelSet(std::string root) : root_(std::move(root)) {}
+  void link(const std::string& stage_dir, const std::string& file) {
+    const fs::path d = fs::path(root_) / stage_dir, l = d / "model.ckpt";
+    fs::create_directories(d);
+    std::error_code ec;
+    fs::remove(l, ec);
+    fs::create_symlink(fs::absolute(file), l);
+  }
+  std::unique_ptr<infer::ModelSet> load(std::vector<StageId> required, bool vae) const {
+    infer::LoadModelsOptions o;
+    o.required = std::move(required);
+    o.require_vae = vae;
+    auto ms = infer::ModelSet::load(root_, o);
+    std::error_code ec;
+    fs::remove_all(root_, ec);  // the weights are in memory now; no dangling links in the run folder
+    return ms;
+  }
+
+ private:
+  std::string root_;
+};
+
+infer::PipelineOptions pipeline_options(const train::TrainConfig& cfg, StageId first, StageId last) {
+  infer::PipelineOptions po;
+  po.sampler = diffusion::sampler_preset(cfg.sample_sampler);
+  po.sampler.num_steps = cfg.sample_steps;
+  po.seed = cfg.sample_seed;
+  po.batch = 32;
+  po.first = first;
+  po.last = last;
+  return po;
+}
+
+std::string describe_settings(const train::TrainConfig& cfg, size_t rooms) {
+  std::ostringstream os;
+  os << rooms << " val rooms, " << cfg.sample_sampler << " " << cfg.sample_steps << " steps, seed " << cfg.sample_seed;
+  return os.str();
+}
+
+// Each room's objects as requests with the given attributes kept.
+std::vector<infer::SceneRequest> object_requests(const std::vector<data::Room>& rooms, uint8_t keep,
+                                                 const std::vector<relation::RelationGraph>* graphs) {
+  std::vector<infer::SceneRequest> out;
+  for (size_t k = 0; k < rooms.size(); ++k) {
+    infer::SceneRequest r;
+    r.uid = rooms[k].uid + "#0";
+    r.room = rooms[k];
+    r.add_objects = false;
+    for (const auto& o : rooms[k].objects) r.objects.push_back({o, keep});
+    if (graphs) r.graph = std::make_shared<relation::RelationGraph>((*graphs)[k]);
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+Scores layout_scores(const std::vector<data::Room>& rooms) {
+  return {{"r_out", eval::out_of_bounds(rooms).rate_exact()},
+          {"iou_aabb", eval::pairwise_overlap(rooms).aabb},
+          {"r_walk", eval::walkable(rooms).paper}};
+}
+
+relation::VaeBatchSpec vae_spec(const train::TrainConfig& cfg, const train::TrainData& data) {
+  return relation::vae_batch_spec(train::resolve_vae_config(cfg), data.vocab(), data.normalizer().elements);
+}
+
+// Val rooms with their sparse graphs, for the VAE's edge accuracy (every val room:
+// an encode and a decode each, cheap beside the sampling).
+struct GraphRooms {
+  std::vector<data::Room> rooms;
+  std::vector<relation::RelationGraph> graphs;
+  std::vector<relation::VaeRoom> view() const {
+    std::vector<relation::VaeRoom> v;
+    for (size_t k = 0; k < rooms.size(); ++k) v.push_back({&rooms[k], &graphs[k], {}});
+    return v;
+  }
+};
+
+GraphRooms graph_rooms(const std::vector<data::Room>& rooms, const relation::RelationExtractor& ex) {
+  GraphRooms g;
+  g.rooms = rooms;
+  for (const auto& r : g.rooms) g.graphs.push_back(ex.extract(r, relation::GraphKind::Sparse));
+  return g;
+}
+
+double edge_accuracy(const relation::RelationVae& vae, const GraphRooms& g, const relation::VaeBatchSpec& spec) {
+  return relation::evaluate_vae(vae, g.view(), spec, relation::VaeEvalOptions{64, true, 1}).edge_overall();
+}
+
+const relation::RelationConfig& relations_of(const train::TrainData& data) {
+  CL_CHECK(data.relation_config() != nullptr, "sampled validation of a relation stage without relation graphs");
+  return *data.relation_config();
+}
+
+// ---- box, cotrain, relation_latent ---------------------------------------------------
+
+class LayoutValidator final : public train::SampledValidator {
+ public:
+  LayoutValidator(const std::string& task, const train::TrainConfig& cfg, const train::TrainData& data,
+                  const std::string& out_dir)
+      : task_(task),
+        cfg_(cfg),
+        out_dir_(out_dir),
+        rooms_(first_val_rooms(cfg, data)),
+        extractor_(relations_of(data)),
+        set_(out_dir + "/" + task + "/.sample_set") {
+    for (const auto& r : rooms_) graphs_.push_back(extractor_.extract(r, relation::GraphKind::Sparse));
+    if (task_ == "box" || task_ == "cotrain") {
+      probe_data_ = train::probe_data(cfg, cfg.val_split, false, data.normalizer(), &probe_cfg_);
+      Rng init(0);  // overwritten by every load
+      vae_ = std::make_unique<train::RelationVaeTask>(train::resolve_vae_config(cfg), data.vocab(),
+                                                      data.normalizer().elements, init);
+      box_ = std::make_unique<train::StageTask>(diffusion::stage_spec_by_name("box"), cfg.model,
+                                                train::stage_task_options(cfg), init);
+    }
+    if (task_ == "cotrain") {
+      val_graphs_ = graph_rooms(data.rooms(Split::Val), extractor_);
+      spec_ = vae_spec(cfg, data);
+    }
+  }
+
+  Scores reference() override { return layout_scores(rooms_); }
+
+  Scores score(const std::string& file) override {
+    const bool s3 = task_ == "relation_latent";
+    set_.link(task_, file);
+    if (s3) link_box_stage();
+    if (task_ == "box") set_.link("vae", out_dir_ + "/vae/model.ckpt");
+    const auto models = set_.load({StageId::Box}, !s3);
+    const StageId first = s3 ? StageId::RelationLatent : StageId::Box;
+    const auto requests = object_requests(rooms_, infer::kKeepType | infer::kKeepSize, s3 ? nullptr : &graphs_);
+    const infer::PipelineResult res = infer::run_pipeline(*models, requests, pipeline_options(cfg_, first, StageId::Box));
+    Scores sc = layout_scores(res.rooms);
+    if (box_) append_x0_errors(file, &sc);
+    if (task_ == "cotrain") sc.emplace_back("edge_acc", edge_accuracy(models->vae(), val_graphs_, spec_));
+    return sc;
+  }
+
+  std::string describe() const override { return describe_settings(cfg_, rooms_.size()); }
+
+ private:
+  // relation_latent samples S3 and places with the run's box stage: cotrain, or the ablation's box + vae.
+  void link_box_stage() {
+    const std::string cot = out_dir_ + "/cotrain/model.ckpt";
+    if (fs::exists(cot)) return set_.link("cotrain", cot);
+    set_.link("box", out_dir_ + "/box/model.ckpt");
+    set_.link("vae", out_dir_ + "/vae/model.ckpt");
+  }
+
+  void append_x0_errors(const std::string& file, Scores* sc) {
+    const CheckpointReader r(file);
+    box_->load_model(r, "model");
+    if (task_ == "cotrain") vae_->load_model(r, "model");
+    else vae_->load_model(CheckpointReader(out_dir_ + "/vae/model.ckpt"), "model");
+    vae_->set_training(false);
+    box_->set_training(false);
+    train::LatentProbeOptions po;
+    po.split = cfg_.val_split;
+    po.timesteps = {100, 300, 600};
+    po.max_rooms = cfg_.sample_rooms;
+    po.seed = cfg_.sample_seed;
+    po.mean_only = true;
+    const train::LatentProbeReport rep = train::probe_latents(*vae_, *box_, probe_cfg_, *probe_data_, po);
+    for (const auto& row : rep.rows) sc->emplace_back("x0_trans_t" + std::to_string(row.t), row.translation[0]);
+  }
+
+  std::string task_;
+  const train::TrainConfig& cfg_;
+  std::string out_dir_;
+  std::vector<data::Room> rooms_;
+  relation::RelationExtractor extractor_;
+  std::vector<relation::RelationGraph> graphs_;
+  LinkedModelSet set_;
+  train::TrainConfig probe_cfg_;
+  std::unique_ptr<train::TrainData> probe_data_;
+  std::unique_ptr<train::RelationVaeTask> vae_;
+  std::unique_ptr<train::StageTask> box_;
+  GraphRooms val_graphs_;
+  relation::VaeBatchSpec spec_;
+};
+
+// ---- type -----------------------------------------------------------------------------
+
+double mean_objects(const std::vector<data::Room>& rooms) {
+  double n = 0;
+  for (const auto& r : rooms) n += static_cast<double>(r.objects.size());
+  return rooms.empty() ? 0.0 : n / static_cast<double>(rooms.size());
+}
+
+class TypeValidator final : public train::SampledValidator {
+ public:
+  TypeValidator(const train::TrainConfig& cfg, const train::TrainData& data, const std::string& out_dir)
+      : cfg_(cfg),
+        vocab_(data.vocab()),
+        rooms_(first_val_rooms(cfg, data)),
+        train_classes_(eval::class_distribution(data.rooms(Split::Train), data.vocab())),
+        train_objects_(mean_objects(data.rooms(Split::Train))),
+        set_(out_dir + "/type/.sample_set") {}
+
+  Scores reference() override { return scores(rooms_); }
+
+  Scores score(const std::string& file) override {
+    set_.link("type", file);
+    const auto models = set_.load({StageId::Type}, false);
+    std::vector<infer::SceneRequest> requests;
+    for (const auto& r : rooms_) {
+      infer::SceneRequest q;
+      q.uid = r.uid + "#0";
+      q.room = r;
+      requests.push_back(std::move(q));
+    }
+    return scores(infer::run_pipeline(*models, requests, pipeline_options(cfg_, StageId::Type, StageId::Type)).rooms);
+  }
+
+  std::string describe() const override { return describe_settings(cfg_, rooms_.size()); }
+
+ private:
+  Scores scores(const std::vector<data::Room>& rooms) const {
+    const double per_room = mean_objects(rooms);
+    return {{"tkl", eval::category_kl(train_classes_, eval::class_distribution(rooms, vocab_))},
+            {"objects_per_room", per_room},
+            {"objects_error", std::fabs(per_room / train_objects_ - 1.0)}};
+  }
+
+  const train::TrainConfig& cfg_;
+  const data::Vocab& vocab_;
+  std::vector<data::Room> rooms_;
+  std::vector<double> train_classes_;
+  double train_objects_;
+  LinkedModelSet set_;
+};
+
+// ---- property -------------------------------------------------------------------------
+
+// Log half extents of every train object, by class.
+using SizeTable = std::map<std::string, std::vector<std::array<double, 3>>>;
+
+std::array<double, 3> log_size(const data::Object& o) {
+  auto l = [](double h) { return std::log(std::max(h, 1e-3)); };
+  return {l(o.obb.hx), l(o.obb.hy), l(o.obb.hz)};
+}
+
+// Mean over objects of the distance to the nearest train size of the same class
+// (mean |Δ ln half extent| over the three axes). Objects of a class the train rooms
+// never show are skipped.
+double size_error(const std::vector<data::Room>& rooms, const SizeTable& table) {
+  double sum = 0;
+  int64_t n = 0;
+  for (const auto& r : rooms)
+    for (const auto& o : r.objects) {
+      const auto it = table.find(o.label);
+      if (it == table.end()) continue;
+      const std::array<double, 3> s = log_size(o);
+      double best = 1e30;
+      for (const auto& t : it->second)
+        best = std::min(best, (std::fabs(s[0] - t[0]) + std::fabs(s[1] - t[1]) + std::fabs(s[2] - t[2])) / 3.0);
+      sum += best;
+      ++n;
+    }
+  return n ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN();
+}
+
+class PropertyValidator final : public train::SampledValidator {
+ public:
+  PropertyValidator(const train::TrainConfig& cfg, const train::TrainData& data, const std::string& out_dir)
+      : cfg_(cfg), rooms_(first_val_rooms(cfg, data)), set_(out_dir + "/property/.sample_set") {
+    for (const auto& r : data.rooms(Split::Train))
+      for (const auto& o : r.objects) sizes_[o.label].push_back(log_size(o));
+  }
+
+  Scores reference() override { return {{"size_error", size_error(rooms_, sizes_)}}; }
+
+  Scores score(const std::string& file) override {
+    set_.link("property", file);
+    const auto models = set_.load({StageId::Property}, false);
+    const auto requests = object_requests(rooms_, infer::kKeepType, nullptr);
+    const auto res = infer::run_pipeline(*models, requests, pipeline_options(cfg_, StageId::Property, StageId::Property));
+    return {{"size_error", size_error(res.rooms, sizes_)}};
+  }
+
+  std::string describe() const override { return describe_settings(cfg_, rooms_.size()); }
+
+ private:
+  const train::TrainConfig& cfg_;
+  std::vector<data::Room> rooms_;
+  SizeTable sizes_;
+  LinkedModelSet set_;
+};
+
+// ---- vae ------------------------------------------------------------------------------
+
+class VaeValidator final : public train::SampledValidator {
+ public:
+  VaeValidator(const train::TrainConfig& cfg, const train::TrainData& data)
+      : graphs_(graph_rooms(data.rooms(Split::Val), relation::RelationExtractor(relations_of(data)))),
+        spec_(vae_spec(cfg, data)) {}
+
+  Scores reference() override { return {}; }  // a real graph reconstructs itself: nothing to draw
+
+  Scores score(const std::string& file) override {
+    relation::VaeCheckpoint meta;
+    const auto vae = relation::load_vae_checkpoint(file, &meta);
+    return {{"edge_acc", edge_accuracy(*vae, graphs_, spec_)}};
+  }
+
+  std::string describe() const override {
+    return std::to_string(graphs_.rooms.size()) + " val rooms' graphs, slot seed 1";
+  }
+
+ private:
+  GraphRooms graphs_;
+  relation::VaeBatchSpec spec_;
+};
+
+}  // namespace
+
+std::unique_ptr<train::SampledValidator> make_sampled_validator(const std::string& task,
+                                                                const train::TrainConfig& cfg,
+                                                                const train::TrainData& data,
+                                                                const std::string& out_dir) {
+  if (task == "type") return std::make_unique<TypeValidator>(cfg, data, out_dir);
+  if (task == "property") return std::make_unique<PropertyValidator>(cfg, data, out_dir);
+  if (task == "box" || task == "cotrain" || task == "relation_latent")
+    return std::make_unique<LayoutValidator>(task, cfg, data, out_dir);
+  if (task == "vae") return std::make_unique<VaeValidator>(cfg, data);
+  return nullptr;
+}
+
+}  // namespace caslayout::monitor
