@@ -104,9 +104,9 @@ std::vector<infer::SceneRequest> object_requests(const std::vector<data::Room>& 
 }
 
 Scores layout_scores(const std::vector<data::Room>& rooms) {
-  return {{"r_out", eval::out_of_bounds(rooms).rate_exact()},
-          {"iou_aabb", eval::pairwise_overlap(rooms).aabb},
-          {"r_walk", eval::walkable(rooms).paper}};
+  const double out = eval::out_of_bounds(rooms).rate_exact(), iou = eval::pairwise_overlap(rooms).aabb,
+               walk = eval::walkable(rooms).paper;
+  return {{"r_out", out}, {"iou_aabb", iou}, {"r_walk", walk}, {"layout_error", out + 10 * iou + (1 - walk)}};
 }
 
 relation::VaeBatchSpec vae_spec(const train::TrainConfig& cfg, const train::TrainData& data) {

@@ -12,7 +12,8 @@ namespace {
 std::vector<SampleMetricInfo> layout_metrics() {
   return {{"r_out", true, true, "fraction of objects outside the floor (R_out, exact polygon test)"},
           {"iou_aabb", true, true, "mean pairwise IoU of the objects' axis-aligned boxes per room"},
-          {"r_walk", false, true, "walkable share of the free floor (R_walk, 0.5 m wide paths)"}};
+          {"r_walk", false, true, "walkable share of the free floor (R_walk, 0.5 m wide paths)"},
+          {"layout_error", true, true, "r_out + 10 iou_aabb + (1 - r_walk): one number for keep_best"}};
 }
 
 std::vector<SampleMetricInfo> x0_metrics() {
