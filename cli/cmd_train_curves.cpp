@@ -115,7 +115,9 @@ StagePlot build_panels(const RunLog& log, int window) {
   for (const char* split : {"sample", "sample_reference"})
     if (const LogSplit* s = log.split(split))
       for (const auto& name : s->names)
-        if (std::find(metrics.begin(), metrics.end(), name) == metrics.end()) metrics.push_back(name);
+        // "seconds" is what a sampled validation cost (docs/training.md), not a metric.
+        if (name != "seconds" && std::find(metrics.begin(), metrics.end(), name) == metrics.end())
+          metrics.push_back(name);
   for (const auto& name : metrics) {
     Panel p;
     p.title = "sample: " + name, p.x_label = "step", p.y_label = name, p.integer_x = true;
