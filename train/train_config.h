@@ -148,7 +148,7 @@ struct TrainConfig {
   // sample_steps steps, seed sample_seed, scored and logged as "sample" lines.
   bool sample_metrics = true;
   int64_t sample_every = 250;
-  int sample_rooms = 32;
+  int sample_rooms = 64;
   int sample_steps = 15;
   std::string sample_sampler = "unipc";
   uint64_t sample_seed = 1;
