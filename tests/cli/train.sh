@@ -87,4 +87,14 @@ grep -q keep_best "$tmp/best.json" || fail "test set-up: keep_best config"
 out="$("$bin" train export --from "$tmp/bestrun" --to "$tmp/exp" --which best 2>&1)" || fail "export --which best: $out"
 grep -q "best tkl" <<<"$out" || fail "export says which score it took: $out"
 grep -q "at step" <<<"$out" || fail "export says which step it took: $out"
+
+# train score: the same metrics for one weights file; bad input exits 2.
+out="$("$bin" train score --config "$cfg" --checkpoint "$tmp/run/type/model.ckpt" --rooms 3 --steps 3 2>&1)" \
+  || fail "train score of the type stage: $out"
+grep -q "^sampled .*tkl" <<<"$out" || fail "train score prints the sampled tkl: $out"
+grep -q "^real .*objects_per_room" <<<"$out" || fail "train score prints the real rooms' values: $out"
+"$bin" train score --config "$cfg" 2>/dev/null; [[ $? -eq 2 ]] || fail "train score without --checkpoint exits 2"
+out="$("$bin" train score --config "$cfg" --checkpoint "$tmp/run/type/model.ckpt" --sampler euler 2>&1)"; rc=$?
+[[ $rc -eq 2 ]] || fail "train score with an unknown sampler exits 2 (got $rc)"
+grep -q "euler" <<<"$out" || fail "the unknown sampler is named: $out"
 echo ok
