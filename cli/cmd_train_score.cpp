@@ -13,10 +13,10 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/timer.h"
-#include "data/json_cursor.h"
 #include "data/normalize.h"
 #include "diffusion/sampler_config.h"
 #include "monitor/sampled_validators.h"
+#include "train/latent_probe.h"
 #include "train/sample_metrics.h"
 #include "train/train_config.h"
 #include "train/train_data.h"
@@ -26,15 +26,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The task a trainer checkpoint belongs to, and the normaliser it was trained with.
-std::string checkpoint_task(const CheckpointReader& r, data::Normalizer* norm) {
-  const nlohmann::json& m = r.meta();
-  if (m.value("format", "") != "caslayout-train-checkpoint")
+// The task a trainer checkpoint belongs to.
+std::string checkpoint_task(const CheckpointReader& r) {
+  if (r.meta().value("format", "") != "caslayout-train-checkpoint")
     throw InputError(SourceLoc{r.path(), 0, 0, "meta/format"}, "not a caslayout training checkpoint");
-  if (!m.contains("data") || !m["data"].contains("normalizer"))
-    throw InputError(SourceLoc{r.path(), 0, 0, "meta/data/normalizer"}, "expected the trainer's data block");
-  *norm = data::normalizer_from_json(data::JsonCursor::parse(m["data"]["normalizer"].dump(), r.path()));
-  return m.value("task", std::string());
+  return r.meta().value("task", std::string());
 }
 
 void print_scores(const char* what, const train::Scores& sc) {
@@ -81,8 +77,8 @@ int run_score(const std::vector<std::string>& args) {
   }
   cfg.val_split = split;
   const CheckpointReader reader(checkpoint);
-  data::Normalizer norm;
-  const std::string task = checkpoint_task(reader, &norm);
+  const std::string task = checkpoint_task(reader);
+  const data::Normalizer norm = train::checkpoint_normalizer(reader);
   if (train::sample_metrics_of(task).empty())
     throw InputError(SourceLoc{checkpoint, 0, 0, "meta/task"}, "no sampled metrics for task \"" + task + "\"");
   if (run.empty()) run = fs::absolute(checkpoint).parent_path().parent_path().string();

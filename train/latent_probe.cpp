@@ -37,14 +37,14 @@ class FixedTime final : public diffusion::RandomSource {
   diffusion::SeededRandom normal_;
 };
 
+}  // namespace
+
 data::Normalizer checkpoint_normalizer(const CheckpointReader& r) {
   const nlohmann::json& m = r.meta();
   if (!m.contains("data") || !m["data"].contains("normalizer"))
     throw InputError(SourceLoc{r.path(), 0, 0, "meta/data/normalizer"}, "expected the trainer's data block");
   return data::normalizer_from_json(data::JsonCursor::parse(m["data"]["normalizer"].dump(), r.path()));
 }
-
-}  // namespace
 
 nlohmann::json LatentProbeReport::to_json() const {
   nlohmann::json rj = nlohmann::json::array();

@@ -21,6 +21,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/checkpoint_io.h"
+#include "data/normalize.h"
+
 #include "train/train_config.h"
 #include "train/train_data.h"
 #include "train/stage_task.h"
@@ -55,6 +58,10 @@ struct LatentProbeReport {
   int64_t misplaced_nodes = 0;  // graph furniture nodes whose latent slot holds another type
   nlohmann::json to_json() const;
 };
+
+// The normaliser a trainer checkpoint was trained with (meta/data/normalizer);
+// InputError naming the file when the block is missing.
+data::Normalizer checkpoint_normalizer(const CheckpointReader& r);
 
 // cfg: the training config of the run (model sizes, VAE, relations, data path);
 // checkpoint: its cotrain model.ckpt (the header's normaliser is used).
