@@ -59,7 +59,7 @@ int run_score(const std::vector<std::string>& args) {
            "the run folder whose other stages relation_latent and box read (default: two levels above the checkpoint)");
   p.option("--threads", &threads, "N", "worker threads (default 1)");
   p.option("--json", &json, "FILE", "also write {reference, scores} as JSON (atomically)");
-  p.epilog("example:\n  caslayout train score --config configs/train/bedroom_cpu.json --data ../shared/data/ssr3dfront/bedroom \\\n"
+  p.epilog("example:\n  caslayout train score --config configs/train/bedroom_cpu.json --data /path/to/ssr3dfront/bedroom \\\n"
            "      --checkpoint runs/bedroom/cotrain/best.ckpt --split test --rooms 100");
   if (!p.parse(args)) return 0;
   if (config.empty() || checkpoint.empty())

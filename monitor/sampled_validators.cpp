@@ -18,7 +18,6 @@
 #include "infer/model_set.h"
 #include "infer/pipeline.h"
 #include "infer/scene_request.h"
-#include "relation/extract.h"
 #include "relation/vae_eval.h"
 #include "train/latent_probe.h"
 #include "train/stage_task.h"
@@ -113,32 +112,16 @@ relation::VaeBatchSpec vae_spec(const train::TrainConfig& cfg, const train::Trai
   return relation::vae_batch_spec(train::resolve_vae_config(cfg), data.vocab(), data.normalizer().elements);
 }
 
-// Val rooms with their sparse graphs, for the VAE's edge accuracy (every val room:
-// an encode and a decode each, cheap beside the sampling).
-struct GraphRooms {
-  std::vector<data::Room> rooms;
-  std::vector<relation::RelationGraph> graphs;
-  std::vector<relation::VaeRoom> view() const {
-    std::vector<relation::VaeRoom> v;
-    for (size_t k = 0; k < rooms.size(); ++k) v.push_back({&rooms[k], &graphs[k], {}});
-    return v;
-  }
-};
-
-GraphRooms graph_rooms(const std::vector<data::Room>& rooms, const relation::RelationExtractor& ex) {
-  GraphRooms g;
-  g.rooms = rooms;
-  for (const auto& r : g.rooms) g.graphs.push_back(ex.extract(r, relation::GraphKind::Sparse));
-  return g;
-}
-
-double edge_accuracy(const relation::RelationVae& vae, const GraphRooms& g, const relation::VaeBatchSpec& spec) {
-  return relation::evaluate_vae(vae, g.view(), spec, relation::VaeEvalOptions{64, true, 1}).edge_overall();
-}
-
-const relation::RelationConfig& relations_of(const train::TrainData& data) {
-  CL_CHECK(data.relation_config() != nullptr, "sampled validation of a relation stage without relation graphs");
-  return *data.relation_config();
+// The VAE's edge accuracy over every val room's sparse graph (an encode and a decode
+// each, cheap beside the sampling).
+double val_edge_accuracy(const relation::RelationVae& vae, const train::TrainData& data,
+                         const relation::VaeBatchSpec& spec) {
+  const auto& rooms = data.rooms(Split::Val);
+  const auto& graphs = data.graphs(Split::Val);
+  CL_CHECK(graphs.size() == rooms.size(), "the VAE's edge accuracy needs the val rooms' graphs");
+  std::vector<relation::VaeRoom> view;
+  for (size_t k = 0; k < rooms.size(); ++k) view.push_back({&rooms[k], &graphs[k], {}});
+  return relation::evaluate_vae(vae, view, spec, relation::VaeEvalOptions{64, true, 1}).edge_overall();
 }
 
 // ---- box, cotrain, relation_latent ---------------------------------------------------
@@ -150,10 +133,11 @@ class LayoutValidator final : public train::SampledValidator {
       : task_(task),
         cfg_(cfg),
         out_dir_(out_dir),
+        data_(data),
         rooms_(first_val_rooms(cfg, data)),
-        extractor_(relations_of(data)),
         set_(out_dir + "/" + task + "/.sample_set") {
-    for (const auto& r : rooms_) graphs_.push_back(extractor_.extract(r, relation::GraphKind::Sparse));
+    CL_CHECK(data.graphs(Split::Val).size() == data.rooms(Split::Val).size(),
+             "sampled validation of ", task, " needs the val rooms' relation graphs");
     if (task_ == "box" || task_ == "cotrain") {
       probe_data_ = train::probe_data(cfg, cfg.val_split, false, data.normalizer(), &probe_cfg_);
       Rng init(0);  // overwritten by every load
@@ -162,10 +146,9 @@ class LayoutValidator final : public train::SampledValidator {
       box_ = std::make_unique<train::StageTask>(diffusion::stage_spec_by_name("box"), cfg.model,
                                                 train::stage_task_options(cfg), init);
     }
-    if (task_ == "cotrain") {
-      val_graphs_ = graph_rooms(data.rooms(Split::Val), extractor_);
-      spec_ = vae_spec(cfg, data);
-    }
+    // The ablation's box stage reads a frozen VAE: its weights do not change while the stage trains.
+    if (task_ == "box") vae_->load_model(CheckpointReader(out_dir_ + "/vae/model.ckpt"), "model");
+    if (task_ == "cotrain") spec_ = vae_spec(cfg, data);
   }
 
   Scores reference() override { return layout_scores(rooms_); }
@@ -177,11 +160,11 @@ class LayoutValidator final : public train::SampledValidator {
     if (task_ == "box") set_.link("vae", out_dir_ + "/vae/model.ckpt");
     const auto models = set_.load({StageId::Box}, !s3);
     const StageId first = s3 ? StageId::RelationLatent : StageId::Box;
-    const auto requests = object_requests(rooms_, infer::kKeepType | infer::kKeepSize, s3 ? nullptr : &graphs_);
+    const auto requests = object_requests(rooms_, infer::kKeepType | infer::kKeepSize, s3 ? nullptr : &data_.graphs(Split::Val));
     const infer::PipelineResult res = infer::run_pipeline(*models, requests, pipeline_options(cfg_, first, StageId::Box));
     Scores sc = layout_scores(res.rooms);
     if (box_) append_x0_errors(file, &sc);
-    if (task_ == "cotrain") sc.emplace_back("edge_acc", edge_accuracy(models->vae(), val_graphs_, spec_));
+    if (task_ == "cotrain") sc.emplace_back("edge_acc", val_edge_accuracy(models->vae(), data_, spec_));
     return sc;
   }
 
@@ -200,7 +183,6 @@ class LayoutValidator final : public train::SampledValidator {
     const CheckpointReader r(file);
     box_->load_model(r, "model");
     if (task_ == "cotrain") vae_->load_model(r, "model");
-    else vae_->load_model(CheckpointReader(out_dir_ + "/vae/model.ckpt"), "model");
     vae_->set_training(false);
     box_->set_training(false);
     train::LatentProbeOptions po;
@@ -216,15 +198,13 @@ class LayoutValidator final : public train::SampledValidator {
   std::string task_;
   const train::TrainConfig& cfg_;
   std::string out_dir_;
-  std::vector<data::Room> rooms_;
-  relation::RelationExtractor extractor_;
-  std::vector<relation::RelationGraph> graphs_;
+  const train::TrainData& data_;
+  std::vector<data::Room> rooms_;  // the first sample_rooms val rooms; their graphs lead data_.graphs(Val)
   LinkedModelSet set_;
   train::TrainConfig probe_cfg_;
   std::unique_ptr<train::TrainData> probe_data_;
   std::unique_ptr<train::RelationVaeTask> vae_;
   std::unique_ptr<train::StageTask> box_;
-  GraphRooms val_graphs_;
   relation::VaeBatchSpec spec_;
 };
 
@@ -341,23 +321,22 @@ class PropertyValidator final : public train::SampledValidator {
 class VaeValidator final : public train::SampledValidator {
  public:
   VaeValidator(const train::TrainConfig& cfg, const train::TrainData& data)
-      : graphs_(graph_rooms(data.rooms(Split::Val), relation::RelationExtractor(relations_of(data)))),
-        spec_(vae_spec(cfg, data)) {}
+      : data_(data), spec_(vae_spec(cfg, data)) {}
 
   Scores reference() override { return {}; }  // a real graph reconstructs itself: nothing to draw
 
   Scores score(const std::string& file) override {
     relation::VaeCheckpoint meta;
     const auto vae = relation::load_vae_checkpoint(file, &meta);
-    return {{"edge_acc", edge_accuracy(*vae, graphs_, spec_)}};
+    return {{"edge_acc", val_edge_accuracy(*vae, data_, spec_)}};
   }
 
   std::string describe() const override {
-    return std::to_string(graphs_.rooms.size()) + " val rooms' graphs, slot seed 1";
+    return std::to_string(data_.rooms(Split::Val).size()) + " val rooms' graphs, slot seed 1";
   }
 
  private:
-  GraphRooms graphs_;
+  const train::TrainData& data_;
   relation::VaeBatchSpec spec_;
 };
 

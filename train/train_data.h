@@ -83,6 +83,8 @@ class TrainData {
 
   size_t num_rooms(Split s) const { return rooms_[idx(s)].size(); }
   const std::vector<data::Room>& rooms(Split s) const { return rooms_[idx(s)]; }
+  // The sparse graph of each room of rooms(s), in the same order (empty without graphs).
+  const std::vector<relation::RelationGraph>& graphs(Split s) const { return graphs_[idx(s)]; }
   // Full batches per epoch (the last partial batch is dropped unless the split
   // is smaller than one batch).
   int64_t batches_per_epoch(int batch_size) const;

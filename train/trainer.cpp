@@ -197,7 +197,7 @@ RunResult Trainer::run() {
   auto write_full = [&](const std::string& path, bool completed, const nlohmann::json& extra) {
     CheckpointWriter w;
     w.meta() = header(completed);
-    for (auto it = extra.begin(); it != extra.end(); ++it) w.meta()[it.key()] = it.value();
+    w.meta().update(extra);
     task_.save_model(w, "model");
     adamw.save_state(w, "adamw");
     ema.save_state(w, "ema");
@@ -224,7 +224,7 @@ RunResult Trainer::run() {
     EmaWeightsIn in_ema(ema);
     CheckpointWriter w;
     w.meta() = header(completed);
-    for (auto it = extra.begin(); it != extra.end(); ++it) w.meta()[it.key()] = it.value();
+    w.meta().update(extra);
     task_.save_model(w, "model");
     w.write(path);
   };
@@ -237,31 +237,31 @@ RunResult Trainer::run() {
   const int n_val = data_.num_rooms(Split::Val) ? data_.num_val_batches(val_bs, cfg_.val_batches) : 0;
   if (cfg_.val_every > 0 && n_val == 0) note("no validation rooms: validation loss is not computed");
   auto validate = [&]() -> double {
-    ema.swap();
-    task_.set_training(false);
     double total = 0;
     std::vector<std::pair<std::string, double>> terms;
-    try {
-      NoGradGuard ng;
-      // Data parallel: whole val batches are dealt out (batch i to rank i mod N), so
-      // each batch's loss is the one-process value and only the mean is reduced.
-      for (int i = comm.rank(); i < n_val; i += comm.size()) {
-        TrainBatch b = data_.val_batch(i, val_bs);
-        diffusion::SeededRandom noise(derive_seed(cfg_.seed, SeedStream::ValNoise, static_cast<uint64_t>(i)));
-        Rng rng(derive_seed(cfg_.seed, SeedStream::ValDropout, static_cast<uint64_t>(i)));
-        LossTerms lt = task_.loss(b, TaskRandom{noise, rng});
-        total += lt.total.value()[0] / n_val;
-        auto v = values(lt);
-        if (terms.empty()) terms.assign(v.size(), {"", 0.0});
-        for (size_t k = 0; k < v.size(); ++k) terms[k] = {v[k].first, terms[k].second + v[k].second / n_val};
+    {
+      EmaWeightsIn in_ema(ema);
+      task_.set_training(false);
+      try {
+        NoGradGuard ng;
+        // Data parallel: whole val batches are dealt out (batch i to rank i mod N), so
+        // each batch's loss is the one-process value and only the mean is reduced.
+        for (int i = comm.rank(); i < n_val; i += comm.size()) {
+          TrainBatch b = data_.val_batch(i, val_bs);
+          diffusion::SeededRandom noise(derive_seed(cfg_.seed, SeedStream::ValNoise, static_cast<uint64_t>(i)));
+          Rng rng(derive_seed(cfg_.seed, SeedStream::ValDropout, static_cast<uint64_t>(i)));
+          LossTerms lt = task_.loss(b, TaskRandom{noise, rng});
+          total += lt.total.value()[0] / n_val;
+          auto v = values(lt);
+          if (terms.empty()) terms.assign(v.size(), {"", 0.0});
+          for (size_t k = 0; k < v.size(); ++k) terms[k] = {v[k].first, terms[k].second + v[k].second / n_val};
+        }
+      } catch (...) {
+        task_.set_training(true);
+        throw;
       }
-    } catch (...) {
       task_.set_training(true);
-      ema.swap();
-      throw;
     }
-    task_.set_training(true);
-    ema.swap();
     if (dist) {
       // Rank 0 always holds batch 0, hence the term names; ranks without a batch add zeros.
       double k = static_cast<double>(terms.size());
