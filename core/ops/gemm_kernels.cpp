@@ -1,438 +1,180 @@
+// The dispatcher of core/ops/gemm_kernels.h: picks the kernel level once from
+// cpuid, owns the per-thread scratch memory, and forwards every call to the
+// level's table (gemm_kernels_isa.h). Compiled with the project's flags only, so
+// the std containers and algorithms used here are safe on every CPU.
 #include "core/ops/gemm_kernels.h"
 
-#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
+#include <string>
 #include <vector>
 
-#if defined(__AVX512F__)
-#include <immintrin.h>
-// GCC 12's AVX-512 headers build "undefined" vectors as `__m512 __Y = __Y;`,
-// which -Wuninitialized reports once per inlined shuffle of the kernels below.
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#endif
+#include "core/cpu_features.h"
+#include "core/error.h"
+#include "core/ops/gemm_kernels_isa.h"
 
 namespace caslayout::gemm_kernels {
 
-#if defined(__AVX512F__)
-
 namespace {
+
+const isa::Table* table_of(Level level) {
+#if defined(__x86_64__)
+  switch (level) {
+    case Level::avx512: return &isa::kAvx512;
+    case Level::avx2: return &isa::kAvx2;
+    case Level::generic: break;
+  }
+#else
+  (void)level;
+#endif
+  return nullptr;
+}
+
+std::string supported_names() {
+  std::string s;
+  for (Level l : {Level::avx512, Level::avx2, Level::generic})
+    if (cpu_supports(l)) s += std::string(s.empty() ? "" : ", ") + level_name(l);
+  return s;
+}
+
+// The level CASLAYOUT_KERNELS names, or the best one. Runs before main() (see
+// kLevelAtStartup), where nothing can catch an exception: a bad value ends the
+// program with a message, as a bad flag would.
+Level initial_level() {
+  const char* env = std::getenv("CASLAYOUT_KERNELS");
+  if (!env || !*env || std::strcmp(env, "auto") == 0) return best_level();
+  for (Level l : {Level::avx512, Level::avx2, Level::generic}) {
+    if (std::strcmp(env, level_name(l)) != 0) continue;
+    if (cpu_supports(l)) return l;
+    std::fprintf(stderr, "caslayout: CASLAYOUT_KERNELS=%s, but this CPU (or build) cannot run the %s kernels; "
+                 "it supports: %s\n", env, env, supported_names().c_str());
+    std::exit(2);
+  }
+  std::fprintf(stderr, "caslayout: CASLAYOUT_KERNELS=%s is not a kernel level (avx512, avx2, generic or auto)\n",
+               env);
+  std::exit(2);
+}
+
+std::atomic<int>& current_level() {
+  static std::atomic<int> level{static_cast<int>(initial_level())};
+  return level;
+}
+
+// Resolve the level at start-up, on the main thread: a refused CASLAYOUT_KERNELS
+// then stops the program before it does any work, not inside a parallel region.
+[[maybe_unused]] const int kLevelAtStartup = current_level().load();
+
+const isa::Table* current_table() { return table_of(level()); }
 
 // 64-byte aligned per-thread scratch that only grows (OpenMP keeps its threads,
 // so steady-state calls never allocate).
-float* scratch(std::vector<float>& buf, size_t n) {
-  if (buf.size() < n + 16) buf.resize(n + 16);
+float* scratch(int64_t floats) {
+  thread_local std::vector<float> buf;
+  const size_t n = static_cast<size_t>(floats) + 16;
+  if (buf.size() < n) buf.resize(n);
   auto p = reinterpret_cast<uintptr_t>(buf.data());
   return reinterpret_cast<float*>((p + 63) & ~uintptr_t{63});
 }
 
-__mmask16 tail_mask(int64_t n) { return n >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << n) - 1u); }
-
-// ---- gemm_nn --------------------------------------------------------------------
-
-constexpr int kMr = 12;   // rows of a register tile
-constexpr int kNr = 32;   // columns of a register tile (two vectors)
-constexpr int64_t kKcNn = 256;
-// x·Wᵀ with at most this many rows takes gemm_small_tb (no packing of W): on
-// this Zen 5 core 1.1-1.6x the packed path's speed for M = 16..128 (at M = 32,
-// K = 256: ~215 against ~155 GFLOP/s), about equal at M = 256.
-constexpr int64_t kSmallMaxM = 128;
-// ... as long as the packed xᵀ (M·K floats) stays within 256 KiB of L2 beside the stream of W.
-constexpr int64_t kSmallMaxMK = 65536;
-// Rows of A that go through the dot-product kernel instead: below ~8 rows the
-// broadcast tile is load-bound on its 12 broadcasts per row of xᵀ.
-constexpr int64_t kDotMaxM = 8;
-
-// C[0:MR, 0:32] (masked by m0/m1) = alpha·Ap·Bp + beta·C [+ bias] over kl;
-// Ap: kl×MR interleaved, Bp: kl×32, bias: 32 columns or null.
-template <int MR>
-void kernel_nn(int64_t kl, const float* Ap, const float* Bp, float alpha, float beta, float* C, int64_t ldc,
-               __mmask16 m0, __mmask16 m1, const float* bias) {
-  __m512 c0[MR], c1[MR];
-#pragma GCC unroll 12
-  for (int r = 0; r < MR; ++r) c0[r] = c1[r] = _mm512_setzero_ps();
-  for (int64_t k = 0; k < kl; ++k) {
-    const __m512 b0 = _mm512_load_ps(Bp + k * kNr), b1 = _mm512_load_ps(Bp + k * kNr + 16);
-    const float* ak = Ap + k * MR;
-#pragma GCC unroll 12
-    for (int r = 0; r < MR; ++r) {
-      const __m512 a = _mm512_set1_ps(ak[r]);
-      c0[r] = _mm512_fmadd_ps(a, b0, c0[r]);
-      c1[r] = _mm512_fmadd_ps(a, b1, c1[r]);
-    }
-  }
-  const __m512 va = _mm512_set1_ps(alpha), vb = _mm512_set1_ps(beta);
-  const __m512 bias0 = bias ? _mm512_maskz_loadu_ps(m0, bias) : _mm512_setzero_ps();
-  const __m512 bias1 = bias ? _mm512_maskz_loadu_ps(m1, bias + 16) : _mm512_setzero_ps();
-#pragma GCC unroll 12
-  for (int r = 0; r < MR; ++r) {
-    float* cr = C + r * ldc;
-    __m512 v0 = _mm512_fmadd_ps(va, c0[r], bias0), v1 = _mm512_fmadd_ps(va, c1[r], bias1);
-    if (beta != 0.f) {
-      v0 = _mm512_fmadd_ps(vb, _mm512_maskz_loadu_ps(m0, cr), v0);
-      v1 = _mm512_fmadd_ps(vb, _mm512_maskz_loadu_ps(m1, cr + 16), v1);
-    }
-    _mm512_mask_storeu_ps(cr, m0, v0);
-    _mm512_mask_storeu_ps(cr + 16, m1, v1);
-  }
+// C = β·C [+ bias] when the product itself is zero (K = 0 or α = 0).
+void scale_only(int64_t M, int64_t N, float beta, float* C, int64_t ldc, const float* bias) {
+  for (int64_t i = 0; i < M; ++i)
+    for (int64_t j = 0; j < N; ++j)
+      C[i * ldc + j] = (beta != 0.f ? beta * C[i * ldc + j] : 0.f) + (bias ? bias[j] : 0.f);
 }
 
-using KernelNn = void (*)(int64_t, const float*, const float*, float, float, float*, int64_t, __mmask16, __mmask16,
-                          const float*);
-constexpr KernelNn kKernelsNn[kMr + 1] = {nullptr,          kernel_nn<1>,  kernel_nn<2>, kernel_nn<3>, kernel_nn<4>,
-                                          kernel_nn<5>,     kernel_nn<6>,  kernel_nn<7>, kernel_nn<8>, kernel_nn<9>,
-                                          kernel_nn<10>,    kernel_nn<11>, kernel_nn<12>};
-
-
-// In-register transpose of a 16×16 block: r[i] lane j <- r[j] lane i.
-inline void transpose16(__m512 r[16]) {
-  __m512 t[16];
-  for (int i = 0; i < 8; ++i) {
-    t[2 * i] = _mm512_unpacklo_ps(r[2 * i], r[2 * i + 1]);
-    t[2 * i + 1] = _mm512_unpackhi_ps(r[2 * i], r[2 * i + 1]);
-  }
-  for (int i = 0; i < 4; ++i) {
-    const __m512d a0 = _mm512_castps_pd(t[4 * i]), a1 = _mm512_castps_pd(t[4 * i + 1]),
-                  a2 = _mm512_castps_pd(t[4 * i + 2]), a3 = _mm512_castps_pd(t[4 * i + 3]);
-    r[4 * i] = _mm512_castpd_ps(_mm512_unpacklo_pd(a0, a2));
-    r[4 * i + 1] = _mm512_castpd_ps(_mm512_unpackhi_pd(a0, a2));
-    r[4 * i + 2] = _mm512_castpd_ps(_mm512_unpacklo_pd(a1, a3));
-    r[4 * i + 3] = _mm512_castpd_ps(_mm512_unpackhi_pd(a1, a3));
-  }
-  for (int i = 0; i < 4; ++i) {
-    t[i] = _mm512_shuffle_f32x4(r[i], r[4 + i], 0x88);
-    t[4 + i] = _mm512_shuffle_f32x4(r[i], r[4 + i], 0xdd);
-    t[8 + i] = _mm512_shuffle_f32x4(r[8 + i], r[12 + i], 0x88);
-    t[12 + i] = _mm512_shuffle_f32x4(r[8 + i], r[12 + i], 0xdd);
-  }
-  for (int i = 0; i < 8; ++i) {
-    r[i] = _mm512_shuffle_f32x4(t[i], t[8 + i], 0x88);
-    r[8 + i] = _mm512_shuffle_f32x4(t[i], t[8 + i], 0xdd);
-  }
+const isa::Table& checked_table() {
+  const isa::Table* t = current_table();
+  CL_CHECK(t, "gemm_kernels: called at level generic (matmul.cpp uses Eigen there)");
+  return *t;
 }
-
-// dst (kl × 32, zero-padded past w columns) = B(k0 + k, j0 + c) for a B given
-// transposed: B(k, j) = Bt[j·ldb + k]. 16×16 blocks go through registers.
-void pack_panel_trans(float* dst, const float* Bt, int64_t ldb, int64_t j0, int64_t w, int64_t k0, int64_t kl) {
-  int64_t k = 0;
-  if (w == kNr) {
-    for (; k + 16 <= kl; k += 16) {
-      for (int half = 0; half < 2; ++half) {
-        __m512 r[16];
-        for (int c = 0; c < 16; ++c) r[c] = _mm512_loadu_ps(Bt + (j0 + half * 16 + c) * ldb + k0 + k);
-        transpose16(r);
-        for (int i = 0; i < 16; ++i) _mm512_store_ps(dst + (k + i) * kNr + half * 16, r[i]);
-      }
-    }
-  }
-  for (; k < kl; ++k) {
-    float* d = dst + k * kNr;
-    for (int64_t c = 0; c < w; ++c) d[c] = Bt[(j0 + c) * ldb + k0 + k];
-    for (int64_t c = w; c < kNr; ++c) d[c] = 0.f;
-  }
-}
-
-// dst (kl × width, k-major, row stride dst_ld) = rows [0, rows) of a row-major A
-// block (row stride lda), zero in the lanes [rows, width); width ≤ 16.
-void pack_tile_rows(float* dst, int64_t dst_ld, const float* src, int64_t lda, int rows, int width, int64_t kl) {
-  int64_t k = 0;
-  const __mmask16 m = tail_mask(width);
-  for (; k + 16 <= kl; k += 16) {
-    __m512 r[16];
-    for (int i = 0; i < 16; ++i) r[i] = i < rows ? _mm512_loadu_ps(src + i * lda + k) : _mm512_setzero_ps();
-    transpose16(r);
-    for (int i = 0; i < 16; ++i) _mm512_mask_storeu_ps(dst + (k + i) * dst_ld, m, r[i]);
-  }
-  for (; k < kl; ++k)
-    for (int i = 0; i < width; ++i) dst[k * dst_ld + i] = i < rows ? src[i * lda + k] : 0.f;
-}
-
-void pack_panel(float* dst, const float* B, int64_t ldb, int64_t j0, int64_t w, int64_t k0, int64_t kl) {
-  const float* src = B + k0 * ldb + j0;
-  for (int64_t k = 0; k < kl; ++k) {
-    std::memcpy(dst + k * kNr, src + k * ldb, static_cast<size_t>(w) * sizeof(float));
-    if (w < kNr) std::memset(dst + k * kNr + w, 0, static_cast<size_t>(kNr - w) * sizeof(float));
-  }
-}
-
-// ---- small M, B transposed: dot products without packing -------------------
-//
-// A linear's forward at batch 1 is x·Wᵀ with M = 32 (or 64) rows and W of N×K:
-// the packed path above transposes all of W into panels for only 2·M·K·N flops,
-// which at M = 32 costs about as much as the arithmetic. Here both operands are
-// read in place along their contiguous K: a register tile of 4 rows of A × 4
-// rows of B holds 16 vector accumulators of 16-lane partial products, reduced
-// horizontally once at the end. W's 4 rows (≤ 16 KiB at K = 1024) stay in L1
-// while every row of A passes over them, so W is streamed from memory once.
-
-// 16 accumulators -> one vector, lane i = the sum of all lanes of v[i] (a
-// transpose-and-add tree: 45 shuffles/adds instead of 16 full reductions).
-__attribute__((always_inline)) inline __m512 reduce16(const __m512 v[16]) {
-  __m512 w[8], x[4], y[2];
-  for (int i = 0; i < 8; ++i)  // 256-bit halves: lanes 0-7 from v[2i], 8-15 from v[2i+1]
-    w[i] = _mm512_add_ps(_mm512_shuffle_f32x4(v[2 * i], v[2 * i + 1], 0x44),
-                         _mm512_shuffle_f32x4(v[2 * i], v[2 * i + 1], 0xEE));
-  for (int i = 0; i < 4; ++i)  // 128-bit quarters: quarter q holds v[4i + q]
-    x[i] = _mm512_add_ps(_mm512_shuffle_f32x4(w[2 * i], w[2 * i + 1], 0x88),
-                         _mm512_shuffle_f32x4(w[2 * i], w[2 * i + 1], 0xDD));
-  for (int i = 0; i < 2; ++i) {  // 64-bit pairs: quarter q holds v[8i + q] (floats 0-1), v[8i + 4 + q] (2-3);
-    // the casts only move bits, the adds are float adds
-    const __m512d a = _mm512_castps_pd(x[2 * i]), b = _mm512_castps_pd(x[2 * i + 1]);
-    y[i] = _mm512_add_ps(_mm512_castpd_ps(_mm512_unpacklo_pd(a, b)), _mm512_castpd_ps(_mm512_unpackhi_pd(a, b)));
-  }
-  // Adjacent floats: lane 4q + j = v[q + 4j].
-  return _mm512_add_ps(_mm512_shuffle_ps(y[0], y[1], _MM_SHUFFLE(2, 0, 2, 0)),
-                       _mm512_shuffle_ps(y[0], y[1], _MM_SHUFFLE(3, 1, 3, 1)));
-}
-
-__attribute__((always_inline)) inline __m128 quarter(__m512 v, int q) {
-  switch (q) {
-    case 0: return _mm512_castps512_ps128(v);
-    case 1: return _mm512_extractf32x4_ps(v, 1);
-    case 2: return _mm512_extractf32x4_ps(v, 2);
-    default: return _mm512_extractf32x4_ps(v, 3);
-  }
-}
-
-// C[0:MR, 0:NR] = alpha·A[0:MR, :]·B[0:NR, :]ᵀ + beta·C [+ bias]; A, B row-major along K.
-// Accumulator c·4 + r holds (row r, column c), so reduce16's lane 4r + c is C(r, c).
-template <int MR, int NR>
-void kernel_dot(int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb, float alpha, float beta,
-                float* C, int64_t ldc, const float* bias) {
-  __m512 acc[16];
-  for (int i = 0; i < 16; ++i) acc[i] = _mm512_setzero_ps();
-  int64_t k = 0;
-  for (; k + 16 <= K; k += 16) {
-    __m512 a[MR];
-#pragma GCC unroll 4
-    for (int r = 0; r < MR; ++r) a[r] = _mm512_loadu_ps(A + r * lda + k);
-#pragma GCC unroll 4
-    for (int c = 0; c < NR; ++c) {
-      const __m512 b = _mm512_loadu_ps(B + c * ldb + k);
-#pragma GCC unroll 4
-      for (int r = 0; r < MR; ++r) acc[c * 4 + r] = _mm512_fmadd_ps(a[r], b, acc[c * 4 + r]);
-    }
-  }
-  if (k < K) {
-    const __mmask16 m = tail_mask(K - k);
-    __m512 a[MR];
-#pragma GCC unroll 4
-    for (int r = 0; r < MR; ++r) a[r] = _mm512_maskz_loadu_ps(m, A + r * lda + k);
-#pragma GCC unroll 4
-    for (int c = 0; c < NR; ++c) {
-      const __m512 b = _mm512_maskz_loadu_ps(m, B + c * ldb + k);
-#pragma GCC unroll 4
-      for (int r = 0; r < MR; ++r) acc[c * 4 + r] = _mm512_fmadd_ps(a[r], b, acc[c * 4 + r]);
-    }
-  }
-  const __mmask8 cm = static_cast<__mmask8>((1u << NR) - 1u);
-  __m512 out = _mm512_mul_ps(_mm512_set1_ps(alpha), reduce16(acc));
-  if (bias) out = _mm512_add_ps(out, _mm512_broadcast_f32x4(_mm_maskz_loadu_ps(cm, bias)));
-#pragma GCC unroll 4
-  for (int r = 0; r < MR; ++r) {
-    __m128 o = quarter(out, r);
-    if (beta != 0.f) o = _mm_fmadd_ps(_mm_set1_ps(beta), _mm_maskz_loadu_ps(cm, C + r * ldc), o);
-    _mm_mask_storeu_ps(C + r * ldc, cm, o);
-  }
-}
-
-// ---- small M, B transposed: Cᵀ = B·Aᵀ with B read in place ------------------
-//
-// The main small-M path (gemm_small_tb). Transposed, x·Wᵀ is Cᵀ = W·xᵀ: W (N×K,
-// row-major) is the broadcast operand, read in place row by row, and only xᵀ
-// (K × 32, at most 128 KiB) is packed. A register tile is 12 rows of W × 32 rows
-// of x (24 accumulators, 2 vector loads + 12 broadcasts per 24 FMAs), written
-// back through two 16×16 register transposes. W is streamed from memory once.
-
-constexpr int kJr = 12;  // rows of B (= columns of C) per register tile
-constexpr int kIw = 32;  // rows of A (= rows of C) per packed chunk
-
-// C[0:rows, 0:JR] = alpha·A·B[0:JR, :]ᵀ + beta·C [+ bias], A given packed as
-// At (K × 16·IV, k-major, zero past `rows`).
-template <int JR, int IV>
-void kernel_tb(int64_t K, const float* At, const float* B, int64_t ldb, float alpha, float beta, float* C,
-               int64_t ldc, int rows, const float* bias) {
-  __m512 acc[IV][JR];
-#pragma GCC unroll 12
-  for (int r = 0; r < JR; ++r)
-    for (int v = 0; v < IV; ++v) acc[v][r] = _mm512_setzero_ps();
-  for (int64_t k = 0; k < K; ++k) {
-    // The next tile's 12 rows of B, one cache line per row every 16 k: a batch-1
-    // forward streams 21 MB of weights, which do not stay in cache between calls.
-    // Into L1 while the next tile fits beside this one (K ≤ 256: 2 × 12 KiB), else into L2.
-    if ((k & 15) == 0) {
-      if (K <= 256) {
-#pragma GCC unroll 12
-        for (int r = 0; r < JR; ++r) _mm_prefetch(reinterpret_cast<const char*>(B + (r + kJr) * ldb + k), _MM_HINT_T0);
-      } else {
-#pragma GCC unroll 12
-        for (int r = 0; r < JR; ++r) _mm_prefetch(reinterpret_cast<const char*>(B + (r + kJr) * ldb + k), _MM_HINT_T1);
-      }
-    }
-    __m512 a[IV];
-    for (int v = 0; v < IV; ++v) a[v] = _mm512_load_ps(At + k * kIw + 16 * v);
-#pragma GCC unroll 12
-    for (int r = 0; r < JR; ++r) {
-      const __m512 b = _mm512_set1_ps(B[r * ldb + k]);
-      for (int v = 0; v < IV; ++v) acc[v][r] = _mm512_fmadd_ps(a[v], b, acc[v][r]);
-    }
-  }
-  const __mmask16 cm = tail_mask(JR);
-  const __m512 va = _mm512_set1_ps(alpha), vb = _mm512_set1_ps(beta);
-  const __m512 bv = bias ? _mm512_maskz_loadu_ps(cm, bias) : _mm512_setzero_ps();
-  for (int v = 0; v < IV; ++v) {
-    __m512 t[16];
-    for (int r = 0; r < 16; ++r) t[r] = r < JR ? acc[v][r] : _mm512_setzero_ps();
-    transpose16(t);  // t[i] lane r = C(16v + i, r)
-    const int n = std::min(16, rows - 16 * v);
-    for (int i = 0; i < n; ++i) {
-      float* cr = C + (16 * v + i) * ldc;
-      __m512 o = _mm512_fmadd_ps(va, t[i], bv);
-      if (beta != 0.f) o = _mm512_fmadd_ps(vb, _mm512_maskz_loadu_ps(cm, cr), o);
-      _mm512_mask_storeu_ps(cr, cm, o);
-    }
-  }
-}
-
-using KernelTb = void (*)(int64_t, const float*, const float*, int64_t, float, float, float*, int64_t, int,
-                          const float*);
-template <int IV>
-constexpr KernelTb kKernelsTb[kJr] = {kernel_tb<1, IV>, kernel_tb<2, IV>,  kernel_tb<3, IV>,  kernel_tb<4, IV>,
-                                      kernel_tb<5, IV>, kernel_tb<6, IV>,  kernel_tb<7, IV>,  kernel_tb<8, IV>,
-                                      kernel_tb<9, IV>, kernel_tb<10, IV>, kernel_tb<11, IV>, kernel_tb<12, IV>};
-
-// At (K × 32, k-major) = rows [0, rows) of A (row stride lda), zero past them:
-// two 16-lane halves.
-void pack_at(float* At, const float* A, int64_t lda, int rows, int64_t K) {
-  for (int h = 0; h < 2; ++h)
-    pack_tile_rows(At + 16 * h, kIw, A + 16 * h * lda, lda, std::max(0, std::min(16, rows - 16 * h)), 16, K);
-}
-
-using KernelDot = void (*)(int64_t, const float*, int64_t, const float*, int64_t, float, float, float*, int64_t,
-                           const float*);
-constexpr KernelDot kKernelsDot[4][4] = {
-    {kernel_dot<1, 1>, kernel_dot<1, 2>, kernel_dot<1, 3>, kernel_dot<1, 4>},
-    {kernel_dot<2, 1>, kernel_dot<2, 2>, kernel_dot<2, 3>, kernel_dot<2, 4>},
-    {kernel_dot<3, 1>, kernel_dot<3, 2>, kernel_dot<3, 3>, kernel_dot<3, 4>},
-    {kernel_dot<4, 1>, kernel_dot<4, 2>, kernel_dot<4, 3>, kernel_dot<4, 4>}};
 
 }  // namespace
 
-bool available() { return true; }
-
-void gemm_small_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
-                   int64_t ldb, float beta, float* C, int64_t ldc, const float* bias) {
-  if (M <= 0 || N <= 0) return;
-  // A few rows past the last full chunk (M = 33: one) would waste most of a
-  // 16-row tile: they go through the dot-product kernel.
-  const int64_t rem = M % kIw;
-  const int64_t m0 = M <= kDotMaxM ? 0 : (M > kIw && rem > 0 && rem <= kDotMaxM) ? M - rem : M;
-  if (m0 < M) gemm_dot_tb(M - m0, N, K, alpha, A + m0 * lda, lda, B, ldb, beta, C + m0 * ldc, ldc, bias);
-  if (m0 == 0) return;
-  M = m0;
-  thread_local std::vector<float> abuf;
-  const int64_t chunks = (M + kIw - 1) / kIw;
-  float* at = scratch(abuf, static_cast<size_t>(chunks * K * kIw));
-  for (int64_t c = 0; c < chunks; ++c)
-    pack_at(at + c * K * kIw, A + c * kIw * lda, lda, static_cast<int>(std::min<int64_t>(kIw, M - c * kIw)), K);
-  // 12 rows of B at a time (12 KiB at K = 256), reused from L1 by every chunk of A.
-  for (int64_t j0 = 0; j0 < N; j0 += kJr) {
-    const int jr = static_cast<int>(std::min<int64_t>(kJr, N - j0));
-    for (int64_t c = 0; c < chunks; ++c) {
-      const int rows = static_cast<int>(std::min<int64_t>(kIw, M - c * kIw));
-      const KernelTb kern = rows > 16 ? kKernelsTb<2>[jr - 1] : kKernelsTb<1>[jr - 1];
-      kern(K, at + c * K * kIw, B + j0 * ldb, ldb, alpha, beta, C + c * kIw * ldc + j0, ldc, rows,
-           bias ? bias + j0 : nullptr);
-    }
+const char* level_name(Level level) {
+  switch (level) {
+    case Level::avx512: return "avx512";
+    case Level::avx2: return "avx2";
+    case Level::generic: break;
   }
+  return "generic";
 }
 
-void gemm_dot_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
-                 int64_t ldb, float beta, float* C, int64_t ldc, const float* bias) {
-  if (M <= 0 || N <= 0) return;
-  // Outer loop over 4-row blocks of B: each block is read from memory once and
-  // reused from L1 by all of A's row tiles (A itself, M×K, stays in L1/L2).
-  for (int64_t j0 = 0; j0 < N; j0 += 4) {
-    const int nr = static_cast<int>(std::min<int64_t>(4, N - j0));
-    const float* bj = B + j0 * ldb;
-    const float* biasj = bias ? bias + j0 : nullptr;
-    for (int64_t i0 = 0; i0 < M; i0 += 4) {
-      const int mr = static_cast<int>(std::min<int64_t>(4, M - i0));
-      kKernelsDot[mr - 1][nr - 1](K, A + i0 * lda, lda, bj, ldb, alpha, beta, C + i0 * ldc + j0, ldc, biasj);
-    }
+Level level() { return static_cast<Level>(current_level().load(std::memory_order_relaxed)); }
+const char* level_name() { return level_name(level()); }
+
+bool cpu_supports(Level level) {
+  switch (level) {
+    case Level::generic: return true;
+    case Level::avx2: return table_of(level) && cpu_features().avx2_fma;
+    case Level::avx512: return table_of(level) && cpu_features().avx512;
   }
+  return false;
+}
+
+Level best_level() {
+  if (cpu_supports(Level::avx512)) return Level::avx512;
+  if (cpu_supports(Level::avx2)) return Level::avx2;
+  return Level::generic;
+}
+
+void set_level(Level level) {
+  CL_CHECK(cpu_supports(level), "gemm_kernels::set_level: this CPU cannot run the ", level_name(level),
+           " kernels (it supports: ", supported_names(), ")");
+  current_level().store(static_cast<int>(level));
+}
+
+bool available() { return current_table() != nullptr; }
+
+int tile_rows() {
+  const isa::Table* t = current_table();
+  return t ? t->tile_rows : 16;
+}
+
+int tile_cols() {
+  const isa::Table* t = current_table();
+  return t ? t->tile_cols : 32;
 }
 
 void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
           const float* B, int64_t ldb, float beta, float* C, int64_t ldc, const float* bias) {
+  const isa::Table& t = checked_table();
   if (M <= 0 || N <= 0) return;
-  if (K <= 0 || alpha == 0.f) {
-    for (int64_t i = 0; i < M; ++i)
-      for (int64_t j = 0; j < N; ++j)
-        C[i * ldc + j] = (beta != 0.f ? beta * C[i * ldc + j] : 0.f) + (bias ? bias[j] : 0.f);
-    return;
-  }
-  if (!trans_a && trans_b && M <= kSmallMaxM && M * K <= kSmallMaxMK) {
-    gemm_small_tb(M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
-    return;
-  }
-  // op(A)(i, k) = A[i·a_rs + k·a_ks]
-  const int64_t a_rs = trans_a ? 1 : lda, a_ks = trans_a ? lda : 1;
-  thread_local std::vector<float> bbuf, abuf;
-  // Column block: its packed K chunk (256 × nc) stays in L2 (≤ 512 KiB).
-  const int64_t nc = std::min<int64_t>((N + kNr - 1) / kNr * kNr, 512);
-  const int64_t mc = 120;  // rows of A packed at once (10 tiles; ≤ 120 KiB)
-  float* bp = scratch(bbuf, static_cast<size_t>(kKcNn * nc));
-  float* ap = scratch(abuf, static_cast<size_t>(kKcNn * mc));
-  for (int64_t j0 = 0; j0 < N; j0 += nc) {
-    const int64_t nw = std::min(nc, N - j0);
-    const int64_t panels = (nw + kNr - 1) / kNr;
-    for (int64_t k0 = 0; k0 < K; k0 += kKcNn) {
-      const int64_t kl = std::min(kKcNn, K - k0);
-      const float bk = k0 == 0 ? beta : 1.f;
-      for (int64_t p = 0; p < panels; ++p) {
-        const int64_t w = std::min<int64_t>(kNr, nw - p * kNr);
-        if (trans_b) pack_panel_trans(bp + p * kl * kNr, B, ldb, j0 + p * kNr, w, k0, kl);
-        else pack_panel(bp + p * kl * kNr, B, ldb, j0 + p * kNr, w, k0, kl);
-      }
-      for (int64_t i0 = 0; i0 < M; i0 += mc) {
-        const int64_t mw = std::min(mc, M - i0);
-        // Pack op(A)[i0:i0+mw, k0:k0+kl] tile by tile, k-major within a tile.
-        for (int64_t t = 0; t < mw; t += kMr) {
-          const int mr = static_cast<int>(std::min<int64_t>(kMr, mw - t));
-          float* dst = ap + t * kl;
-          const float* src = A + (i0 + t) * a_rs + k0 * a_ks;
-          if (a_rs == 1) {
-            for (int64_t k = 0; k < kl; ++k)
-              std::memcpy(dst + k * mr, src + k * a_ks, static_cast<size_t>(mr) * sizeof(float));
-          } else {
-            pack_tile_rows(dst, mr, src, a_rs, mr, mr, kl);
-          }
-        }
-        for (int64_t p = 0; p < panels; ++p) {
-          const int64_t w = std::min<int64_t>(kNr, nw - p * kNr);
-          const __mmask16 m0 = tail_mask(w), m1 = tail_mask(std::max<int64_t>(0, w - 16));
-          const float* bpp = bp + p * kl * kNr;
-          for (int64_t t = 0; t < mw; t += kMr) {
-            const int mr = static_cast<int>(std::min<int64_t>(kMr, mw - t));
-            kKernelsNn[mr](kl, ap + t * kl, bpp, alpha, bk, C + (i0 + t) * ldc + j0 + p * kNr, ldc, m0, m1,
-                           bias && k0 == 0 ? bias + j0 + p * kNr : nullptr);
-          }
-        }
-      }
-    }
-  }
+  if (K <= 0 || alpha == 0.f) return scale_only(M, N, beta, C, ldc, bias);
+  t.gemm(trans_a, trans_b, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias,
+         scratch(t.gemm_scratch(trans_a, trans_b, M, N, K)));
 }
 
-#else  // no AVX-512: matmul.cpp keeps Eigen
+void gemm_small_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
+                   int64_t ldb, float beta, float* C, int64_t ldc, const float* bias) {
+  const isa::Table& t = checked_table();
+  if (M <= 0 || N <= 0) return;
+  if (K <= 0 || alpha == 0.f) return scale_only(M, N, beta, C, ldc, bias);
+  t.small_tb(M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias, scratch(t.small_tb_scratch(M, K)));
+}
 
-bool available() { return false; }
-void gemm_small_tb(int64_t, int64_t, int64_t, float, const float*, int64_t, const float*, int64_t, float, float*,
-                   int64_t, const float*) {}
-void gemm_dot_tb(int64_t, int64_t, int64_t, float, const float*, int64_t, const float*, int64_t, float, float*,
-                 int64_t, const float*) {}
-void gemm(bool, bool, int64_t, int64_t, int64_t, float, const float*, int64_t, const float*, int64_t, float, float*,
-          int64_t, const float*) {}
+void gemm_dot_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
+                 int64_t ldb, float beta, float* C, int64_t ldc, const float* bias) {
+  const isa::Table& t = checked_table();
+  if (M <= 0 || N <= 0) return;
+  if (K <= 0 || alpha == 0.f) return scale_only(M, N, beta, C, ldc, bias);
+  t.dot_tb(M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
+}
 
-#endif
+double fma_loop(int64_t iterations) {
+  const isa::Table* t = table_of(best_level());
+  return t ? t->fma_loop(iterations) : 0.0;
+}
+
+int fma_lanes() {
+  switch (best_level()) {
+    case Level::avx512: return 16;
+    case Level::avx2: return 8;
+    case Level::generic: break;
+  }
+  return 1;
+}
 
 }  // namespace caslayout::gemm_kernels

@@ -76,11 +76,11 @@ void gemm_bias(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, floa
   const bool by_rows = M >= N;
   const int64_t extent = by_rows ? M : N;
   const int parts = static_cast<int>(std::min<int64_t>(threads, extent));
+  // Chunk boundaries on the kernel's register tiles keep every tile whole.
+  const int64_t q = by_rows ? gemm_kernels::tile_rows() : gemm_kernels::tile_cols();
 #pragma omp parallel num_threads(parts)
   {
     const int64_t t = omp_get_thread_num();
-    // Chunk boundaries rounded to 16 rows / 32 columns keep register tiles whole.
-    const int64_t q = by_rows ? 16 : 32;
     auto edge = [&](int64_t i) {
       int64_t e = extent * i / parts;
       return i == parts ? extent : std::min(extent, (e + q - 1) / q * q);

@@ -1,8 +1,9 @@
 #pragma once
-// Matrix products. The serial kernel is core/ops/gemm_kernels (AVX-512, ~20-50%
-// faster than Eigen 3.4 on the model's shapes), Eigen's GEMM where that is not
-// compiled in; Eigen's own threading is off (EIGEN_DONT_PARALLELIZE). Large
-// products are split over threads by output rows or columns here (PERF.md §2).
+// Matrix products. The serial kernel is core/ops/gemm_kernels (AVX-512 or AVX2,
+// picked at run time for the CPU; faster than Eigen 3.4 on the model's shapes),
+// Eigen's GEMM on a CPU with neither; Eigen's own threading is off
+// (EIGEN_DONT_PARALLELIZE). Large products are split over threads by output rows
+// or columns here (PERF.md §2).
 #include "core/var.h"
 
 namespace caslayout {
