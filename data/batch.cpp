@@ -51,6 +51,7 @@ NodeBatch make_batch(const std::vector<const Room*>& rooms, const BatchSpec& spe
   nb.floor_mask.assign(B * M * M, 0.f);
   nb.has_floor_plan.assign(B, 1.f);
   nb.rotation_k.assign(B, 0);
+  nb.floor_polygons.assign(B, {});
   std::uniform_real_distribution<double> unif(0.0, 1.0);
   for (size_t b = 0; b < B; ++b) {
     const Room& src = *rooms[b];
@@ -125,6 +126,7 @@ NodeBatch make_batch(const std::vector<const Room*>& rooms, const BatchSpec& spe
     if (no_plan || room.floor_polygon.size() < 3) {
       std::fill(fm, fm + M * M, 1.f);
     } else {
+      nb.floor_polygons[b] = room.floor_polygon;
       Mask big = rasterize_floor(room.floor_polygon, spec.render_size, spec.mask_extent);
       Mask small = spec.render_size == spec.mask_size ? big : downsample_mask(big, spec.mask_size);
       for (size_t p = 0; p < M * M; ++p) fm[p] = small.pixels[p] ? 1.f : 0.f;

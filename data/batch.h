@@ -37,6 +37,8 @@ struct NodeBatch {
   std::vector<float> known_mask;      // [B, N]     completion: furniture given clean (no loss)
   std::vector<float> floor_mask;      // [B, M, M]  1 = floor (all ones without a floor plan)
   std::vector<float> has_floor_plan;  // [B]        0 when the no-floor-plan variant was drawn
+  std::vector<std::vector<std::array<double, 2>>> floor_polygons;  // [B] the floor as drawn (after the
+                                      // quarter turn), metres; empty without a floor plan (geometric losses)
   std::vector<int32_t> rotation_k;    // [B]        quarter turns applied
   std::vector<std::string> uids;      // [B]
 };

@@ -107,8 +107,10 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
       task = vae.get();
     }
     if (name != "vae") {
+      StageTaskOptions so = stage_task_options(cfg);
+      so.furniture = data.normalizer().furniture;
       stage = std::make_unique<StageTask>(diffusion::stage_spec_by_name(name == "cotrain" ? "box" : name), cfg.model,
-                                          stage_task_options(cfg), init);
+                                          so, init);
       task = stage.get();
     }
     if (name == "cotrain" && run.init_vae == "vae") {

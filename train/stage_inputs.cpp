@@ -13,6 +13,14 @@ bool element_attribute(Field f) {
   return f == Field::Category || f == Field::Size || f == Field::Translation || f == Field::Rotation;
 }
 
+int noised_offset(const diffusion::StageSpec& spec, Field f, int vocab_size) {
+  if (!spec.noised.has(f)) return -1;
+  int off = 0;
+  for (int i = 0; i < static_cast<int>(f); ++i)
+    if (spec.noised.has(static_cast<Field>(i))) off += diffusion::field_width(static_cast<Field>(i), vocab_size);
+  return off;
+}
+
 namespace {
 
 // Ground truth of field f at slot s (B·N flat index) into out[0..w).
@@ -113,6 +121,7 @@ StageTargets make_stage_targets(const diffusion::StageSpec& spec, const data::No
   st.t = ob.t;
   st.target = Tensor::from({B, N, W}, ob.target);
   st.weight = Tensor::from({B, N, W}, ob.weight);
+  st.x_t = Tensor::from({B, N, W}, ob.x_t);
   for (size_t s = 0; s < BN; ++s)
     for (int c = 0; c < W; ++c)
       if (ob.weight[s * W + c] != 0.f) {

@@ -31,6 +31,7 @@ struct StageTargets {
   diffusion::DenoiserInput input;
   Tensor target;        // (B, N, W) regression target, W = noised width (Field order)
   Tensor weight;        // (B, N, W) 1 where the element enters the loss
+  Tensor x_t;           // (B, N, W) the noised block the network saw (x0 where not noised)
   int64_t valid_slots = 0;
   Tensor arch_target;   // (B, N, 8) (s3, t3, cos, sin) of building elements
   Tensor arch_mask;     // (B, N) 1 on building-element slots
@@ -44,6 +45,9 @@ struct StageObjective {
   diffusion::TimeInput time_input = diffusion::TimeInput::Index;
   float size_weight = 1.f;  // multiplies the loss weight of the noised size channels
 };
+
+// Offset of field f's channels in the noised block (Field order), or -1 when f is not noised.
+int noised_offset(const diffusion::StageSpec& spec, diffusion::Field f, int vocab_size);
 
 // True for the fields a building element has of its own (type and OBB), which are
 // given and never noised; false for feat (furniture only) and the relation latent.

@@ -4,6 +4,7 @@
 #include "core/ops/elementwise.h"
 #include "core/ops/loss.h"
 #include "diffusion/sampler_config.h"
+#include "train/layout_penalty.h"
 
 namespace caslayout::train {
 
@@ -14,7 +15,59 @@ StageTaskOptions stage_task_options(const TrainConfig& cfg) {
   o.time_input = cfg.time_input;
   o.recon_weight = cfg.recon_weight;
   o.size_weight = cfg.size_weight;
+  o.floor_weight = cfg.floor_weight;
+  o.overlap_weight = cfg.overlap_weight;
   return o;
+}
+
+namespace {
+
+// The network's clean-block estimate x̂0 (B, N, W) from its output and x_t:
+// ε: (x_t − σ ε̂)/α;  x0: the output;  v: α x_t − σ v̂.
+Var predicted_x0(const Var& out, const StageTargets& st, const diffusion::Schedule& schedule,
+                 diffusion::PredictionType prediction) {
+  if (prediction == diffusion::PredictionType::X0) return out;
+  const int64_t B = st.x_t.size(0), per = st.x_t.numel() / std::max<int64_t>(1, B);
+  Tensor a_xt(st.x_t.shape()), coef({B, 1, 1});
+  for (int64_t b = 0; b < B; ++b) {
+    const diffusion::Level l = schedule.level(st.t[static_cast<size_t>(b)]);
+    const bool eps = prediction == diffusion::PredictionType::Epsilon;
+    const float a = static_cast<float>(eps ? 1.0 / l.alpha : l.alpha);
+    coef[b] = static_cast<float>(eps ? -l.sigma / l.alpha : -l.sigma);
+    for (int64_t i = 0; i < per; ++i) a_xt[b * per + i] = a * st.x_t[b * per + i];
+  }
+  return add(Var(a_xt), mul(Var(coef), out));
+}
+
+}  // namespace
+
+bool StageTask::uses_layout_terms() const {
+  return (opt_.floor_weight > 0 || opt_.overlap_weight > 0) && spec_.noised.has(diffusion::Field::Translation) &&
+         spec_.noised.has(diffusion::Field::Rotation);
+}
+
+void StageTask::add_layout_terms(const TrainBatch& batch, const StageTargets& st, const Var& out, LossTerms* lt) const {
+  const int V = model_.denoiser.vocab_size;
+  const int t_off = noised_offset(spec_, diffusion::Field::Translation, V);
+  const int r_off = noised_offset(spec_, diffusion::Field::Rotation, V);
+  std::vector<double> alpha_bar(st.t.size());
+  for (size_t b = 0; b < st.t.size(); ++b) {
+    const double a = schedule_.level(st.t[b]).alpha;
+    alpha_bar[b] = a * a;
+  }
+  CL_CHECK(opt_.furniture.has_value(), "stage ", spec_.name, ": the geometric losses need the furniture bounds");
+  const LayoutPenaltyBatch pb = make_layout_penalty_batch(batch.nodes, *opt_.furniture, alpha_bar);
+  const Var x0 = predicted_x0(out, st, schedule_, opt_.objective.prediction);
+  const std::pair<const char*, double> terms[2] = {{"loss_floor", opt_.floor_weight},
+                                                    {"loss_overlap", opt_.overlap_weight}};
+  for (const auto& [name, weight] : terms) {
+    if (weight <= 0) continue;
+    Var v = name == terms[0].first ? floor_penalty(x0, t_off, r_off, pb) : overlap_penalty(x0, t_off, r_off, pb);
+    lt->total = add(lt->total, scale(v, static_cast<float>(weight)));
+    lt->terms.emplace_back(name, v);
+    lt->term_counts.push_back(static_cast<double>(std::max<int64_t>(1, pb.predicted)));
+    lt->term_coefs.push_back(weight);
+  }
 }
 
 StageTask::StageTask(const diffusion::StageSpec& spec, const diffusion::ModelConfig& model,
@@ -51,6 +104,7 @@ LossTerms StageTask::loss_with(const TrainBatch& batch, const TaskRandom& r, con
   lt.term_counts = {static_cast<double>(st.valid_slots), static_cast<double>(st.arch_count)};
   lt.term_coefs = {1.0, opt_.recon_weight};
   lt.metric_additive = {true};
+  if (uses_layout_terms()) add_layout_terms(batch, st, out.eps, &lt);
   return lt;
 }
 
@@ -100,7 +154,11 @@ nlohmann::json StageTask::header() const {
         {"t_min", opt_.objective.t_min}}},
       // MODEL.md §3 / SAMPLERS.md §11.14: what the network was told as its time.
       {"time_input", diffusion::to_string(opt_.time_input)},
-      {"losses", {{"recon_weight", opt_.recon_weight}, {"size_weight", opt_.size_weight}}}};
+      {"losses",
+       {{"recon_weight", opt_.recon_weight},
+        {"size_weight", opt_.size_weight},
+        {"floor_weight", opt_.floor_weight},
+        {"overlap_weight", opt_.overlap_weight}}}};
   if (latent_source_) h["rel_latent"] = latent_source_->header();
   return h;
 }

@@ -5,12 +5,16 @@
 //                of valid slots (summed over a slot's channels, not averaged);
 //   loss_recon = (1/m) Σ_i ‖B̂_i − B_i‖² over the m building-element slots (L_rc);
 //   total      = loss_eps + recon_weight · loss_recon;
-// the size channels' terms of loss_eps count size_weight times (1 = MODEL.md).
+// the size channels' terms of loss_eps count size_weight times (1 = MODEL.md);
+// with floor_weight / overlap_weight > 0 the box stage adds the geometric terms
+// of train/layout_penalty.h on its x̂0, weighted by ᾱ_t (loss_floor, loss_overlap).
 // Stages that read relation latents take them from a LatentSource (the frozen,
 // co-trained encoder) or, while co-training, from loss_with()'s argument.
 #include <memory>
+#include <optional>
 #include <string>
 
+#include "data/normalize.h"
 #include "diffusion/denoiser.h"
 #include "diffusion/denoiser_config.h"
 #include "diffusion/schedule.h"
@@ -36,6 +40,9 @@ struct StageTaskOptions {
   diffusion::TimeInput time_input = diffusion::TimeInput::Index;
   double recon_weight = 1.0;
   double size_weight = 1.0;
+  double floor_weight = 0.0, overlap_weight = 0.0;
+  // The normaliser's furniture bounds (x̂0 back to metres); required by the geometric terms.
+  std::optional<data::Bounds> furniture;
 };
 StageTaskOptions stage_task_options(const TrainConfig& cfg);
 
@@ -65,6 +72,10 @@ class StageTask : public TrainTask {
   const diffusion::Schedule& schedule() const { return schedule_; }
 
  private:
+  bool uses_layout_terms() const;
+  // loss_floor and loss_overlap of the box stage's x̂0, added into lt's total (weighted) and terms.
+  void add_layout_terms(const TrainBatch& batch, const StageTargets& st, const Var& out, LossTerms* lt) const;
+
   diffusion::StageSpec spec_;
   diffusion::ModelConfig model_;
   StageTaskOptions opt_;

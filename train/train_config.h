@@ -18,7 +18,7 @@
 //    "ema": {"max_decay", "power"},
 //    "diffusion": {"beta_schedule", "num_train_steps", "beta_start", "beta_end", "prediction", "time_input", "t_min"},
 //    "losses": {"recon_weight", "size_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent",
-//               "cotrain_noisy_vae_weight"},
+//               "cotrain_noisy_vae_weight", "floor_weight", "overlap_weight"},
 //    "stages": {"<stage>": {"steps", "batch_size"[, "init_vae" (cotrain)]}, ...},
 //    "logging": {"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every",
 //                "sample_metrics", "sample_every", "sample_rooms", "sample_steps", "sample_sampler",
@@ -132,6 +132,8 @@ struct TrainConfig {
   // from undoing what the noise taught the vae stage (docs/relation_vae.md,
   // session 7). 0 = off, the paper's loss.
   double cotrain_noisy_vae_weight = 0.0;
+  // The box stage's geometric terms on x̂0 (train/layout_penalty.h); 0 = off (MODEL.md's loss).
+  double floor_weight = 0.0, overlap_weight = 0.0;
   CotrainLatent cotrain_latent = CotrainLatent::Sample;
 
   std::map<std::string, StageRun> stages;  // by task name
