@@ -1,6 +1,7 @@
 // `caslayout bench ops`: throughput of the framework's core ops beside plain
 // Eigen calls of the same shapes, in the same run (PERF.md §2, issue 2 item 6).
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -11,6 +12,7 @@
 #include "cli/json_out.h"
 #include "core/grad_check.h"
 #include "core/ops/attention.h"
+#include "core/ops/gemm_kernels.h"
 #include "core/ops/layer_norm.h"
 #include "core/ops/matmul.h"
 #include "core/parallel.h"
@@ -30,13 +32,43 @@ struct Row {
 
 double budget_s = 1.0;
 int repeats = 15;
+double peak_gflops = 0;  // the CPU's FMA peak on the bench's threads (0: not measured)
+
+// The FMA peak of `threads` threads: each runs the register-only FMA loop at the
+// CPU's widest vector width (gemm_kernels::fma_loop) at the same time; the best
+// of several rounds, as GFLOP/s of all threads together. 0 without SIMD kernels.
+double measure_fma_peak(int threads) {
+  constexpr int64_t kIterations = 10000000;  // ~30-60 ms per round
+  double best = 0;
+  // Round 0 only warms up: it lets the cores reach their clock under vector load.
+  for (int round = 0; round < 6; ++round) {
+    std::vector<double> flops(static_cast<size_t>(threads), 0.0);
+    Stopwatch sw;
+    parallel_for(threads, 1, [&](int64_t lo, int64_t hi) {
+      for (int64_t t = lo; t < hi; ++t) flops[static_cast<size_t>(t)] = gemm_kernels::fma_loop(kIterations);
+    });
+    const double s = sw.seconds();
+    double total = 0;
+    for (double f : flops) total += f;
+    if (round > 0) best = std::max(best, total / s * 1e-9);
+  }
+  return best;
+}
+
+// Our GFLOP/s as a fraction of the FMA peak, for the GEMM rows ("" otherwise).
+std::string peak_share(const Row& r) {
+  if (r.flops <= 0 || peak_gflops <= 0) return "";
+  char buf[16];
+  std::snprintf(buf, sizeof(buf), "%.0f%%", 100.0 * r.flops / r.ours.median_s * 1e-9 / peak_gflops);
+  return buf;
+}
 
 void print_row(const Row& r) {
   auto rate = [&](const TimingResult& t) {
     return r.flops > 0 ? r.flops / t.median_s * 1e-9 : r.bytes / t.median_s * 1e-9;
   };
-  std::printf("%-22s %-26s %9.3f %8.1f %9.3f %8.1f %6.2f\n", r.group.c_str(), r.shape.c_str(),
-              r.ours.median_s * 1e3, rate(r.ours), r.eigen.median_s * 1e3, rate(r.eigen),
+  std::printf("%-22s %-26s %9.3f %8.1f %5s %9.3f %8.1f %6.2f\n", r.group.c_str(), r.shape.c_str(),
+              r.ours.median_s * 1e3, rate(r.ours), peak_share(r).c_str(), r.eigen.median_s * 1e3, rate(r.eigen),
               r.eigen.median_s / r.ours.median_s);
   std::fflush(stdout);
 }
@@ -100,8 +132,9 @@ int run_bench_ops(const std::vector<std::string>& args) {
               "Measures the framework's core ops (linear forward/backward GEMMs, batch-1 linear forwards,\n"
               "attention-sized batched products, fused attention, layer norm, AdamW) beside plain Eigen calls\n"
               "of the same shapes in the same run. Plain Eigen uses its own OpenMP threading; ours uses\n"
-              "caslayout's kernels (its AVX-512 GEMM where built), split over threads by caslayout.\n"
-              "ratio = eigen time / our time (> 1: we are faster).");
+              "caslayout's kernels (the AVX-512 or AVX2 GEMM the CPU runs, or Eigen; CASLAYOUT_KERNELS\n"
+              "picks one), split over threads by caslayout. First measures the CPU's FMA peak on the same\n"
+              "threads; peak = our GFLOP/s as a share of it. ratio = eigen time / our time (> 1: we are faster).");
   p.option("--json", &json_path, "FILE", "also write the results as JSON (atomically)");
   p.option("--threads", &threads, "N", "threads for both sides");
   p.flag("--quick", &quick, "one shape per group and fewer repeats (smoke test)");
@@ -113,7 +146,10 @@ int run_bench_ops(const std::vector<std::string>& args) {
 
   Rng rng(2024);
   std::vector<Row> rows;
-  std::printf("%-22s %-26s %9s %8s %9s %8s %6s\n", "op", "shape", "ours ms", "GF/s", "eigen ms", "GF/s",
+  peak_gflops = measure_fma_peak(threads);
+  std::printf("gemm kernels: %s; FMA peak (%d-lane FMA loop, %d thread%s): %.1f GFLOP/s\n",
+              gemm_kernels::level_name(), gemm_kernels::fma_lanes(), threads, threads == 1 ? "" : "s", peak_gflops);
+  std::printf("%-22s %-26s %9s %8s %5s %9s %8s %6s\n", "op", "shape", "ours ms", "GF/s", "peak", "eigen ms", "GF/s",
               "ratio");
   std::vector<int64_t> ds = quick ? std::vector<int64_t>{256} : std::vector<int64_t>{128, 256, 512};
   std::vector<int64_t> ms = quick ? std::vector<int64_t>{2048} : std::vector<int64_t>{1024, 2048, 4096, 8192};
@@ -208,10 +244,15 @@ int run_bench_ops(const std::vector<std::string>& args) {
   if (!json_path.empty()) {
     nlohmann::json j;
     j["threads"] = threads;
-    for (const auto& r : rows)
-      j["rows"].push_back({{"op", r.group}, {"shape", r.shape}, {"ours_median_s", r.ours.median_s},
-                           {"eigen_median_s", r.eigen.median_s}, {"flops", r.flops}, {"bytes", r.bytes},
-                           {"ratio", r.eigen.median_s / r.ours.median_s}});
+    j["gemm_kernels"] = gemm_kernels::level_name();
+    j["fma_peak_gflops"] = peak_gflops;
+    for (const auto& r : rows) {
+      nlohmann::json row = {{"op", r.group}, {"shape", r.shape}, {"ours_median_s", r.ours.median_s},
+                            {"eigen_median_s", r.eigen.median_s}, {"flops", r.flops}, {"bytes", r.bytes},
+                            {"ratio", r.eigen.median_s / r.ours.median_s}};
+      if (r.flops > 0 && peak_gflops > 0) row["peak_fraction"] = r.flops / r.ours.median_s * 1e-9 / peak_gflops;
+      j["rows"].push_back(row);
+    }
     j["summary"] = {{"linear_forward_median_ratio", median(fr)},
                     {"linear_backward_median_ratio", median(br)},
                     {"adamw_step_ms", adamw_ms}};

@@ -1,14 +1,25 @@
 // `caslayout version`: the build's version and configuration.
 #include <Eigen/Core>
 #include <iostream>
+#include <string>
 #include <omp.h>
 
 #include "cli/args.h"
 #include "cli/command.h"
+#include "core/cpu_features.h"
+#include "core/ops/gemm_kernels.h"
 #include "train/distributed.h"
 
 namespace caslayout::cli {
 namespace {
+// "avx2, generic": the GEMM kernel levels this CPU can run, widest first.
+std::string kernel_levels() {
+  std::string s;
+  for (auto l : {gemm_kernels::Level::avx512, gemm_kernels::Level::avx2, gemm_kernels::Level::generic})
+    if (gemm_kernels::cpu_supports(l)) s += std::string(s.empty() ? "" : ", ") + gemm_kernels::level_name(l);
+  return s;
+}
+
 int run_version(const std::vector<std::string>& args) {
   ArgParser p("version", "Print the caslayout version and build configuration.");
   if (!p.parse(args)) return 0;
@@ -16,6 +27,9 @@ int run_version(const std::vector<std::string>& args) {
             << "  eigen " << EIGEN_WORLD_VERSION << '.' << EIGEN_MAJOR_VERSION << '.'
             << EIGEN_MINOR_VERSION << ", simd: " << Eigen::SimdInstructionSetsInUse() << "\n"
             << "  openmp threads available: " << omp_get_max_threads() << "\n"
+            << "  cpu: " << (cpu_features().brand.empty() ? "unknown" : cpu_features().brand) << "\n"
+            << "  gemm kernels: " << gemm_kernels::level_name() << " (this CPU runs: " << kernel_levels()
+            << "; CASLAYOUT_KERNELS=<level> picks one)\n"
             << "  mpi data-parallel training: "
             << (train::Communicator::built_with_mpi() ? "built in (mpirun -np N caslayout train ...)"
                                                       : "not built (install libopenmpi-dev and rebuild)")
