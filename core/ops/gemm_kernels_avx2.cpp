@@ -101,6 +101,9 @@ void kernel_nn(int64_t kl, const float* Ap, const float* Bp, float alpha, float 
   const __m256i m0 = lane_mask(w), m1 = lane_mask(w - 8);
   const __m256 bias0 = bias ? _mm256_maskload_ps(bias, m0) : _mm256_setzero_ps();
   const __m256 bias1 = bias ? _mm256_maskload_ps(bias + 8, m1) : _mm256_setzero_ps();
+  // Every loop over the accumulators is unrolled in full: one loop with a
+  // run-time index makes GCC keep c0/c1 in memory, storing them on every k.
+#pragma GCC unroll 6
   for (int r = 0; r < MR; ++r) {
     float* cr = C + r * ldc;
     __m256 v0 = _mm256_fmadd_ps(va, c0[r], bias0), v1 = _mm256_fmadd_ps(va, c1[r], bias1);
@@ -198,7 +201,9 @@ template <int MR, int NR>
 void kernel_dot(int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb, float alpha, float beta,
                 float* C, int64_t ldc, const float* bias) {
   __m256 acc[MR][4];
+#pragma GCC unroll 3
   for (int r = 0; r < MR; ++r)
+#pragma GCC unroll 4
     for (int c = 0; c < 4; ++c) acc[r][c] = _mm256_setzero_ps();
   int64_t k = 0;
   for (; k + 8 <= K; k += 8) {
@@ -215,13 +220,17 @@ void kernel_dot(int64_t K, const float* A, int64_t lda, const float* B, int64_t 
   if (k < K) {
     const __m256i m = lane_mask(K - k);
     __m256 a[MR];
+#pragma GCC unroll 3
     for (int r = 0; r < MR; ++r) a[r] = _mm256_maskload_ps(A + r * lda + k, m);
+#pragma GCC unroll 4
     for (int c = 0; c < NR; ++c) {
       const __m256 b = _mm256_maskload_ps(B + c * ldb + k, m);
+#pragma GCC unroll 3
       for (int r = 0; r < MR; ++r) acc[r][c] = _mm256_fmadd_ps(a[r], b, acc[r][c]);
     }
   }
   alignas(16) float out[4];
+#pragma GCC unroll 3
   for (int r = 0; r < MR; ++r) {
     _mm_store_ps(out, _mm_mul_ps(_mm_set1_ps(alpha), hsum4(acc[r][0], acc[r][1], acc[r][2], acc[r][3])));
     float* cr = C + r * ldc;
@@ -266,6 +275,7 @@ void kernel_tb(int64_t K, const float* At, const float* B, int64_t ldb, float al
   __m256 acc[IV][JR];
 #pragma GCC unroll 6
   for (int r = 0; r < JR; ++r)
+#pragma GCC unroll 2
     for (int v = 0; v < IV; ++v) acc[v][r] = _mm256_setzero_ps();
   for (int64_t k = 0; k < K; ++k) {
     // The next tile's rows of B, one cache line per row every 16 k: a batch-1
@@ -275,18 +285,22 @@ void kernel_tb(int64_t K, const float* At, const float* B, int64_t ldb, float al
       for (int r = 0; r < JR; ++r) _mm_prefetch(reinterpret_cast<const char*>(B + (r + kJr) * ldb + k), _MM_HINT_T0);
     }
     __m256 a[IV];
+#pragma GCC unroll 2
     for (int v = 0; v < IV; ++v) a[v] = _mm256_load_ps(At + k * kIw + 8 * v);
 #pragma GCC unroll 6
     for (int r = 0; r < JR; ++r) {
       const __m256 b = _mm256_broadcast_ss(B + r * ldb + k);
+#pragma GCC unroll 2
       for (int v = 0; v < IV; ++v) acc[v][r] = _mm256_fmadd_ps(a[v], b, acc[v][r]);
     }
   }
   const __m256i cm = lane_mask(JR);
   const __m256 va = _mm256_set1_ps(alpha), vb = _mm256_set1_ps(beta);
   const __m256 bv = bias ? _mm256_maskload_ps(bias, cm) : _mm256_setzero_ps();
+#pragma GCC unroll 2
   for (int v = 0; v < IV; ++v) {
     __m256 t[8];
+#pragma GCC unroll 8
     for (int r = 0; r < 8; ++r) t[r] = r < JR ? acc[v][r] : _mm256_setzero_ps();
     transpose8(t);  // t[i] lane r = C(8v + i, r)
     const int n = static_cast<int>(min64(8, rows - 8 * v));
