@@ -16,7 +16,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(CASLAYOUT_NATIVE "Compile with -march=native (AVX-512 on this machine; ~40% faster GEMM)" ON)
+# The GEMM kernels do not depend on it: core/ops/gemm_kernels_{avx2,avx512}.cpp get their
+# own -m flags and are picked at run time, so an OFF build is portable and still fast there.
+option(CASLAYOUT_NATIVE "Compile everything else with -march=native (Eigen, elementwise ops)" ON)
 option(CASLAYOUT_WERROR "Treat warnings as errors" OFF)
 option(CASLAYOUT_SANITIZE "Build with address + undefined sanitizers" OFF)
 option(CASLAYOUT_TESTS "Build the test binaries" ON)
@@ -30,7 +32,7 @@ set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wshadow -Wno-unused-parameter -Wno-maybe-uninitialized)
 if(CASLAYOUT_NATIVE)
   add_compile_options(-march=native)
-  # GCC 12 with -march=native on this Zen 5 machine (znver3 + AVX-512) miscompiles
+  # GCC 12 with -march=native on a Zen 5-class CPU (znver3 + AVX-512) miscompiles
   # constant initializer lists in the SLP vectorizer: {1,0,1,0,0,0,0,0} became
   # 1 0 1 0 1 0 1 0 (a vpbroadcastq of the first 8 bytes). Eigen's kernels use
   # explicit intrinsics and are unaffected by turning that pass off.
