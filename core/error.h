@@ -1,5 +1,5 @@
 #pragma once
-// Errors of caslayout, in two classes that are never mixed (STYLE.md B9):
+// Errors of caslayout, in two classes that are never mixed (docs/design/style.md B9):
 //  - InternalError: a bug in caslayout (shape mismatch inside an op, impossible
 //    state). Raised by CL_CHECK, which records the expression, file and line.
 //  - InputError: the user's file, flag or config is wrong. It carries where
