@@ -1,5 +1,5 @@
 #pragma once
-// ATISS's filter_function (DATA.md §5.2) as data: which rules a room breaks.
+// ATISS's filter_function (docs/design/data.md §5.2) as data: which rules a room breaks.
 #include <string>
 #include <vector>
 

@@ -1,5 +1,5 @@
 #pragma once
-// Reader of the ATISS / DiffuScene preprocessed format (DATA.md §2): one room
+// Reader of the ATISS / DiffuScene preprocessed format (docs/design/data.md §2): one room
 // folder (boxes.npz + room_mask.png) and the tree around it (split CSV,
 // dataset_stats.txt, and the optional room_manifest.csv of the shared set).
 #include <map>

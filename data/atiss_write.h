@@ -1,10 +1,10 @@
 #pragma once
-// Writer of the ATISS / DiffuScene preprocessed format (DATA.md §2), the
+// Writer of the ATISS / DiffuScene preprocessed format (docs/design/data.md §2), the
 // inverse of data/atiss_io.h: one room as boxes.npz + room_mask.png, and the
 // tree files around a set of rooms (dataset_stats.txt, a split CSV), so that
 // ATISS/DiffuScene tools and our own `data import` read generated rooms.
 //
-// boxes.npz (np.savez_compressed layout by default) holds every key of DATA.md §2.2:
+// boxes.npz (np.savez_compressed layout by default) holds every key of docs/design/data.md §2.2:
 // uids, jids, scene_id, scene_uid, scene_type, json_path, room_layout,
 // floor_plan_vertices / faces / centroid, class_labels, translations, sizes,
 // angles. The floor mesh is the triangulated floor polygon at height 0 with
@@ -42,7 +42,7 @@ struct AtissRoomFiles {
 // non-finite number.
 AtissRoomFiles atiss_room_files(const Room& room, const AtissWriteOptions& opt = {});
 
-// dataset_stats.txt (DATA.md §4) over `rooms` (all of one type): bounds of
+// dataset_stats.txt (docs/design/data.md §4) over `rooms` (all of one type): bounds of
 // translations, sizes and angles, class_labels, object_types, class
 // frequencies, class order and furniture counts.
 std::string atiss_dataset_stats(const std::vector<Room>& rooms, const AtissWriteOptions& opt = {});

@@ -1,7 +1,7 @@
 #pragma once
-// Room-level transforms used by batching (MODEL.md §8): exact 90-degree
+// Room-level transforms used by batching (docs/design/cascade.md §8): exact 90-degree
 // rotations about the room centre, and the explicit reduction of rooms with
-// more building elements than m_max (MODEL.md §2: merge the shortest walls,
+// more building elements than m_max (docs/design/cascade.md §2: merge the shortest walls,
 // never silently).
 #include <cstdint>
 #include <vector>

@@ -13,7 +13,7 @@ namespace caslayout::data {
 
 enum class UnmappedPolicy { DropObject, RejectRoom };
 
-// ATISS filter_function (DATA.md §5.2).
+// ATISS filter_function (docs/design/data.md §5.2).
 struct AtissFilterConfig {
   std::string room_type_contains;          // "bed", "living", "dining"
   int min_boxes = 3, max_boxes = 13;
@@ -25,7 +25,7 @@ struct AtissFilterConfig {
   std::set<std::string> black_list;        // 3D-FUTURE jids
 };
 
-// MODEL.md §8 augmentations; the probabilities are per scene.
+// docs/design/cascade.md §8 augmentations; the probabilities are per scene.
 struct AugmentConfig {
   bool rotate_90 = true;
   bool permute_slots = true;
@@ -38,7 +38,7 @@ struct DataConfig {
   std::string source;        // file (or "configs/data/<type>.json (built in)")
   std::string room_type;
   Vocab vocab;
-  double mask_extent = 3.1;  // half-width of the mask window, metres (DATA.md §2.3)
+  double mask_extent = 3.1;  // half-width of the mask window, metres (docs/design/data.md §2.3)
   int mask_size = 64;        // model resolution
   int render_size = 256;     // ATISS room_mask.png resolution
   int max_furniture = 12;

@@ -1,5 +1,5 @@
 #pragma once
-// Dataset statistics in the shape of ATISS's dataset_stats.txt (DATA.md §4):
+// Dataset statistics in the shape of ATISS's dataset_stats.txt (docs/design/data.md §4):
 // bounds of translations / half sizes / angles, class frequencies and counts,
 // plus objects-per-room and element counts. Bounds use the ATISS axis order
 // [x, y_up, z].

@@ -1,5 +1,5 @@
 #pragma once
-// Feature codes (MODEL.md §6, substitute tiers 1/2): a descriptor per 3D-FUTURE
+// Feature codes (docs/design/cascade.md §6, substitute tiers 1/2): a descriptor per 3D-FUTURE
 // model from the model tables (canonical size, aspect, category), product-
 // quantised into codes_per_object x code_size codes (4 x 64). Stage 2 learns the
 // codes as ±1 one-hots; at inference they are decoded and used to retrieve a
@@ -112,7 +112,7 @@ struct Retrieval {
 Retrieval retrieve_model(const FeatCodeTable& t, const std::string& label, const std::array<double, 3>& half_size,
                          const std::vector<int>& codes, bool match_cell = true);
 
-// MODEL.md §6 checks over the table.
+// docs/design/cascade.md §6 checks over the table.
 struct FeatCodeChecks {
   size_t models = 0;
   double self_retrieval_top1 = 0;    // retrieve_model(own label, own size, own codes) == own jid

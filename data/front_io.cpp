@@ -385,7 +385,7 @@ std::vector<FrontRoomResult> read_front_house(const std::string& path, const Mod
         continue;
       }
       if (floor_faces.empty()) throw InputError(SourceLoc{path, 0, 0, rc.pointer()}, "room has no Floor mesh");
-      // Centre = bounding-box centre of the floor vertices (DATA.md §7.2 step 6).
+      // Centre = bounding-box centre of the floor vertices (docs/design/data.md §7.2 step 6).
       double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
       for (size_t v = 0; v + 2 < floor_xyz.size(); v += 3)
         for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], floor_xyz[v + k]), hi[k] = std::max(hi[k], floor_xyz[v + k]);

@@ -1,8 +1,8 @@
 #pragma once
-// Raw 3D-FRONT house JSON (DATA.md §7) -> rooms: floor polygon from the Floor
+// Raw 3D-FRONT house JSON (docs/design/data.md §7) -> rooms: floor polygon from the Floor
 // meshes, walls from its outline, doors and windows from the Door / Window /
 // BayWindow meshes of the whole house snapped onto this room's walls
-// (RELATIONS.md §4.2), and furniture boxes from the 3D-FUTURE tables
+// (docs/design/relations.md §4.2), and furniture boxes from the 3D-FUTURE tables
 // (Models.csv bounding boxes, whose units mix metres and centimetres, and
 // ModelCategoryMapping.csv categories) mapped to the room type's classes.
 #include <array>
@@ -67,7 +67,7 @@ void load_front_rooms(const std::string& path, const LoadOptions& opt, LoadRepor
 // furniture entry's own size/bbox (when known, > 0), else if it exceeds 20.
 double model_unit_scale(const ModelInfo& m, double furniture_size_hint);
 
-// yaw = 2 atan2(q_y, q_w) wrapped to [-pi, pi) (ATISS z_angle, DATA.md §7.2).
+// yaw = 2 atan2(q_y, q_w) wrapped to [-pi, pi) (ATISS z_angle, docs/design/data.md §7.2).
 double yaw_from_quaternion(double qx, double qy, double qz, double qw, bool* tilted);
 
 }  // namespace caslayout::data

@@ -2,7 +2,7 @@
 // JsonCursor: the only way data/ reads JSON. A cursor is a (value, file, JSON
 // pointer) triple, so every typed accessor can throw an InputError that names
 // the file, the JSON pointer and what was expected versus what was found
-// (STYLE.md B9). Parse errors are reported as file:line:col.
+// (docs/design/style.md B9). Parse errors are reported as file:line:col.
 #include <cstdint>
 #include <initializer_list>
 #include <memory>

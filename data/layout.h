@@ -2,7 +2,7 @@
 // Plain room/layout types shared by every layer (data I/O, relations, metrics,
 // training, sampling). No I/O here: readers live in data/*_io.*.
 //
-// Frame (RELATIONS.md §1.2, DATA.md §8): ground coordinates (X, Y) = 3D-FRONT
+// Frame (docs/design/relations.md §1.2, docs/design/data.md §8): ground coordinates (X, Y) = 3D-FRONT
 // (x, z), height Z = 3D-FRONT y, all in metres, relative to the room centre
 // (floor-plan bounding-box centre). An OBB's yaw theta is ATISS's z_angle; its local
 // axes in (X, Y) are u = (cos θ, −sin θ) (local +x, the object's own left) and

@@ -1,7 +1,7 @@
 #pragma once
 // 3D-FUTURE model retrieval by size: the models of a room type's classes
 // (Models.csv boxes, ModelCategoryMapping.csv categories mapped by the
-// vocabulary, DATA.md §5.1 / §7.3), grouped by class, and the model whose half
+// vocabulary, docs/design/data.md §5.1 / §7.3), grouped by class, and the model whose half
 // extents are nearest (L2, metres) to an object's box within its class — the
 // rule ATISS uses to place meshes on generated boxes. The feature-code variant
 // (nearest code within the class) is the train engineer's data/featcodes.h.

@@ -1,5 +1,5 @@
 #pragma once
-// Min-max scaling of node attributes to [-1, 1] (DATA.md §8, MODEL.md §4),
+// Min-max scaling of node attributes to [-1, 1] (docs/design/data.md §8, docs/design/cascade.md §4),
 // fitted on the training (+ validation) rooms. Ground X/Y bounds are symmetric
 // and isotropic, B = max |X|, |Y| over both axes, so the 90-degree rotation
 // augmentation never leaves [-1, 1]; height Z and the half sizes use the data

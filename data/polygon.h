@@ -2,7 +2,7 @@
 // Floor-plan polygon geometry in the ground plane (X, Y) = 3D-FRONT (x, z):
 // area and orientation, simplicity checks, boundary loops of a triangle mesh,
 // collinear-edge merging, and the zero-thickness wall OBBs derived from a floor
-// (RELATIONS.md §4.2).
+// (docs/design/relations.md §4.2).
 #include <array>
 #include <cstdint>
 #include <string>

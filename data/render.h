@@ -1,5 +1,5 @@
 #pragma once
-// Top-down render of one room for inspection (METRICS.md §1, mesh-free
+// Top-down render of one room for inspection (docs/design/metrics.md §1, mesh-free
 // variant): black background, white floor polygon, walls / doors / windows as
 // thick lines, furniture footprints as filled rotated rectangles in the class
 // palette, painted in ascending order of their top height, each with its front
@@ -16,7 +16,7 @@ namespace caslayout::data {
 
 struct Vocab;
 
-// seaborn hls_palette(n, h=0.01, l=0.6, s=0.65)[i] as 8-bit RGB (METRICS.md §1).
+// seaborn hls_palette(n, h=0.01, l=0.6, s=0.65)[i] as 8-bit RGB (docs/design/metrics.md §1).
 std::array<uint8_t, 3> palette_color(int i, int n);
 
 struct RenderOptions {

@@ -123,7 +123,7 @@ Room room_from_json(const JsonCursor& c, const std::string& room_type_default) {
       r.elements.push_back(el);
     }
   } else if (polygon_problem(r.floor_polygon).empty()) {
-    // No explicit elements: walls follow the floor outline (DATA.md §9).
+    // No explicit elements: walls follow the floor outline (docs/design/data.md §9).
     r.elements = walls_from_polygon(merge_collinear(r.floor_polygon), r.ceiling);
   }
   return r;

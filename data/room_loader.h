@@ -22,7 +22,7 @@ struct LoadOptions {
   std::string split;                // "" = all; "train", "val", "test" or "train+val"
   bool strict = false;              // first bad room is fatal instead of skipped
   bool verify_masks = false;        // ATISS: compare room_mask.png with the rasterised floor
-  std::string filter;               // "" or "atiss" (DATA.md §5.2)
+  std::string filter;               // "" or "atiss" (docs/design/data.md §5.2)
   const DataConfig* config = nullptr;  // nullptr: built-in config of the room type
   std::string models_csv;           // raw 3D-FRONT: 3D-FUTURE Models.csv
   std::string categories_csv;       // raw 3D-FRONT: ModelCategoryMapping.csv

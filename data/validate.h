@@ -1,5 +1,5 @@
 #pragma once
-// Semantic checks of a Room (DATA.md §10): labels in the vocabulary, finite
+// Semantic checks of a Room (docs/design/data.md §10): labels in the vocabulary, finite
 // numbers, positive sizes, |angle| <= pi, a simple floor polygon, valid split,
 // slot limits. Used by every reader, so a room that passes can be trusted.
 #include <string>

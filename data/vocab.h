@@ -1,6 +1,6 @@
 #pragma once
-// Furniture vocabularies per room type (configs/vocab/*.json, DATA.md §3/§5.1)
-// and the node-type vocabulary of MODEL.md §2: V = furniture classes, then
+// Furniture vocabularies per room type (configs/vocab/*.json, docs/design/data.md §3/§5.1)
+// and the node-type vocabulary of docs/design/cascade.md §2: V = furniture classes, then
 // wall, door, window, then None (25 for bedrooms, 28 for living/dining rooms).
 #include <map>
 #include <string>
