@@ -1,5 +1,5 @@
 #pragma once
-// AdaLN module (MODEL.md §3, InstructScene form, no gate, no zero-init):
+// AdaLN module (docs/design/cascade.md §3, InstructScene form, no gate, no zero-init):
 //   AdaLN(x, τ) = LN_noaffine(x) ⊙ (1 + γ(τ)) + β(τ),  [γ ; β] = proj(GELU(τ))
 // with proj: Linear(t_dim -> 2C). τ is one timestep embedding per batch element,
 // broadcast over its N slots by the fused ada_layer_norm op.

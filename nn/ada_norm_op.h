@@ -1,5 +1,5 @@
 #pragma once
-// AdaLN, fused (MODEL.md §3, IS form): y = LN_noaffine(x) ⊙ (1 + γ) + β with
+// AdaLN, fused (docs/design/cascade.md §3, IS form): y = LN_noaffine(x) ⊙ (1 + γ) + β with
 // [γ ; β] given per batch element and broadcast over its N slots. One pass
 // forward (normalise and modulate), one pass backward; per-row mean and 1/std
 // are kept, the normalised x is not. This is the hottest non-GEMM op of the

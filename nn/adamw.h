@@ -21,11 +21,11 @@
 namespace caslayout::nn {
 
 struct AdamWConfig {
-  double lr = 1e-4;           // MODEL.md §7
+  double lr = 1e-4;           // docs/design/cascade.md §7
   double beta1 = 0.9;
   double beta2 = 0.999;
   double eps = 1e-8;
-  double weight_decay = 0.02;  // MODEL.md §7 reading of "decays by 0.02"
+  double weight_decay = 0.02;  // docs/design/cascade.md §7 reading of "decays by 0.02"
 };
 
 class AdamW {

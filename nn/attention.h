@@ -4,15 +4,15 @@
 // source (the context; x itself for self-attention). Projections are plain
 // linears, the core's fused attention kernel does the heads, masking and
 // softmax, and the output projection mixes the heads.
-//   MODEL.md §3: q/k/v bias-free, output projection with bias (the defaults).
-//   PyTorch reference (PERF.md §3): fused QKV for self, fused KV for cross, with
+//   docs/design/cascade.md §3: q/k/v bias-free, output projection with bias (the defaults).
+//   PyTorch reference (docs/design/performance.md §3): fused QKV for self, fused KV for cross, with
 //   bias — QkvFusion::Qkv / ::Kv and qkv_bias = true.
 // Parameters: fusion None: wq, wk, wv, wo; Kv: wq, wkv, wo; Qkv: wqkv, wo (each
 // a Linear, so "wq.weight" etc.).
 //
 // Constant contexts (floor plan, relation latents) are projected once per
 // sampling run: kv = compute_kv(context), then forward(x, kv, ...) at every step
-// (PERF.md §5.4); the result equals forward(x, context, ...).
+// (docs/design/performance.md §5.4); the result equals forward(x, context, ...).
 #include <cstdint>
 #include <memory>
 #include <string>

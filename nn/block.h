@@ -2,10 +2,10 @@
 // TransformerBlock: self-attention over the N slots, K cross-attentions to
 // context token sets, and a feed-forward network, each a pre-norm residual
 // sub-layer (STYLE B1 nn/block.h). One class covers both networks of the docs:
-//   stage denoiser (MODEL.md §3): AdaLN(τ) before every sub-layer, GEGLU FFN
+//   stage denoiser (docs/design/cascade.md §3): AdaLN(τ) before every sub-layer, GEGLU FFN
 //     (hidden 4C), q/k/v bias-free; K = 1 (S1–S3) or 2 (S4: relation latents,
 //     then floor plan);
-//   PyTorch reference (PERF.md §3): LayerNorm, fused QKV / KV with bias, GELU
+//   PyTorch reference (docs/design/performance.md §3): LayerNorm, fused QKV / KV with bias, GELU
 //     FFN, LayerNorm on the context.
 //   x = x + drop(SelfAttn(norm(x), key_mask))
 //   x = x + drop(CrossAttn_k(norm(x), ctx_k, ctx_mask_k))   for k = 0..K-1

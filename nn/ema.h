@@ -1,5 +1,5 @@
 #pragma once
-// Exponential moving average of the parameters of a ParamBuffer (MODEL.md §7,
+// Exponential moving average of the parameters of a ParamBuffer (docs/design/cascade.md §7,
 // InstructScene's warm-up form): after the k-th update (k = 0, 1, ...)
 //   shadow ← decay_k·shadow + (1 − decay_k)·params,
 //   decay_k = min(max_decay, 1 − (1 + k)^(−power)),

@@ -1,9 +1,10 @@
 #pragma once
 // The two position-wise feed-forward networks of the transformer blocks.
-//   GeluFfn  (PyTorch reference, PERF.md §3): fc2(GELU(fc1 x)), fc1: C -> hidden, fc2: hidden -> C.
-//   GegluFfn (stage denoiser, MODEL.md §3):   out(a ⊙ GELU(g)) with [a ; g] = proj x,
+//   GeluFfn  (PyTorch reference, docs/design/performance.md §3): fc2(GELU(fc1 x)),
+//            fc1: C -> hidden, fc2: hidden -> C.
+//   GegluFfn (stage denoiser, docs/design/cascade.md §3): out(a ⊙ GELU(g)) with [a ; g] = proj x,
 //            proj: C -> 2·hidden, out: hidden -> C, hidden = 4C by default.
-// All linears carry a bias (MODEL.md's parameter table counts them).
+// All linears carry a bias (the parameter table of docs/design/cascade.md §3 counts them).
 #include <cstdint>
 
 #include "core/rng.h"

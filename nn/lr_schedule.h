@@ -9,7 +9,7 @@
 //                 Rk above s (a cycle ending at min at Rk), or total_steps past
 //                 the last: at each Rk the longer cosine resumes at its u(Rk),
 //                 as when a finished Rk-step run is resumed with more steps.
-// On top of any shape, decay_per_epoch (MODEL.md §7's literal reading of
+// On top of any shape, decay_per_epoch (docs/design/cascade.md §7's literal reading of
 // "decays by 0.02 per epoch", default 0 = off) multiplies by
 // (1 − decay_per_epoch)^⌊s / steps_per_epoch⌋.
 // s is the 0-based index of the update about to be made.

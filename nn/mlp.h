@@ -1,7 +1,7 @@
 #pragma once
 // Multi-layer perceptron: Linear layers "layers.0", "layers.1", ... with an
 // activation between consecutive layers (and after the last one only if asked).
-// Used for the token encoders (e.g. E_box = MLP(8 -> 128 -> 128), MODEL.md §2).
+// Used for the token encoders (e.g. E_box = MLP(8 -> 128 -> 128), docs/design/cascade.md §2).
 #include <cstdint>
 #include <vector>
 

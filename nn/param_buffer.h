@@ -1,7 +1,7 @@
 #pragma once
 // ParamBuffer: the trainable parameters of a run gathered into ONE flat value
 // buffer and ONE flat gradient buffer, so the optimizer, gradient clipping and
-// EMA are single fused loops over contiguous memory (PERF.md §5.5) and a step
+// EMA are single fused loops over contiguous memory (docs/design/performance.md §5.5) and a step
 // allocates nothing.
 //
 // Requires: the parameters' Vars are not re-assigned afterwards and their grads
@@ -34,7 +34,7 @@ struct ParamSegment {
 
 // Decides whether a parameter gets weight decay (name, shape) -> bool.
 using DecayRule = std::function<bool(const std::string& name, const Shape& shape)>;
-// Decay every parameter (torch.optim.AdamW over model.parameters(), as MODEL.md's recipe).
+// Decay every parameter (torch.optim.AdamW over model.parameters(), as docs/design/cascade.md's recipe).
 bool decay_all(const std::string& name, const Shape& shape);
 // Decay matrices only: no decay on biases, norm gains and other 1-D parameters.
 bool decay_matrices_only(const std::string& name, const Shape& shape);

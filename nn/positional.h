@@ -3,10 +3,10 @@
 // Both are [cos(p·f_0..f_{h-1}) ; sin(p·f_0..f_{h-1})] (cos half first) with
 // h = width/2 and f_k = period^(−k/h). They are constants of the input (no
 // gradient), computed in double and rounded once.
-//  - timestep: period 1e4, width 128 (MODEL.md §3); the value fed in (n, n/T,
+//  - timestep: period 1e4, width 128 (docs/design/cascade.md §3); the value fed in (n, n/T,
 //    (n+1)/T) is the caller's model setting.
 //  - slot code: period fixed at n_max by the caller, never the batch's padded
-//    length (MODEL.md §2: InstructScene's batch-dependent period is a quirk).
+//    length (docs/design/cascade.md §2: InstructScene's batch-dependent period is a quirk).
 #include <cstdint>
 
 #include "core/rng.h"
@@ -28,7 +28,7 @@ Tensor slot_positional_code(int64_t n_slots, int64_t width, double period);
 // n_slots - 1), unlike the geometric code, where neighbouring slots nearly coincide.
 Tensor harmonic_slot_code(int64_t n_slots, int64_t width);
 
-// Timestep MLP (MODEL.md §3): sinusoid(width) -> Linear(width, hidden) -> GELU
+// Timestep MLP (docs/design/cascade.md §3): sinusoid(width) -> Linear(width, hidden) -> GELU
 // -> Linear(hidden, out). Children "fc1", "fc2".
 class TimestepEmbedding : public Module {
  public:
