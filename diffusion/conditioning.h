@@ -1,6 +1,6 @@
 #pragma once
 // Partial-layout (completion) conditioning as an xt hook of the samplers
-// (SAMPLERS.md §7). Known coordinates M with clean values y:
+// (docs/design/samplers.md §7). Known coordinates M with clean values y:
 //  - HeldClean (§7 a, the paper's way, for models trained with random masking):
 //    x[M] = y at every state change, so known entries enter the network as clean
 //    conditions and only the unknown entries evolve. Works with every sampler.

@@ -15,7 +15,7 @@ nn::AttentionConfig attn_cfg(const DenoiserConfig& c) {
   a.dim = c.d_model;
   a.heads = c.heads;
   a.kv_dim = c.d_model;
-  a.qkv_bias = false;  // MODEL.md §3: q/k/v bias-free, output projection with bias
+  a.qkv_bias = false;  // docs/design/cascade.md §3: q/k/v bias-free, output projection with bias
   a.out_bias = true;
   a.fusion = nn::QkvFusion::None;
   return a;

@@ -1,5 +1,5 @@
 #pragma once
-// The stage denoiser shared by all four CasLayout stages (MODEL.md §1-4). What a
+// The stage denoiser shared by all four CasLayout stages (docs/design/cascade.md §1-4). What a
 // stage reads, predicts and attends to comes from its StageSpec:
 //   tokens  e_i = Linear([E_c(c) ; E_box(s, t, cos, sin) ; E_feat(feat)? ; E_rl(rl)?]) + PE(slot i)
 //   blocks  x += SelfAttn(AdaLN x) ; x += CrossAttn(AdaLN x, ctx_k) for each context ; x += GEGLU(AdaLN x)

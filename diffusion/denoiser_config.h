@@ -11,7 +11,7 @@ namespace caslayout::diffusion {
 
 struct DenoiserConfig {
   int vocab_size = 25;        // V = furniture classes + wall, door, window + None
-  int64_t n_max = 32;         // slots; also the fixed period of the slot code (MODEL.md §2)
+  int64_t n_max = 32;         // slots; also the fixed period of the slot code (docs/design/cascade.md §2)
   int64_t d_model = 256;
   int heads = 4;
   int blocks = 5;
@@ -21,7 +21,7 @@ struct DenoiserConfig {
   // The slot code tells same-class elements apart; tests switch it off to check
   // permutation equivariance.
   bool slot_code = true;
-  // Token encoders (MODEL.md §2)
+  // Token encoders (docs/design/cascade.md §2)
   int64_t enc_category = 256, enc_box = 128, enc_feat = 64, enc_rel = 64;
   // Floor-plan encoder: resolution × resolution binary mask cut into patch × patch tiles.
   int64_t floor_resolution = 64, floor_patch = 8;

@@ -1,5 +1,5 @@
 #pragma once
-// The per-slot attributes of a CasLayout node (MODEL.md §2) and their widths.
+// The per-slot attributes of a CasLayout node (docs/design/cascade.md §2) and their widths.
 // A stage's tensors carry each field as its own (B, N, width) block.
 #include <cstdint>
 #include <string>
@@ -11,7 +11,8 @@ enum class Field : uint8_t {
   Size,         // half-extents (a, b, h), min–max scaled to [−1, 1]
   Translation,  // centre (X, Y, Z), min–max scaled to [−1, 1]
   Rotation,     // (cos θ, sin θ)
-  Feat,         // feature code: 4 tokens × 64 code one-hots in ±1 = 256 (MODEL.md §6, reading A)
+  Feat,         // feature code: 4 tokens × 64 code one-hots in ±1 = 256
+                //   (docs/design/cascade.md §6, reading A)
   RelLatent,    // relation latent, 32 per node, standardised
 };
 constexpr int kNumFields = 6;

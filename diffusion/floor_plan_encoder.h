@@ -1,5 +1,5 @@
 #pragma once
-// Floor-plan encoder (MODEL.md §3 [PROP]): a binary R×R mask (64×64 by default;
+// Floor-plan encoder (docs/design/cascade.md §3 [PROP]): a binary R×R mask (64×64 by default;
 // 1 = floor) cut into P×P patches, each patch's pixels embedded by an MLP
 // (P² -> C -> C, GELU), plus a fixed 2-D sinusoidal code of the patch's row and
 // column: (R/P)² context tokens of width C (64 tokens for R = 64, P = 8).

@@ -1,5 +1,5 @@
 #pragma once
-// The exactly solvable Gaussian test bed of SAMPLERS.md §9: exact models for data
+// The exactly solvable Gaussian test bed of docs/design/samplers.md §9: exact models for data
 // x0 ~ N(μ, Σ) (any prediction type, optionally conditioned on known coordinates
 // held clean), closed forms, and exact output laws of a whole sampling pipeline.
 //
@@ -29,7 +29,7 @@ enum class GaussianTime { Level, Timestep };
 class GaussianModel {
  public:
   // Data N(mu, cov) over dims = mu.size() coordinates; the state is batch x dims.
-  // known: coordinates the caller holds clean (SAMPLERS.md §7 a); the model then
+  // known: coordinates the caller holds clean (docs/design/samplers.md §7 a); the model then
   // predicts the unknown ones from the exact conditional given the clean known
   // values it reads from x_t, and outputs 0 at known coordinates.
   GaussianModel(const Schedule& schedule, Eigen::VectorXd mu, Eigen::MatrixXd cov,
@@ -71,13 +71,13 @@ using GaussianPipeline = std::function<void(int batch, double* x, RandomSource* 
 // exactly batch x dims values (the samplers and conditioning hooks do).
 GaussianLaw exact_output_law(int dims, const GaussianLaw& start, const GaussianPipeline& pipeline);
 
-// 1-D deterministic pipelines: out = k x_T + c (SAMPLERS.md §9.2 affine trick).
+// 1-D deterministic pipelines: out = k x_T + c (docs/design/samplers.md §9.2 affine trick).
 struct AffineResponse {
   double k, c;
 };
 AffineResponse affine_response(const GaussianPipeline& pipeline);
 
-// Closed forms for scalar data N(mu, s²) (SAMPLERS.md §9.1).
+// Closed forms for scalar data N(mu, s²) (docs/design/samplers.md §9.1).
 double gaussian_marginal_var(const Level& level, double s);   // v = α² s² + σ²
 double gaussian_posterior_var(const Level& level, double s);  // P = Var(x0 | x_t) = s² σ²/v
 // Relative variance error of the "grid floor": exact ODE to `last`, then the x0 jump (§4.5).

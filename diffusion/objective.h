@@ -1,6 +1,6 @@
 #pragma once
-// The pure-math part of the diffusion training objective (MODEL.md §4, SAMPLERS.md
-// §3): for a batch of clean targets x0 (flattened [B, ...], `sample_size` values per
+// The pure-math part of the diffusion training objective (docs/design/cascade.md §4,
+// docs/design/samplers.md §3): for a batch of clean targets x0 (flattened [B, ...], `sample_size` values per
 // sample) draw one training index t per sample and the noise, build x_t with the
 // known / conditioning coordinates held clean, and return the regression target
 // (ε, x0 or v) with its per-element loss weight. The masked-MSE autograd op of
@@ -28,7 +28,7 @@ namespace caslayout::diffusion {
 struct ObjectiveConfig {
   PredictionType prediction = PredictionType::Epsilon;
   // Training indices are drawn uniformly from [t_min, num_train_steps). InstructScene
-  // uses t_min = 1 (t = 0 never trained, SAMPLERS.md §3 [Q]); we default to 0.
+  // uses t_min = 1 (t = 0 never trained, docs/design/samplers.md §3 [Q]); we default to 0.
   int t_min = 0;
 };
 

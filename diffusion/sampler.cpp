@@ -95,7 +95,7 @@ void Sampler<S>::evaluate(const S* x, const ModelFn<S>& model, const Level& leve
   }
   if (hooks.x0) {
     hooks.x0(m, x, level, step);
-    // Guidance changed x0̂: the ε the update uses must follow (SAMPLERS.md §8).
+    // Guidance changed x0̂: the ε the update uses must follow (docs/design/samplers.md §8).
     if (eps) {
       const S cx = S(1 / s), cm = S(-a / s);
       for (size_t i = 0; i < n; ++i) eps[i] = cx * x[i] + cm * m[i];

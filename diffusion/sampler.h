@@ -1,7 +1,7 @@
 #pragma once
 // One sampler interface over a model callback: DDPM (fixed_small / fixed_large),
 // DDIM (eta), DPM-Solver++ 2M/3M (data prediction) and UniPC (bh1/bh2, orders 1-3,
-// predictor + corrector reusing the model output), SAMPLERS.md §3-§6.
+// predictor + corrector reusing the model output), docs/design/samplers.md §3-§6.
 //
 // The state is a flat array of `numel` scalars (batch x dims flattened; the caller
 // owns the layout). S is float in the product and double in the tests; schedule
@@ -9,14 +9,14 @@
 // constructor, so `run` allocates nothing: the per-step cost is a few fused passes
 // over the state.
 //
-// Hooks (SAMPLERS.md §5 loop):
+// Hooks (docs/design/samplers.md §5 loop):
 //  - x0 hook: called on x0̂ right after each model evaluation, before x0 clipping and
 //    before it enters the multistep history (guidance, thresholding).
 //  - xt hook: called at every state change with that state's level: the initial
 //    state, after every update (including the final one), after every UniPC
 //    corrector, after every RePaint re-noising (partial conditioning / projection).
 //
-// Requires: x holds x_T (e.g. standard normal draws; see SAMPLERS.md §9.2 for exact
+// Requires: x holds x_T (e.g. standard normal draws; see docs/design/samplers.md §9.2 for exact
 //   starts) on entry; rng is non-null when stochastic() (DDPM, DDIM eta > 0,
 //   resampling). Ensures: x holds the sample; same inputs + same rng state => same
 //   output, bit for bit.

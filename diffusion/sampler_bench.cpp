@@ -13,7 +13,7 @@ namespace caslayout::diffusion {
 
 namespace {
 
-// A reference value as printed in SAMPLERS.md ("-7.10e-01", "+0.65%"); printed
+// A reference value as printed in docs/design/samplers.md ("-7.10e-01", "+0.65%"); printed
 // digits only, so the value is exact to half a unit of its last digit.
 double parse_reference(const std::string& text, double* half_ulp = nullptr) {
   std::string t = text;
@@ -55,7 +55,7 @@ SamplerConfig preset(const std::string& name, int steps) {
 }
 
 // relVar = Var_out/s² - 1 for a deterministic sampler started from the exact
-// marginal at its first grid point (SAMPLERS.md §9.2: exact start, affine trick).
+// marginal at its first grid point (docs/design/samplers.md §9.2: exact start, affine trick).
 double exact_start_rel_var(const Schedule& schedule, const SamplerConfig& config, double mu,
                            double s, GaussianTime time = GaussianTime::Level) {
   const GaussianModel model = scalar_model(schedule, mu, s, time);
@@ -138,7 +138,7 @@ BenchTable table_a() {
        "unipc-3-bh2",
        FinalSigma::Zero,
        {"-7.01e-01", "-3.29e-01", "-1.58e-01", "-8.07e-02", "-4.73e-02", "-1.41e-02", "-6.47e-03"}},
-      // UniP-2 without corrector is DPM++2M midpoint (SAMPLERS.md §6.2).
+      // UniP-2 without corrector is DPM++2M midpoint (docs/design/samplers.md §6.2).
       {"UniP-2 (no corrector)",
        "unip-2",
        FinalSigma::Zero,

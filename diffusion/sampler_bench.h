@@ -1,6 +1,6 @@
 #pragma once
 // The Gaussian sampler benchmark behind `caslayout bench samplers --gaussian`:
-// the error tables of SAMPLERS.md §9.3 (A: diffusers defaults, B: stochastic
+// the error tables of docs/design/samplers.md §9.3 (A: diffusers defaults, B: stochastic
 // samplers, C: pure discretisation error and order, D: grid choice, plus the s = 1
 // and cosine variants) measured with the exact test bed beside the doc's reference
 // values, and each sampler's own cost per step on a realistic float state.

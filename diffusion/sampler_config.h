@@ -1,7 +1,7 @@
 #pragma once
-// Every knob of the samplers (SAMPLERS.md §3-§6, §10) in one validated struct,
+// Every knob of the samplers (docs/design/samplers.md §3-§6, §10) in one validated struct,
 // plus named presets ("unipc", "dpm++2m", "ddpm", ...) for configs and the CLI.
-// Defaults reproduce diffusers' current defaults, which SAMPLERS.md §10 reads as
+// Defaults reproduce diffusers' current defaults, which docs/design/samplers.md §10 reads as
 // the paper's settings; the per-kind spacing default is resolved by `Spacing::Auto`.
 #include <limits>
 #include <string>

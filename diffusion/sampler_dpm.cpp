@@ -1,4 +1,4 @@
-// DPM-Solver++ multistep (data prediction), orders 1-3 (SAMPLERS.md §5), with
+// DPM-Solver++ multistep (data prediction), orders 1-3 (docs/design/samplers.md §5), with
 // diffusers' order bookkeeping reproduced exactly.
 #include <cmath>
 

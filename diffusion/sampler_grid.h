@@ -1,5 +1,5 @@
 #pragma once
-// Timestep lists and the level path a sampler walks (SAMPLERS.md §4.2-§4.5).
+// Timestep lists and the level path a sampler walks (docs/design/samplers.md §4.2-§4.5).
 // Rounding follows numpy (half to even, std::nearbyint) and values are computed
 // as k * step like numpy's linspace, so lists match diffusers entry for entry;
 // `trailing` yields exactly N entries (the float-arange N+1 quirk is not copied).

@@ -1,4 +1,4 @@
-// DDPM ancestral sampling and DDIM (SAMPLERS.md §3, §4.1), with optional RePaint
+// DDPM ancestral sampling and DDIM (docs/design/samplers.md §3, §4.1), with optional RePaint
 // resampling (§7 b): one model evaluation per step, no history.
 #include <cmath>
 

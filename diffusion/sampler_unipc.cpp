@@ -1,5 +1,5 @@
 // UniPC multistep, data prediction, B(h) variants bh1/bh2, orders 1-3
-// (SAMPLERS.md §6): predictor UniP-p, corrector UniC-p reusing the model output at
+// (docs/design/samplers.md §6): predictor UniP-p, corrector UniC-p reusing the model output at
 // the uncorrected point, the 0.5 shortcuts kept for parity with diffusers, σ = 0
 // special-cased for both variants (§6.6).
 #include <algorithm>

@@ -105,7 +105,7 @@ Schedule::Schedule(const ScheduleConfig& config) : config_(config) {
       }
     }
   }
-  // ᾱ = exp(cumsum(log1p(-β))): no loss of the small 1 - ᾱ near n = 0 (SAMPLERS.md §1).
+  // ᾱ = exp(cumsum(log1p(-β))): no loss of the small 1 - ᾱ near n = 0 (docs/design/samplers.md §1).
   log_alpha_bar_.resize(num_train);
   log_vs_.resize(num_train);
   double acc = 0;

@@ -1,5 +1,5 @@
 #pragma once
-// Discrete-time VP noise schedules (SAMPLERS.md §1-§2): the β table, the
+// Discrete-time VP noise schedules (docs/design/samplers.md §1-§2): the β table, the
 // cumulative ᾱ and everything derived from it, kept in double precision whatever
 // the scalar of the samplers. A `Level` is one noise level (α, σ, λ) together with
 // the timestep the network is told at that level; samplers work on lists of levels
@@ -14,7 +14,7 @@ namespace caslayout::diffusion {
 
 enum class BetaSchedule {
   Linear,        // β linear from beta_start to beta_end (DDPM, the paper's schedule)
-  Cosine,        // diffusers "squaredcos_cap_v2" (SAMPLERS.md §2.2)
+  Cosine,        // diffusers "squaredcos_cap_v2" (docs/design/samplers.md §2.2)
   ScaledLinear,  // β = (linspace(sqrt(b0), sqrt(b1)))²
 };
 
@@ -43,7 +43,7 @@ struct Level {
   bool clean() const { return sigma == 0; }
 };
 
-// How a trained network expects its time input (a per-checkpoint setting, SAMPLERS.md §11.14).
+// How a trained network expects its time input (a per-checkpoint setting, docs/design/samplers.md §11.14).
 enum class TimeInput { Index, IndexOverT, IndexPlusOneOverT };
 TimeInput parse_time_input(const std::string& name);  // "index", "index/T", "(index+1)/T"
 std::string to_string(TimeInput t);
@@ -85,7 +85,7 @@ void q_sample(const Level& level, const S* x0, const S* eps, S* x_t, size_t n_el
 }
 
 // DDPM posterior q(x_p | x_t, x0) for a step between two levels t (noisier) and p:
-// mean = c0 * x0 + ct * x_t, variance = posterior_var (SAMPLERS.md §3), and the
+// mean = c0 * x0 + ct * x_t, variance = posterior_var (docs/design/samplers.md §3), and the
 // step's effective beta' = 1 - ᾱ_t/ᾱ_p.
 struct Posterior {
   double c0, ct, posterior_var, beta;

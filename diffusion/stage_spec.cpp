@@ -39,7 +39,7 @@ std::string FieldSet::str() const {
 
 namespace {
 
-// MODEL.md §1. `feat` is produced by S2 for retrieval only and never read by
+// docs/design/cascade.md §1. `feat` is produced by S2 for retrieval only and never read by
 // later stages (paper: conditioning on it over-fits), so it is encoded only in S2.
 std::array<StageSpec, kNumStages> make_specs() {
   using F = Field;

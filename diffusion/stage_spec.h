@@ -23,13 +23,13 @@ struct StageSpec {
   FieldSet zeroed;              // not known yet: zero placeholders
   FieldSet encoded;             // fields the token encoders read (given ∪ noised, minus unused)
   std::vector<Context> cross;   // e.g. {FloorPlan} or {RelLatent, FloorPlan}
-  bool arch_obb_recon = true;   // auxiliary L_rc head (every stage, MODEL.md §4)
+  bool arch_obb_recon = true;   // auxiliary L_rc head (every stage, docs/design/cascade.md §4)
   // S1 denoises furniture and padding slots only; later stages see only real
   // furniture (None slots were dropped after S1).
   bool noise_padding_slots = false;
 };
 
-// The four stages of MODEL.md §1.
+// The four stages of docs/design/cascade.md §1.
 const StageSpec& stage_spec(StageId id);
 // By name ("type", "property", "relation_latent", "box"); throws InputError
 // listing the valid names otherwise.
