@@ -1,5 +1,5 @@
 #pragma once
-// Compliance (RELATIONS.md §8): for an input relation graph and a layout, the
+// Compliance (docs/design/relations.md §8): for an input relation graph and a layout, the
 // fraction of the graph's edges, per category, that the layout reproduces when its
 // relations are measured with the same extractor.
 #include <array>

@@ -1,5 +1,5 @@
 #pragma once
-// Relation statistics and the entropy check of RELATIONS.md §7:
+// Relation statistics and the entropy check of docs/design/relations.md §7:
 //   H = -(1/n) sum_i sum_j p(x_ij) log2 p(x_ij),
 // i over the n ordered class pairs (class of A, class of B) seen in the graphs, j
 // over the values of the category, p(x_ij) the frequency of value j within pair i.

@@ -1,6 +1,6 @@
 #pragma once
 // Relation extraction for whole rooms: nodes with stable ids, the sparse or dense
-// furniture graph (RELATIONS.md §5-§6) and furniture -> building-element distance
+// furniture graph (docs/design/relations.md §5-§6) and furniture -> building-element distance
 // edges (§4). This is what writes the 3D-Front-Relationship data and what
 // compliance re-runs on generated layouts.
 #include <string>
@@ -48,7 +48,7 @@ class RelationExtractor {
   RelationGraph extract(const data::Room& room, GraphKind kind,
                         std::vector<ZoneInstance>* instances = nullptr) const;
 
-  // The reference B of the unordered furniture pair {i, j} (RELATIONS.md §5: the
+  // The reference B of the unordered furniture pair {i, j} (docs/design/relations.md §5: the
   // anchor if exactly one is an anchor, else the larger footprint; equal footprints
   // are split by where each lies in the other's frame, then by canonical order).
   int reference_of(const RoomGeometry& geo, int i, int j) const;

@@ -1,5 +1,5 @@
 #pragma once
-// Data checks that must hold before relation labels can be trusted (RELATIONS.md
+// Data checks that must hold before relation labels can be trusted (docs/design/relations.md
 // §1.4): if the front axis had the wrong sign, "front" and "behind" (and left and
 // right) would silently swap in every extracted graph.
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-// Pairwise relation geometry (RELATIONS.md §3-§4): everything is measured in the
+// Pairwise relation geometry (docs/design/relations.md §3-§4): everything is measured in the
 // reference box B's local frame, so every value is invariant to moving or turning
 // the whole room. Pure functions on data::Obb; no graph, no zones.
 #include <array>

@@ -18,7 +18,7 @@ namespace caslayout::relation {
 
 struct GraphJsonOptions {
   // The prompts' convention (+x = right): "left" and "right" are exchanged when
-  // writing and when reading (RELATIONS.md §1.3).
+  // writing and when reading (docs/design/relations.md §1.3).
   bool swap_left_right = false;
   // Write the prompt spellings ("attach to", "edge-align", "x-align", "y-align", "yes").
   bool prompt_spelling = false;

@@ -1,14 +1,14 @@
 #pragma once
-// Every tunable of relation extraction (RELATIONS.md §10) and the zone lists of one
+// Every tunable of relation extraction (docs/design/relations.md §10) and the zone lists of one
 // room type, read from configs/relations/<room_type>.json. Threshold keys may be
-// omitted (the RELATIONS.md default applies); the class vocabulary and the zone
+// omitted (the docs/design/relations.md default applies); the class vocabulary and the zone
 // lists must be given, because they are data, not code. Unknown keys are errors.
 #include <string>
 #include <vector>
 
 namespace caslayout::relation {
 
-// Which object of a retained pair is the reference B (RELATIONS.md §5).
+// Which object of a retained pair is the reference B (docs/design/relations.md §5).
 enum class DirectionRule {
   AnchorThenArea,  // the anchor if exactly one is an anchor, else the larger footprint
   Both,            // ablation: store both directions

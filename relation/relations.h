@@ -1,5 +1,5 @@
 #pragma once
-// The relation vocabulary of CasLayout (RELATIONS.md §2) and the plain graph types
+// The relation vocabulary of CasLayout (docs/design/relations.md §2) and the plain graph types
 // that hold one room's relations. No geometry and no I/O here: extraction lives in
 // extract.h / sparse.h, JSON forms in graph_json.h / graph_records.h.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// The sparse-graph rule (RELATIONS.md §6): zone lists -> per-class zone roles,
+// The sparse-graph rule (docs/design/relations.md §6): zone lists -> per-class zone roles,
 // zone instances found by clustering anchors, and the pairs the sparse (or dense)
 // graph keeps, each with the categories it keeps them for.
 #include <cstdint>

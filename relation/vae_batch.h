@@ -1,12 +1,13 @@
 #pragma once
-// Relation graphs as dense tensors for the relation VAE (MODEL.md §5, RELATIONS.md §5).
+// Relation graphs as dense tensors for the relation VAE (docs/design/cascade.md §5,
+// docs/design/relations.md §5).
 //
 // Room b's graph node k sits at position k of the N axis (furniture first, then
 // walls, doors, windows, as RelationGraph orders them); positions past the room's
 // node count are padding (node_mask 0). Each position also carries a slot id, the
 // index its slot code is computed from: the position itself, a random draw from
 // [0, n_max) (training: the slots of the stage networks are randomly permuted,
-// MODEL.md §8) or ids given by the caller (co-training: the slots the room's nodes
+// docs/design/cascade.md §8) or ids given by the caller (co-training: the slots the room's nodes
 // occupy in the stage network's NodeBatch). Slot ids, not positions, are what the
 // network sees, so the N axis can stay as short as the batch's largest graph.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// Settings of the bidirectional relation VAE (MODEL.md §5). Sizes default to the
+// Settings of the bidirectional relation VAE (docs/design/cascade.md §5). Sizes default to the
 // CPU size (d = 128); the paper size is d = 512, 8 heads. Everything the network
 // shape depends on is here, so a checkpoint stores this block and the model is
 // rebuilt from the file alone.
@@ -12,7 +12,8 @@ namespace caslayout::relation {
 
 struct VaeConfig {
   int vocab_size = 0;   // V: node types (furniture classes + wall, door, window + None)
-  int n_max = 0;        // period of the slot code (MODEL.md §2: fixed, never the batch length)
+  int n_max = 0;        // period of the slot code (docs/design/cascade.md §2: fixed, never the
+                        //   batch length)
   int d_model = 128;    // paper: 512
   int heads = 4;        // paper: 8
   int enc_blocks = 4;   // in-out blocks [P]
@@ -26,7 +27,7 @@ struct VaeConfig {
   // entries of its row / column under the existence mask (false); same outputs.
   bool compact_edges = true;
   // Dropout on every residual sub-layer's output (training mode only); the paper
-  // gives none for the VAE, MODEL.md's stage networks use 0.1.
+  // gives none for the VAE, docs/design/cascade.md's stage networks use 0.1.
   double dropout = 0.0;
   double kl_weight = 1e-3;    // [P]
   // Class weight of the None target in the relation cross-entropy (1 = plain CE,
@@ -47,7 +48,7 @@ struct VaeConfig {
   // networks of checkpoints before 2026-12-13, session 4).
   bool edge_mlp = false;
   // Slot code frequencies. "geometric": f_k = n_max^(-k/h), the stage networks'
-  // form (MODEL.md §2), whose low frequencies barely change from one slot to the
+  // form (docs/design/cascade.md §2), whose low frequencies barely change from one slot to the
   // next, so neighbouring slot ids get nearly equal codes. "harmonic": f_k =
   // 2π(k+1)/n_max, k < h, the Fourier basis of the n_max-periodic slot index:
   // with h >= n_max/2 every two slots are as far apart as any other two, which is

@@ -1,6 +1,6 @@
 #pragma once
-// Losses, accuracy and latent gradients of the relation VAE (MODEL.md §5,
-// SAMPLERS.md §8).
+// Losses, accuracy and latent gradients of the relation VAE (docs/design/cascade.md §5,
+// docs/design/samplers.md §8).
 //
 // loss_rel_ce = Σ over the 5 categories of the mean cross-entropy over that
 //   category's valid ordered pairs (targets 0 = None .. K, ignored pairs skipped);
@@ -63,7 +63,7 @@ VaeAccuracy relation_accuracy(const VaeLogits& logits, const VaeBatch& batch);
 std::vector<RelationEdge> decoded_edges(const VaeLogits& logits, const VaeBatch& batch, int b);
 
 // dL/dz of the decoded-relation cross-entropy L = relation_ce(decode(z), target)
-// (SAMPLERS.md §8 completion guidance). latents: (B, N, latent_dim) in the batch's
+// (docs/design/samplers.md §8 completion guidance). latents: (B, N, latent_dim) in the batch's
 // positions; target: the graph to match (restrict_targets for the partial layout).
 // Parameters receive no gradient (their grad buffers are left untouched); the
 // decoder runs in evaluation mode (no dropout) and its mode is restored. `loss`,

@@ -1,5 +1,5 @@
 #pragma once
-// The bidirectional relation VAE (MODEL.md §5; paper "Bidirectional relation VAE").
+// The bidirectional relation VAE (docs/design/cascade.md §5; paper "Bidirectional relation VAE").
 //
 // Encoder: node tokens e_i = Linear([type one-hot ; slot code ; element OBB]),
 // edge tokens optionally embedded by a small MLP (VaeConfig::edge_mlp),
@@ -15,7 +15,7 @@
 // mask, or only its existing edges (EdgeKeys below; the same result). A node without
 // edges of a direction has an all-masked row: the attention gives 0 and, since
 // these two attentions have no output bias, so does the sub-layer, leaving the
-// node's features unchanged (MODEL.md §5).
+// node's features unchanged (docs/design/cascade.md §5).
 //
 // Decoder: h_i = Linear([z_i ; type one-hot ; slot code ; element OBB]), dec_blocks
 // self-attention blocks (LayerNorm, GEGLU), LayerNorm; then per relation category
