@@ -1,5 +1,5 @@
 #pragma once
-// Feature codes for training (MODEL.md §6): loads a `caslayout data featcodes`
+// Feature codes for training (docs/design/cascade.md §6): loads a `caslayout data featcodes`
 // table into the batch spec, so S2's feat channels carry the ±1 code one-hots
 // of every object whose jid the table knows (loss only there).
 #include <ostream>

@@ -1,5 +1,5 @@
 #pragma once
-// The training recipe (MODEL.md §5, §7): builds the task of each requested
+// The training recipe (docs/design/cascade.md §5, §7): builds the task of each requested
 // stage and runs it through the one Trainer, in order, each in OUT/<task>/.
 // `all` = type, property, cotrain (relation VAE + box, 1 : 1), relation_latent;
 // relation_latent reads the latents of the frozen encoder saved by cotrain in

@@ -8,7 +8,7 @@ namespace caslayout::train {
 
 namespace {
 
-// Placement metrics of a layout the box stage decoded (eval/: METRICS.md §5-§7).
+// Placement metrics of a layout the box stage decoded (eval/: docs/design/metrics.md §5-§7).
 std::vector<SampleMetricInfo> layout_metrics() {
   return {{"r_out", true, true, "fraction of objects outside the floor (R_out, exact polygon test)"},
           {"iou_aabb", true, true, "mean pairwise IoU of the objects' axis-aligned boxes per room"},

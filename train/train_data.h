@@ -1,16 +1,16 @@
 #pragma once
 // TrainData: the rooms of one run and the batches the trainer feeds its task.
 // Loads the train and val splits once (data::load_rooms), fits the normaliser
-// on train + val (DATA.md §8), reduces rooms with more building elements than
+// on train + val (docs/design/data.md §8), reduces rooms with more building elements than
 // m_max (counted, never silent), drops rooms with more furniture than the
 // model's slots (counted), and — when a relation task asks — extracts each
 // room's relation graph once.
 //
 // Batches: data::make_batch lays a room out as elements, furniture, padding with
-// the MODEL.md §8 augmentations; the slot permutation is applied here instead
+// the docs/design/cascade.md §8 augmentations; the slot permutation is applied here instead
 // (make_batch runs with permute_slots off), so the trainer knows which slot
 // holds which object and element and can hand the relation VAE the slots of
-// every graph node (co-training, MODEL.md §5).
+// every graph node (co-training, docs/design/cascade.md §5).
 //
 // Ensures: train_batch(step) depends only on (seed, step): the data order is the
 //   epoch permutation of (seed, epoch), the augmentation draws come from

@@ -96,7 +96,7 @@ std::vector<nn::NamedParam> CoTrainTask::parameters() const {
 LossTerms CoTrainTask::loss(const TrainBatch& batch, const TaskRandom& r) {
   relation::VaeBatch vb = vae_.vae_batch(batch);
   relation::VaeLossTerms vt = vae_.vae_loss(vb, r.rng);
-  // MODEL.md §5 (open point 12): samples while training, the mean for validation.
+  // docs/design/cascade.md §5 (open point 12): samples while training, the mean for validation.
   Var z = latent_ == CotrainLatent::Sample && vae_.training() ? vt.latents : vt.posterior.mu;
   Var slots = relation::latents_to_slots(z, vb, batch.nodes.N);
   LossTerms bt = box_.loss_with(batch, r, slots);

@@ -1,5 +1,5 @@
 #pragma once
-// The relation-VAE side of training (MODEL.md §5):
+// The relation-VAE side of training (docs/design/cascade.md §5):
 //  - RelationVaeTask: the bidirectional VAE alone (relation CE + KL·kl_weight),
 //    on the batch's relation graphs in the stage networks' slot ids;
 //  - CoTrainTask: the VAE and the box stage in one loss,
