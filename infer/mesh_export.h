@@ -3,7 +3,7 @@
 // coloured box per object (8 vertices, 12 triangles), walls as thin boxes
 // behind each wall segment, doors and windows as slightly thicker boxes that
 // poke through both faces of their wall, and the floor polygon as a flat
-// surface. Colours: the class palette of METRICS.md §1 (data::palette_color),
+// surface. Colours: the class palette of docs/design/metrics.md §1 (data::palette_color),
 // walls / doors / windows as in the top-down render (data/render.h).
 //
 // Frame: y up, metres, the ATISS convention of the room JSON: a vertex is

@@ -50,7 +50,7 @@ std::string mesh_to_obj(const SceneMesh& m, const std::string& mtl_file) {
 }
 
 std::string mesh_to_mtl(const SceneMesh& m) {
-  std::string out = "# caslayout materials: class palette (METRICS.md) and element colours\n";
+  std::string out = "# caslayout materials: class palette (docs/design/metrics.md) and element colours\n";
   for (const auto& mat : m.materials) {
     char buf[160];
     double r = mat.rgb[0] / 255.0, g = mat.rgb[1] / 255.0, b = mat.rgb[2] / 255.0;

@@ -151,7 +151,7 @@ double band_energy(double d, int sub, double attach, double adjacent, double m) 
 }
 
 // How far (roughly in metres, > 0 = inside) a point lies inside the region that
-// direction_of (RELATIONS.md §3.1) labels with the side whose outward axis is q:
+// direction_of (docs/design/relations.md §3.1) labels with the side whose outward axis is q:
 // q, r are the point's coordinates along / across that axis in B's frame, hq, hr
 // B's half-extents along them. The region is the side's sector (e_q > 0,
 // e_r < κ e_q) plus its part of the corner wedge (outside the other sector,

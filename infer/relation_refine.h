@@ -1,10 +1,10 @@
 #pragma once
 // Graph-conditioned sampling, after the networks: two deterministic steps that
-// turn the request graph's edges into geometry the extractor (RELATIONS.md §3-§4)
+// turn the request graph's edges into geometry the extractor (docs/design/relations.md §3-§4)
 // will read back.
 //  - Symmetric ties (after S2): for every symmetry edge whose two objects both
 //    have a generated size, the subject takes the reference's size and feature
-//    codes. RELATIONS.md §3.4 asks for equal sizes (< 0.05 m) and the same model;
+//    codes. docs/design/relations.md §3.4 asks for equal sizes (< 0.05 m) and the same model;
 //    S2 samples each object's size on its own, so without the tie a symmetric pair
 //    is ~never symmetric, whatever S4 does.
 //  - Relation refinement (after S4, metric room coordinates): the furniture's

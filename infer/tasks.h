@@ -1,5 +1,5 @@
 #pragma once
-// The applications of MODEL.md §9 as sample requests for the pipeline:
+// The applications of docs/design/cascade.md §9 as sample requests for the pipeline:
 //   generate   floor plan (or none) -> S1..S4; nothing kept
 //   rearrange  the room's objects with their classes and sizes kept exactly -> S3, S4
 //   complete   the room's (first K) objects kept exactly; S1 adds objects; S3 guided by
