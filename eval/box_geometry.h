@@ -1,5 +1,5 @@
 #pragma once
-// Ground-plane and 3D geometry of upright boxes for the metrics (METRICS.md §5, §6):
+// Ground-plane and 3D geometry of upright boxes for the metrics (docs/design/metrics.md §5, §6):
 // OBB footprints as convex polygons, Sutherland-Hodgman clipping, the two box IoUs
 // (AABB of the OBB's corners, and the exact upright-OBB IoU), and how far a
 // footprint leaves a floor polygon.

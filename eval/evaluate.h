@@ -1,5 +1,5 @@
 #pragma once
-// The evaluator: every metric of METRICS.md of a generated room set against a
+// The evaluator: every metric of docs/design/metrics.md of a generated room set against a
 // real one, as one structured report (rows for the paper-style table, and the
 // metrics.json document of §11). Set-level metrics (TKL, FD, KID, SCA, nearest-
 // reference diversity) compare the two sets; per-layout metrics (IoU, R_out,
@@ -52,7 +52,7 @@ struct EvalInputs {
   const std::vector<data::Room>* gen = nullptr;
   const data::Vocab* vocab = nullptr;
   std::string real_source, gen_source;  // for the report header
-  // Optional: the test-split part of `real` (METRICS.md §11: with train + test as
+  // Optional: the test-split part of `real` (docs/design/metrics.md §11: with train + test as
   // ground truth, also report FD, KID and TKL against the test split alone).
   const std::vector<data::Room>* real_test = nullptr;
   // Relation compliance (optional): the extractor, and for each generated room

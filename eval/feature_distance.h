@@ -1,5 +1,5 @@
 #pragma once
-// Distances between two feature sets (METRICS.md §2): the Fréchet distance on a
+// Distances between two feature sets (docs/design/metrics.md §2): the Fréchet distance on a
 // PCA fitted to the real features, and KID with clean-fid's unbiased estimator
 // (`kernel_distance`: random subsets without replacement, cubic polynomial
 // kernel k(x, y) = (xᵀy / d + 1)³). Everything is accumulated in double.

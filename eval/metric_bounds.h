@@ -1,5 +1,5 @@
 #pragma once
-// R_out, the out-of-bound rate (METRICS.md §6): which objects leave the floor.
+// R_out, the out-of-bound rate (docs/design/metrics.md §6): which objects leave the floor.
 //  - raster (PhyScene-faithful): out if any pixel of the box's PhyScene footprint
 //    lies off the floor mask of the PhyScene raster;
 //  - exact: out if the part of the footprint outside the floor polygon exceeds

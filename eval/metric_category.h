@@ -1,6 +1,6 @@
 #pragma once
 // Category statistics of room sets: pooled class distributions and TKL
-// (METRICS.md §3, ATISS `evaluate_kl_divergence_object_category.py`):
+// (docs/design/metrics.md §3, ATISS `evaluate_kl_divergence_object_category.py`):
 // TKL = KL(p_real ‖ q_gen) = Σ_c p(c) [ln(p(c) + 1e−6) − ln(q(c) + 1e−6)].
 #include <string>
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-// Diversity IoU (METRICS.md §10): how much whole layouts resemble each other.
+// Diversity IoU (docs/design/metrics.md §10): how much whole layouts resemble each other.
 // The scene IoU of layouts A and B matches objects of the same class greedily by
 // nearest centre, then averages the box IoU over the matched pairs and the
 // unmatched objects of both (which count 0): Σ IoU / (n_A + n_B − matched).

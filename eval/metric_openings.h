@@ -1,5 +1,5 @@
 #pragma once
-// Door/window operational-space overlap (METRICS.md §8; the paper gives no
+// Door/window operational-space overlap (docs/design/metrics.md §8; the paper gives no
 // definition, this is our proposal):
 //  - door zone: the rectangle on the room side of the door, as wide as the door
 //    and as deep as it is wide; objects count when their bottom is below the

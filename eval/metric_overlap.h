@@ -1,5 +1,5 @@
 #pragma once
-// Pairwise box overlap inside a scene (METRICS.md §5, DiffuScene's reading): the
+// Pairwise box overlap inside a scene (docs/design/metrics.md §5, DiffuScene's reading): the
 // IoU of every pair i < j of the scene's objects, zeros included, averaged per
 // scene, then over scenes. Both variants: AABB of the OBB corners (paper
 // comparable) and the exact upright-OBB IoU. Scenes with fewer than two objects

@@ -1,5 +1,5 @@
 #pragma once
-// Relation compliance over a set of layouts (METRICS.md §9, RELATIONS.md §8):
+// Relation compliance over a set of layouts (docs/design/metrics.md §9, docs/design/relations.md §8):
 // each layout is scored against its input graph with the relation extractor, and
 // the per-category counts are pooled over the set (so a category's rate is the
 // fraction of all its input edges that the layouts reproduce).

@@ -1,5 +1,5 @@
 #pragma once
-// R_walk, the walkable-area ratio (METRICS.md §7), in two variants:
+// R_walk, the walkable-area ratio (docs/design/metrics.md §7), in two variants:
 //  - paper: the free configuration space of a disk of diameter `width_m`
 //    (0.5 m) among the floor and the footprints of objects whose centre height is
 //    below `max_centre_height` (1.5 m), on a `resolution_m` grid; ratio = largest

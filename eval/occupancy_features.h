@@ -1,6 +1,6 @@
 #pragma once
 // The network-free scene features behind FD_occ / KID_occ and our SCA classifier
-// (METRICS.md §2, substitute 1): the per-pixel class raster of the top-down view
+// (docs/design/metrics.md §2, substitute 1): the per-pixel class raster of the top-down view
 // (footprints painted in ascending z_top order, so higher surfaces cover lower
 // ones, lamps included; ±3.1 m for bedrooms, ±6.2 m for living and dining rooms,
 // 256² as the renderer), pooled into per-class occupancy fractions on an 8 x 8
@@ -19,7 +19,7 @@ struct OccupancyOptions {
   double extent = 0;  // half-width in metres; 0 = the room type's render extent
 };
 
-// 3.1 for bedrooms, 6.2 for living and dining rooms (METRICS.md §1).
+// 3.1 for bedrooms, 6.2 for living and dining rooms (docs/design/metrics.md §1).
 double render_extent(const std::string& room_type);
 
 // Class index per pixel (row-major, raster x raster; −1 = no furniture), with

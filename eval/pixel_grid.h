@@ -1,6 +1,6 @@
 #pragma once
 // Binary pixel grids and the raster operations the physical metrics need
-// (METRICS.md §6-§7): inclusive polygon filling on integer pixel coordinates (what
+// (docs/design/metrics.md §6-§7): inclusive polygon filling on integer pixel coordinates (what
 // OpenCV's fillPoly does to the PhyScene raster), thick outlines, square erosion,
 // 8-connected components in OpenCV's labelling order, and the exact Euclidean
 // distance transform. Pixel (row r, col c) has the coordinates (x = c, y = r).

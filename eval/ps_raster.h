@@ -1,5 +1,5 @@
 #pragma once
-// The 256² raster PhyScene's metrics draw on (METRICS.md §6, `utils/overlap.py`,
+// The 256² raster PhyScene's metrics draw on (docs/design/metrics.md §6, `utils/overlap.py`,
 // `scripts/eval/walkable_metric.py`): floor vertices around the room centre,
 // scale = max(|X|, |Y|) of the vertices + 0.2 m, a point maps to the pixel
 // u = int(x / scale · 128) + 128 (Python's int() truncates toward zero), and boxes

@@ -8,7 +8,7 @@
 namespace caslayout::eval {
 
 std::string paper_value(const std::string& key, const std::string& room_type) {
-  // CasLayout rows of the paper (METRICS.md §12, RELATIONS.md §8). "w / w/o" =
+  // CasLayout rows of the paper (docs/design/metrics.md §12, docs/design/relations.md §8). "w / w/o" =
   // with / without floor plan. R_out and R_walk come from the paper's physical-
   // plausibility table (CasLayout-G; the table does not name a room type).
   static const std::map<std::string, std::map<std::string, std::string>> v = {
@@ -63,7 +63,7 @@ std::string format_report(const EvalReport& rep, const std::string& gen_label, c
     os << pad(label, wm) << pad(g, wv) << pad(fmt(r.real, r.scale), wv) << pad(paper.empty() ? "-" : paper, 16)
        << r.note << "\n";
   }
-  os << "* substitute without pretrained weights (METRICS.md §2, §4): compare only with numbers from this tool.\n";
+  os << "* substitute without pretrained weights (docs/design/metrics.md §2, §4): compare only with numbers from this tool.\n";
   os << "paper: CasLayout, with / without floor plan where both are given; (-G) = CasLayout-G.\n";
   return os.str();
 }

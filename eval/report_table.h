@@ -2,7 +2,7 @@
 // The evaluation table in the paper's style: one line per metric with the
 // generated set's value, the real set's value (reference), the paper's CasLayout
 // number for the room type where one exists, and a note. Substitute metrics are
-// marked "*" and never shown beside a paper number (METRICS.md §11).
+// marked "*" and never shown beside a paper number (docs/design/metrics.md §11).
 #include <string>
 
 #include "eval/evaluate.h"

@@ -1,5 +1,5 @@
 #pragma once
-// Scene classification accuracy, our substitute (METRICS.md §4): a small
+// Scene classification accuracy, our substitute (docs/design/metrics.md §4): a small
 // real-vs-generated classifier trained from scratch with our own framework (an
 // MLP on the occupancy features instead of an ImageNet AlexNet on renders, so the
 // scale differs from the paper's). Protocol: each set, in the order given, is
