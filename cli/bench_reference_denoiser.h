@@ -1,5 +1,6 @@
 #pragma once
-// The PyTorch reference denoiser (ref_denoiser.py, the team's PERF.md anchor; not in this repo), rebuilt
+// The PyTorch reference denoiser (ref_denoiser.py, the speed anchor of docs/design/performance.md §3;
+// the script itself is not in this repo), rebuilt
 // from caslayout's own layers with the same shapes and FLOPs, for
 // `caslayout bench denoiser` (a side-by-side speed anchor, not a CasLayout stage):
 //   x_t (B, N, F) -> Linear(F, d) + temb(t) -> blocks × [x += SelfAttn(LN x) (fused QKV);

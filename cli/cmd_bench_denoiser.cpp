@@ -235,7 +235,7 @@ int run_bench_denoiser(const std::vector<std::string>& args) {
     Var ctx(normal({B, ctx_tokens, d}, rng));
     for (bool cache : {false, true}) {
       // Fresh pool memory mapped after the first run: a steady-state sampling
-      // loop must map none (PERF.md §5.2).
+      // loop must map none (docs/design/performance.md §5.2).
       int runs = 0;
       uint64_t fresh_after_first = 0;
       auto r = time_bench(

@@ -1,5 +1,5 @@
 // `caslayout bench samplers --gaussian [--json FILE]`: the closed-form Gaussian test
-// bed of SAMPLERS.md §9 for every sampler and step count (measured beside the doc's
+// bed of docs/design/samplers.md §9 for every sampler and step count (measured beside the doc's
 // reference values) and each sampler's own cost per step, model excluded.
 //
 // Modes are selected by flags parsed in one place (BenchSamplersOptions); each mode
@@ -40,7 +40,7 @@ const char* kCommand = "bench samplers";
 bool parse_options(const std::vector<std::string>& args, BenchSamplersOptions* o) {
   ArgParser p(kCommand,
               "Benchmarks the samplers. --gaussian: the exactly solvable Gaussian test bed of "
-              "SAMPLERS.md §9\n"
+              "docs/design/samplers.md §9\n"
               "(Tables A-D: relative variance errors, discretisation errors and orders, each "
               "beside the doc's\n"
               "reference value) and the sampler's own cost per step on a float state of batch x "
@@ -107,7 +107,7 @@ std::string fmt(const char* f, double v) {
 
 void print_table(const diffusion::BenchTable& t, std::ostream& os) {
   os << "\nTable " << t.id << ": " << t.title
-     << "\n  cells: measured [SAMPLERS.md]   quantity: " << t.quantity << "\n";
+     << "\n  cells: measured [docs/design/samplers.md]   quantity: " << t.quantity << "\n";
   if (t.rows.empty()) return;
   size_t width = 8;
   for (const auto& r : t.rows) width = std::max(width, r.sampler.size());
@@ -152,12 +152,12 @@ nlohmann::json table_json(const diffusion::BenchTable& t) {
           {"rows", rows}};
 }
 
-// The Gaussian mode: tables of SAMPLERS.md §9 and the cost per step.
+// The Gaussian mode: tables of docs/design/samplers.md §9 and the cost per step.
 nlohmann::json run_gaussian_mode(const BenchSamplersOptions& o, std::ostream& os) {
   std::cerr
-      << "bench samplers: computing the SAMPLERS.md 9.3 tables (exact Gaussian test bed)...\n";
+      << "bench samplers: computing the docs/design/samplers.md 9.3 tables (exact Gaussian test bed)...\n";
   const std::vector<diffusion::BenchTable> tables = diffusion::gaussian_error_tables();
-  os << "Gaussian test bed (SAMPLERS.md §9): data N(1, s^2) per coordinate, exact model, double "
+  os << "Gaussian test bed (docs/design/samplers.md §9): data N(1, s^2) per coordinate, exact model, double "
         "precision.\n";
   nlohmann::json jt = nlohmann::json::array();
   for (const auto& t : tables) {
@@ -208,6 +208,6 @@ int run_bench_samplers(const std::vector<std::string>& args) {
 }
 
 }  // namespace
-CL_COMMAND("bench samplers", "sampler error tables (SAMPLERS.md §9) and cost per step",
+CL_COMMAND("bench samplers", "sampler error tables (docs/design/samplers.md §9) and cost per step",
            run_bench_samplers);
 }  // namespace caslayout::cli

@@ -73,7 +73,7 @@ LoadOptions common_options(ArgParser& p, std::string* room_type, std::string* sp
                            bool* strict, std::string* models, std::string* cats, std::string* config) {
   p.option("--room-type", room_type, "TYPE", "bedroom, livingroom or diningroom (default: detected)");
   p.option("--split", split, "SPLIT", "keep only train, val, test or train+val rooms");
-  p.option("--filter", filter, "NAME", "\"atiss\": keep only rooms passing ATISS's filter (DATA.md §5.2)");
+  p.option("--filter", filter, "NAME", "\"atiss\": keep only rooms passing ATISS's filter (docs/design/data.md §5.2)");
   p.flag("--strict", strict, "stop at the first bad room instead of skipping it");
   p.option("--models-csv", models, "FILE", "raw 3D-FRONT: the 3D-FUTURE Models.csv (model bounding boxes)");
   p.option("--categories-csv", cats, "FILE", "raw 3D-FRONT: ModelCategoryMapping.csv (model categories)");

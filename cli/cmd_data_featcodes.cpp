@@ -1,5 +1,5 @@
 // `caslayout data featcodes`: the feature-code table of one room type
-// (MODEL.md §6, docs/featcodes.md) from the 3D-FUTURE model tables, with the
+// (docs/design/cascade.md §6, docs/featcodes.md) from the 3D-FUTURE model tables, with the
 // §6 checks (self-retrieval, code-usage perplexity, reconstruction MSE).
 #include <chrono>
 #include <cstdio>
@@ -112,6 +112,6 @@ int run_featcodes(const std::vector<std::string>& args) {
 
 }  // namespace
 
-CL_COMMAND("data featcodes", "feature codes of the 3D-FUTURE models of a room type (MODEL.md §6)", run_featcodes);
+CL_COMMAND("data featcodes", "feature codes of the 3D-FUTURE models of a room type (docs/design/cascade.md §6)", run_featcodes);
 
 }  // namespace caslayout::cli

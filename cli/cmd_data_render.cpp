@@ -30,7 +30,7 @@ int run_render(const std::vector<std::string>& args) {
   p.option("--categories-csv", &cats, "FILE", "raw 3D-FRONT: ModelCategoryMapping.csv");
   p.flag("--no-floor", &no_floor, "do not paint the floor (furniture on black)");
   p.epilog(
-      "Colours: floor white, walls grey, doors brown, windows light blue, furniture in the METRICS.md\n"
+      "Colours: floor white, walls grey, doors brown, windows light blue, furniture in the docs/design/metrics.md\n"
       "palette with the front edge darker.");
   if (!p.parse(args)) return 0;
   if (out.empty()) throw UsageError("caslayout data render: --out FILE.png is required");

@@ -1,4 +1,4 @@
-// `caslayout eval`: the paper's metrics (METRICS.md) of a generated room set
+// `caslayout eval`: the paper's metrics (docs/design/metrics.md) of a generated room set
 // against a real one, printed as a table and written as metrics.json.
 #include <unistd.h>
 
@@ -30,7 +30,7 @@ int run_eval(const std::vector<std::string>& args) {
   std::string sep = "#", models_csv, categories_csv;
   int seed = 1, sca_seeds = 10, sca_epochs = 20, kid_subsets = 100, fd_dims = 64;
   bool no_reference = false, quiet = false;
-  ArgParser p("eval", "Metrics of generated rooms against real rooms (METRICS.md), as a table and metrics.json.");
+  ArgParser p("eval", "Metrics of generated rooms against real rooms (docs/design/metrics.md), as a table and metrics.json.");
   p.option("--real", &real_text, "PATH[:SPLITS]",
            "real rooms: an ATISS tree, room folder or canonical JSON; splits joined by '+', e.g. DIR:train+test");
   p.option("--gen", &gen_text, "PATH[:SPLITS]", "generated rooms (same forms); a real split gives the real-vs-real floor");
@@ -103,7 +103,7 @@ int run_eval(const std::vector<std::string>& args) {
            room_type + " rooms");
 
   // With several real splits including test, FD/KID/TKL are also given against
-  // the test split alone (METRICS.md §11).
+  // the test split alone (docs/design/metrics.md §11).
   std::vector<data::Room> real_test;
   if (real_spec.splits.size() > 1 &&
       std::find(real_spec.splits.begin(), real_spec.splits.end(), "test") != real_spec.splits.end())

@@ -17,7 +17,7 @@ int run_model_summary(const std::vector<std::string>& args) {
   ArgParser p("model summary",
               "Builds the stage networks of a model config (configs/models/*.json) and prints the number\n"
               "of parameters of every module down to --depth, with each stage's total and the total of its\n"
-              "transformer blocks (comparable with MODEL.md §3).");
+              "transformer blocks (comparable with docs/design/cascade.md §3).");
   p.option("--config", &config, "FILE", "model config (required)");
   p.option("--depth", &depth, "K", "module depth to list");
   if (!p.parse(args)) return 0;

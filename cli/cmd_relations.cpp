@@ -186,13 +186,13 @@ int run_stats(const std::vector<std::string>& args) {
   RoomFlags rf;
   p.positional("DIR", &src, "rooms: an ATISS tree or room folder, or canonical room JSON");
   p.option("--center-tol", &center_tol, "M",
-           "override align.center_tol_m (RELATIONS.md asks for 0.05 and 0.10)");
+           "override align.center_tol_m (docs/design/relations.md asks for 0.05 and 0.10)");
   p.option("--min-pair-count", &min_count, "N", "entropy over class pairs seen at least N times");
   p.flag("--both-directions", &both,
          "ablation: every kept pair in both directions (edges.direction_rule both)");
   rf.add(p, true);
   p.epilog(
-      "Entropy H (RELATIONS.md §7) is the mean over ordered class pairs (class of subject, class "
+      "Entropy H (docs/design/relations.md §7) is the mean over ordered class pairs (class of subject, class "
       "of\n"
       "reference) of the entropy of the category's values; Hw weights the pairs by their counts.\n"
       "Alignment and symmetry are shown without and with None (a kept pair with no such "
@@ -235,7 +235,7 @@ int run_stats(const std::vector<std::string>& args) {
      << (both ? ", both directions" : "") << "\nextraction: dense " << fixed(t_dense, 3)
      << " s, sparse " << fixed(t_sparse, 3) << " s (loading " << fixed(lr.seconds, 2) << " s)\n\n";
 
-  // RELATIONS.md §1.4: the front axis' sign must be right before any label means anything.
+  // docs/design/relations.md §1.4: the front axis' sign must be right before any label means anything.
   bool frame_ok = true;
   os << "frame checks:\n";
   if (checks.chair_table_pairs) {
@@ -289,7 +289,7 @@ int run_stats(const std::vector<std::string>& args) {
   if (!frame_ok) {
     std::cerr << "relations stats: frame checks FAILED: the data's front axis or left/right "
                  "convention does not "
-                 "match RELATIONS.md §1.2, so direction labels are wrong\n";
+                 "match docs/design/relations.md §1.2, so direction labels are wrong\n";
     return 1;
   }
   return 0;
@@ -310,7 +310,7 @@ int run_graph(const std::vector<std::string>& args) {
   p.flag("--prompt-spelling", &prompt,
          "write \"attach to\", \"edge-align\", \"x-align\", \"y-align\", \"yes\"");
   p.flag("--swap-left-right", &swap,
-         "the prompts' convention: +X is the object's right (RELATIONS.md §1.3)");
+         "the prompts' convention: +X is the object's right (docs/design/relations.md §1.3)");
   rf.add(p, false);
   if (!p.parse(args)) return 0;
   const GraphKind kind = parse_kind(kind_text);

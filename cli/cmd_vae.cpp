@@ -196,7 +196,7 @@ int run_fit(const std::vector<std::string>& args) {
   spec.random_slots = true;
   // Few distinct shapes (full batches, N rounded up to a multiple of 4), so the
   // tensor pool soon reuses its blocks instead of touching fresh pages every
-  // step (PERF.md §1); padding every batch to n_max would waste half the work.
+  // step (docs/design/performance.md §1); padding every batch to n_max would waste half the work.
   VaeBatchSpec train_spec = spec;
   train_spec.pad_multiple = 4;
 
