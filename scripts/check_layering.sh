@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Fails if a source folder includes a header of a folder it must not depend on
-# (STYLE.md B2): core <- nn <- diffusion, relation <- train, infer, eval <- monitor; data uses core only.
+# (docs/design/style.md B2): core <- nn <- diffusion, relation <- train, infer, eval <- monitor;
+# data uses core only.
 root="${1:-.}"
 cd "$root" || exit 2
 grep -rHE '^#include "[a-z_]+/' core data nn diffusion relation train infer eval monitor \
