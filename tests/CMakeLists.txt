@@ -67,7 +67,7 @@ foreach(t ${cli_tests})
   set_tests_properties(cli_${n} PROPERTIES LABELS fast)
 endforeach()
 
-# Layering: no folder includes a header of a higher layer (STYLE.md B2).
+# Layering: no folder includes a header of a higher layer (docs/design/style.md B2).
 add_test(NAME layering COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_layering.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(layering PROPERTIES LABELS fast)
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# model summary prints MODEL.md's exact block counts and rejects bad configs with exit 2.
+# model summary prints docs/design/cascade.md's exact block counts and rejects bad configs with exit 2.
 set -u
 bin="$1"; src="$2"
 out="$("$bin" model summary --config "$src/configs/models/bedroom_paper.json" --depth 0)" || { echo "FAIL: run"; exit 1; }

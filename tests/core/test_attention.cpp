@@ -1,7 +1,7 @@
 // Fused attention against attention composed from primitive ops (reshape,
 // permute, bmm, softmax with a mask), forward and every gradient, for self- and
 // cross-attention with key-padding and attention masks; FD gradients; masking
-// invariants; and a [bench] of the PERF.md shape.
+// invariants; and a [bench] of the docs/design/performance.md shape.
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
@@ -244,7 +244,7 @@ TEST_CASE("attention rejects mismatched shapes", "[core]") {
   REQUIRE_THROWS_AS(attention(q, k, v, 2, Tensor(), Tensor::zeros({4, 3})), InternalError);
 }
 
-TEST_CASE("attention at the PERF.md shape", "[bench]") {
+TEST_CASE("attention at the docs/design/performance.md shape", "[bench]") {
   // B 64, 8 heads, Nq 32, Nk 64, D 32 (cross-attention of the denoiser).
   const int64_t b = 64, nq = 32, nk = 64, heads = 8, d = 32;
   Var q = rv({b, nq, heads * d}, 51), k = rv({b, nk, heads * d}, 52), v = rv({b, nk, heads * d}, 53);

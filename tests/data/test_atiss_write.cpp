@@ -128,7 +128,7 @@ TEST_CASE("an ATISS room folder reads back as the room that was written", "[data
   CHECK(same_cycle(back.room.floor_polygon, r.floor_polygon));
   CHECK(back.mask_agreement == 1.0);
 
-  // Every DATA.md key is present with its dtype and shape; doors go to the extension keys.
+  // Every docs/design/data.md key is present with its dtype and shape; doors go to the extension keys.
   NpzFile z = read_npz(dir + "/boxes.npz");
   for (const char* k : {"uids", "jids", "scene_id", "scene_uid", "scene_type", "json_path", "room_layout",
                         "floor_plan_vertices", "floor_plan_faces", "floor_plan_centroid", "class_labels",

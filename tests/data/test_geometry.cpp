@@ -141,7 +141,7 @@ TEST_CASE("element reduction merges the shortest walls explicitly", "[data][augm
 }
 
 TEST_CASE("palette equals seaborn hls_palette(n, h=0.01, l=0.6, s=0.65)", "[data][render]") {
-  // METRICS.md §1 table: bedroom n = 21, living/dining n = 24.
+  // docs/design/metrics.md §1 table: bedroom n = 21, living/dining n = 24.
   const int bed[21][3] = {{219, 95, 87},  {219, 133, 87}, {219, 170, 87}, {219, 208, 87}, {192, 219, 87}, {155, 219, 87},
                           {117, 219, 87}, {87, 219, 95},  {87, 219, 133}, {87, 219, 170}, {87, 219, 208}, {87, 192, 219},
                           {87, 155, 219}, {87, 117, 219}, {95, 87, 219},  {133, 87, 219}, {170, 87, 219}, {208, 87, 219},

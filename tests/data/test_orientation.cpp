@@ -1,4 +1,4 @@
-// RELATIONS.md §1.4: the front-axis convention checked on data. Dining chairs
+// docs/design/relations.md §1.4: the front-axis convention checked on data. Dining chairs
 // within 1.5 m of a dining table must face it (v_chair · (c_table - c_chair) > 0)
 // in more than 90% of pairs.
 #include <catch2/catch.hpp>

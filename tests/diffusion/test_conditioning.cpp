@@ -1,4 +1,4 @@
-// Partial conditioning on the correlated 2-D Gaussian of SAMPLERS.md §7:
+// Partial conditioning on the correlated 2-D Gaussian of docs/design/samplers.md §7:
 // μ = (1, -0.5), s = (0.5, 0.5), ρ = 0.8, known x[0] = y = 1.6; the exact conditional
 // of x[1] is N(-0.02, 0.09). Moments are exact (probe propagation), so the doc's
 // Monte-Carlo values (n = 200000: SE mean 7e-4, var 3e-4) are met within 5 SE.
@@ -85,7 +85,7 @@ TEST_CASE("(a) held clean + exact conditional model: every sampler samples the c
     CHECK(law.cov(1, 1) == Approx(ref.cov(0, 0)).margin(1e-12));
     CHECK(law.mean[0] == Approx(kY).margin(1e-12));
     // ...whose mean is the conditional mean (start mismatch only) and whose variance
-    // error is the sampler's normal discretisation / grid-floor error of SAMPLERS.md §7.
+    // error is the sampler's normal discretisation / grid-floor error of docs/design/samplers.md §7.
     CHECK(std::fabs(law.mean[1] - kCondMean) < 5 * kSeMean);
     if (r.var > 0) {
       check_row(law, r.mean, r.var);

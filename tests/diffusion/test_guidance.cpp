@@ -1,4 +1,4 @@
-// Gradient guidance on x0 (SAMPLERS.md §8) with a Gaussian prior N(1, 0.5²) and a
+// Gradient guidance on x0 (docs/design/samplers.md §8) with a Gaussian prior N(1, 0.5²) and a
 // Gaussian likelihood y = 1.6, τ = 0.2: exact posterior N(1.5172, 0.03448).
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -78,7 +78,7 @@ TEST_CASE(
   CHECK(kPostVar == Approx(0.03448).margin(1e-5));
   struct Row {
     const char* preset;
-    double rel_var;  // SAMPLERS.md §8 table (sampler's own floor)
+    double rel_var;  // docs/design/samplers.md §8 table (sampler's own floor)
   };
   for (const Row& r : {Row{"ddpm", -0.041}, Row{"dpm++2m", -0.387}, Row{"unipc", -0.619}}) {
     INFO(r.preset);

@@ -1,4 +1,4 @@
-// Samplers against the closed-form Gaussian test bed: the SAMPLERS.md §9.4.3 reference
+// Samplers against the closed-form Gaussian test bed: the docs/design/samplers.md §9.4.3 reference
 // outputs, exact means with a full covariance (§9.4.4), DDPM/DDIM moments (§9.4.7),
 // the final-jump floor (§9.4.6) and the structural properties of the solvers.
 #include <catch2/catch.hpp>
@@ -39,7 +39,7 @@ class ZeroRandom final : public RandomSource {
 
 }  // namespace
 
-TEST_CASE("reference outputs of SAMPLERS.md 9.4.3 to 1e-9, (k, c) to 1e-10",
+TEST_CASE("reference outputs of docs/design/samplers.md 9.4.3 to 1e-9, (k, c) to 1e-10",
           "[sampler][reference]") {
   const Schedule linear;
   ScheduleConfig cc;

@@ -1,4 +1,4 @@
-// The SAMPLERS.md §9.3 tables (A, B, C, D and the s = 1 / cosine variants), computed by
+// The docs/design/samplers.md §9.3 tables (A, B, C, D and the s = 1 / cosine variants), computed by
 // the same code `caslayout bench samplers --gaussian` prints, against the doc's values.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -24,7 +24,7 @@ const BenchTable& table(const std::string& id) {
 
 }  // namespace
 
-TEST_CASE("Tables A-D reproduce SAMPLERS.md to their printed digits", "[sampler][tables]") {
+TEST_CASE("Tables A-D reproduce docs/design/samplers.md to their printed digits", "[sampler][tables]") {
   for (const BenchTable& t : tables()) {
     int checked = 0;
     for (const BenchRow& row : t.rows)
@@ -55,7 +55,7 @@ TEST_CASE("Table C: observed orders of convergence", "[sampler][tables]") {
     CHECK(std::fabs(r.order - r.order_reference) < 0.03);
     order[r.sampler] = r.order;
   }
-  // SAMPLERS.md §9.4.5: >= 0.9, 1.9, 1.9, 2.9 for DDIM, 2M, 3M (parity), UniPC-2.
+  // docs/design/samplers.md §9.4.5: >= 0.9, 1.9, 1.9, 2.9 for DDIM, 2M, 3M (parity), UniPC-2.
   CHECK(order.at("DDIM (= DPM++1 = UniP-1)") >= 0.9);
   CHECK(order.at("DPM++2M midpoint") >= 1.9);
   CHECK(order.at("DPM++3M (diffusers/original)") >= 1.9);

@@ -1,4 +1,4 @@
-// Timestep lists (SAMPLERS.md §4.2-§4.4), level grids and config validation.
+// Timestep lists (docs/design/samplers.md §4.2-§4.4), level grids and config validation.
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <set>
@@ -95,7 +95,7 @@ TEST_CASE("grids: destinations, final levels and continuous spacings", "[sampler
   CHECK(stride.to[8].timestep == 11);   // 111 - 100
   CHECK(stride.to[9].clean());
 
-  // The two DDIM readings differ visibly on the Gaussian test (SAMPLERS.md §4.2: up to 0.165).
+  // The two DDIM readings differ visibly on the Gaussian test (docs/design/samplers.md §4.2: up to 0.165).
   Eigen::VectorXd mu(1);
   mu << 1;
   Eigen::MatrixXd cov(1, 1);

@@ -1,4 +1,4 @@
-// Noise schedules against SAMPLERS.md §2 (tables to their printed digits) and the
+// Noise schedules against docs/design/samplers.md §2 (tables to their printed digits) and the
 // level identities every sampler relies on.
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -22,7 +22,7 @@ Schedule cosine() {
 }
 }  // namespace
 
-TEST_CASE("linear schedule matches the SAMPLERS.md 2.1 table", "[schedule]") {
+TEST_CASE("linear schedule matches the docs/design/samplers.md 2.1 table", "[schedule]") {
   const Schedule s;
   REQUIRE(s.num_train_steps() == 1000);
   struct Row {

@@ -164,7 +164,7 @@ TEST_CASE("room_box_mesh: one outward box per object, walls, openings and a floo
   CHECK(z_range("wall00").second == Approx(-1.5));
   CHECK(z_range("door00").first == Approx(-1.61));
   CHECK(z_range("door00").second == Approx(-1.49));
-  // The bed's colour is its METRICS.md palette entry.
+  // The bed's colour is its docs/design/metrics.md palette entry.
   CHECK(m.materials[bed->material].rgb == data::palette_color(v.class_index("double_bed"), v.num_classes()));
   // Without walls or floor only the boxes are left.
   MeshOptions bare;

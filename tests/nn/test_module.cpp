@@ -1,5 +1,5 @@
 // Module: dotted parameter paths, registration rules, train/eval, summaries,
-// the MODEL.md parameter counts, and state round trips through a checkpoint.
+// the docs/design/cascade.md parameter counts, and state round trips through a checkpoint.
 #include <catch2/catch.hpp>
 
 #include "core/ops/reduce.h"
@@ -100,8 +100,8 @@ TEST_CASE("summary counts parameters per child", "[nn]") {
   CHECK(table.find("Mlp(4 -> 8 -> 4, gelu)") != std::string::npos);
 }
 
-TEST_CASE("blocks have MODEL.md's exact parameter counts", "[nn]") {
-  // MODEL.md §3 table, d = 256: 5 × (self + cross) = 7,558,400; S4 (self + 2 cross) 9,200,640.
+TEST_CASE("blocks have docs/design/cascade.md's exact parameter counts", "[nn]") {
+  // docs/design/cascade.md §3 table, d = 256: 5 × (self + cross) = 7,558,400; S4 (self + 2 cross) 9,200,640.
   Rng rng(4);
   TransformerBlock b1(model_md_block(256, 1), rng);
   TransformerBlock b2(model_md_block(256, 2), rng);

@@ -266,7 +266,8 @@ TEST_CASE("training resumed from a checkpoint continues bit-exactly", "[nn][opti
 }
 
 TEST_CASE("AdamW step over 5.4 M parameters", "[bench]") {
-  // PERF.md §3/§4: the reference denoiser has 5,418,528 parameters; target <= 6 ms per step.
+  // docs/design/performance.md §3/§4: the reference denoiser has 5,418,528 parameters;
+  // target <= 6 ms per step.
   Rng rng(8);
   Var w(Tensor(Shape{5418528}), true);
   for (int64_t i = 0; i < w.numel(); ++i) w.value()[i] = 0.01f * static_cast<float>(i % 97);
@@ -300,6 +301,6 @@ TEST_CASE("AdamW step over 5.4 M parameters", "[bench]") {
               static_cast<long long>(buf.numel()), ms[reps / 2], ms[0], 7.0 * 4 * buf.numel() / (ms[0] * 1e6),
               ema_ms[reps / 2], clip_ms[reps / 2]);
   CHECK(pool_stats().fresh_bytes == fresh);  // no allocation per step
-  // Best of passes, as PERF.md quotes absolute times (the machine is shared and noisy).
+  // Best of passes, as docs/design/performance.md quotes absolute times (the machine is shared and noisy).
   CHECK(ms[0] <= 6.0);
 }

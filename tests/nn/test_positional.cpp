@@ -73,7 +73,7 @@ TEST_CASE("harmonic slot code: n-periodic harmonics, slots about equally far apa
 TEST_CASE("TimestepEmbedding: sinusoid -> Linear -> GELU -> Linear", "[nn]") {
   Rng rng(3);
   TimestepEmbedding te(128, 128, 128, rng);
-  CHECK(te.num_parameters() == 2 * (128 * 128 + 128));  // MODEL.md §10.1: time MLP 33,024
+  CHECK(te.num_parameters() == 2 * (128 * 128 + 128));  // docs/design/cascade.md §10.1: time MLP 33,024
   Var y = te.forward(Tensor::from({2}, {3.f, 999.f}));
   CHECK(y.shape() == Shape({2, 128}));
   CHECK(y.requires_grad());

@@ -1,4 +1,4 @@
-// Relation configs: the shipped files load, thresholds default to RELATIONS.md,
+// Relation configs: the shipped files load, thresholds default to docs/design/relations.md,
 // and mistakes are reported with the file and JSON pointer.
 #include <catch2/catch.hpp>
 
@@ -28,7 +28,7 @@ std::string error_of(const std::string& text) {
 }
 }  // namespace
 
-TEST_CASE("config: the shipped room-type configs load with the RELATIONS.md values", "[relation]") {
+TEST_CASE("config: the shipped room-type configs load with the docs/design/relations.md values", "[relation]") {
   for (const char* type : {"bedroom", "livingroom", "diningroom"}) {
     const RelationConfig c = test::config(type);
     CHECK(c.room_type == type);

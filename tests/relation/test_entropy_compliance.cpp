@@ -1,4 +1,4 @@
-// Entropy of relation distributions (RELATIONS.md §7) and compliance scoring (§8).
+// Entropy of relation distributions (docs/design/relations.md §7) and compliance scoring (§8).
 #include <catch2/catch.hpp>
 
 #include "core/error.h"

@@ -1,4 +1,4 @@
-// One hand-built scene per relation value (RELATIONS.md §3), plus the direction
+// One hand-built scene per relation value (docs/design/relations.md §3), plus the direction
 // rule's region properties on a dense grid.
 #include <catch2/catch.hpp>
 

@@ -1,4 +1,4 @@
-// Stage inputs and targets from a batch, per StageSpec (MODEL.md §1, §4, §8):
+// Stage inputs and targets from a batch, per StageSpec (docs/design/cascade.md §1, §4, §8):
 // what is noised, held clean, zeroed and weighted, and the IS normalisation of
 // the ε loss (summed over a slot's channels, divided by the valid slots).
 #include <catch2/catch.hpp>

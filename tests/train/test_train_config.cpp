@@ -45,7 +45,7 @@ TEST_CASE("train config: every shipped config loads and matches its model", "[tr
     REQUIRE(std::filesystem::exists(c.relations_path));
     const bool paper = e.path().filename().string().find("paper") != std::string::npos;
     if (paper) {
-      // MODEL.md §7: d = 512, batch 256, AdamW 1e-4, weight decay 0.02, EMA 0.9999.
+      // docs/design/cascade.md §7: d = 512, batch 256, AdamW 1e-4, weight decay 0.02, EMA 0.9999.
       REQUIRE(c.model.denoiser.d_model == 512);
       REQUIRE(c.batch_size == 256);
       REQUIRE(c.adamw.lr == Approx(1e-4));
@@ -57,7 +57,7 @@ TEST_CASE("train config: every shipped config loads and matches its model", "[tr
   REQUIRE(n == 6);
 }
 
-TEST_CASE("train config: defaults follow MODEL.md §7", "[train][config]") {
+TEST_CASE("train config: defaults follow docs/design/cascade.md §7", "[train][config]") {
   TrainConfig c = testing::tiny_config();
   REQUIRE(c.schedule.num_train_steps == 1000);
   REQUIRE(c.schedule.beta_start == Approx(1e-4));
