@@ -1,5 +1,5 @@
 // `caslayout bench ops`: throughput of the framework's core ops beside plain
-// Eigen calls of the same shapes, in the same run (PERF.md §2, issue 2 item 6).
+// Eigen calls of the same shapes, in the same run (docs/design/performance.md §2, issue 2 item 6).
 #include <cmath>
 #include <algorithm>
 #include <cstdio>
@@ -164,7 +164,7 @@ int run_bench_ops(const std::vector<std::string>& args) {
       if (!quick || s[2] == 768) bench_linear_b1(s[0], s[1], s[2], rng, rows);
   }
 
-  // Attention-sized batched products: (B·H) × [32×32]·[32×64] (PERF.md §2).
+  // Attention-sized batched products: (B·H) × [32×32]·[32×64] (docs/design/performance.md §2).
   {
     const int64_t batch = 64 * 8, m = 32, k = 32, n = 64;
     Var a(rnd({batch, m, k}, rng)), bb(rnd({batch, k, n}, rng));

@@ -47,7 +47,7 @@ struct Flags {
   int n = 1, steps = 0, seed = 0, batch = 16, threads = 1, limit = 0, keep_objects = -1, render_px = 256;
   int refine_steps = 40;
   int refine_restarts = infer::RefineOptions{}.restarts;
-  double guidance = 1.0;
+  double guidance = 1.0, layout_guidance = 0.0;
   bool no_floor_plan = false, no_png = false, no_sheet = false, graph_from_room = false, no_complete = false;
   bool add = false, quiet = false, no_clip = false, no_ties = false;
   std::vector<std::string> keeps;
@@ -105,6 +105,9 @@ int run_task(Task task, const std::vector<std::string>& args) {
   p.option("--model-table", &f.model_table, "FILE", "3D-FUTURE model table: set each object's model id");
   p.option("--relations", &f.relations, "FILE", "relation config (default: configs/relations/<room type>.json)");
   p.flag("--no-clip", &f.no_clip, "do not clip x0 estimates to the data range (see docs/inference.md)");
+  p.option("--layout-guidance", &f.layout_guidance, "W",
+           "guide the box stage's estimates out of walls and other objects with weight W (0 = off, the networks "
+           "alone; docs/inference.md)");
   p.flag("--quiet", &f.quiet, "no progress lines");
   if (task == Task::Complete) {
     p.option("--keep-objects", &f.keep_objects, "K", "keep the first K objects of each room (-1 = all)");
@@ -185,6 +188,8 @@ int run_task(Task task, const std::vector<std::string>& args) {
   po.refine.restarts = f.refine_restarts;
   po.symmetry_ties = task == Task::Graph && !f.no_ties;
   if (po.guidance_weight < 0) throw UsageError("--guidance expects a weight >= 0");
+  po.layout_guidance = f.layout_guidance;
+  if (!(f.layout_guidance >= 0)) throw UsageError("--layout-guidance expects a weight >= 0");
 
   infer::OutputOptions oo;
   oo.out_dir = f.out;

@@ -42,6 +42,7 @@ void print_scores(const char* what, const train::Scores& sc) {
 int run_score(const std::vector<std::string>& args) {
   std::string config, checkpoint, data, split = "val", sampler, run, json;
   int rooms = 0, steps = 0, seed = -1, threads = 1;
+  double layout_guidance = 0;
   ArgParser p("train score",
               "Score one weights file the way `caslayout train` scores its sampled validations: layouts sampled\n"
               "on the first N rooms of a split and the metrics of its stage (docs/training.md, \"Sampled\n"
@@ -55,6 +56,8 @@ int run_score(const std::vector<std::string>& args) {
   p.option("--sampler", &sampler, "NAME", "sampler preset (default: logging.sample_sampler)");
   p.option("--steps", &steps, "N", "sampler steps (default: logging.sample_steps)");
   p.option("--seed", &seed, "S", "sampling seed (default: logging.sample_seed)");
+  p.option("--layout-guidance", &layout_guidance, "W",
+           "box and cotrain: guide S4 out of walls and other objects with weight W (0 = the networks alone)");
   p.option("--run", &run, "DIR",
            "the run folder whose other stages relation_latent and box read (default: two levels above the checkpoint)");
   p.option("--threads", &threads, "N", "worker threads (default 1)");
@@ -65,12 +68,14 @@ int run_score(const std::vector<std::string>& args) {
   if (config.empty() || checkpoint.empty())
     throw UsageError("train score: --config FILE and --checkpoint FILE are required");
   if (rooms < 0 || steps < 0) throw UsageError("train score: --rooms and --steps must not be negative");
+  if (!(layout_guidance >= 0)) throw UsageError("train score: --layout-guidance expects a weight >= 0");
   set_num_threads(threads);
   train::TrainConfig cfg = train::load_train_config(config);
   if (!data.empty()) cfg.data_path = data;
   if (rooms > 0) cfg.sample_rooms = rooms;
   if (steps > 0) cfg.sample_steps = steps;
   if (seed >= 0) cfg.sample_seed = static_cast<uint64_t>(seed);
+  cfg.sample_layout_guidance = layout_guidance;
   if (!sampler.empty()) {
     diffusion::sampler_preset(sampler);  // an unknown name fails here, naming it
     cfg.sample_sampler = sampler;

@@ -77,7 +77,7 @@ NodeBatch make_batch(const std::vector<const Room*>& rooms, const BatchSpec& spe
     double known_frac = completion ? unif(rng) : 0.0;
     nb.has_floor_plan[b] = no_plan ? 0.f : 1.f;
 
-    // Slot order: a random permutation (MODEL.md §8) or identity.
+    // Slot order: a random permutation (docs/design/cascade.md §8) or identity.
     std::vector<size_t> slot(N);
     std::iota(slot.begin(), slot.end(), 0);
     if (spec.augment && spec.aug.permute_slots) std::shuffle(slot.begin(), slot.end(), rng);

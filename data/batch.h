@@ -1,10 +1,10 @@
 #pragma once
-// Batching rooms into the node-vector layout of MODEL.md §1-2: every room
+// Batching rooms into the node-vector layout of docs/design/cascade.md §1-2: every room
 // becomes n_max = max_furniture + m_max slots holding its building elements
 // (wall, door, window; given, never noised), its furniture, and None padding,
 // randomly permuted; plus a binary floor mask. The arrays are plain float
 // buffers with explicit dims (row-major), so the train layer can wrap them in
-// tensors without copying. Augmentations (MODEL.md §8) are applied here, each
+// tensors without copying. Augmentations (docs/design/cascade.md §8) are applied here, each
 // drawn from the caller's seeded generator.
 #include <array>
 #include <cstdint>
@@ -53,7 +53,7 @@ struct BatchSpec {
   double mask_extent = 3.1;
   bool augment = false;      // apply cfg augmentations
   AugmentConfig aug;
-  // Feature codes per jid (MODEL.md §6): codes_per_object indices in [0, code_size).
+  // Feature codes per jid (docs/design/cascade.md §6): codes_per_object indices in [0, code_size).
   std::map<std::string, std::vector<int>> feat_codes;
   int codes_per_object = 4, code_size = 64;
   std::string config_source;  // named in limit errors

@@ -1,5 +1,5 @@
 #pragma once
-// Gradient guidance on the x0 prediction (SAMPLERS.md §8), as an x0 hook of the
+// Gradient guidance on the x0 prediction (docs/design/samplers.md §8), as an x0 hook of the
 // samplers: x0' = x0̂ - η_t ∇_{x0} L(x0̂), applied before x0̂ enters the multistep
 // history, so DPM-Solver++ and UniPC (predictor and corrector) use the guided value
 // and DDPM/DDIM rebuild ε from it. One loss-gradient evaluation per model evaluation.

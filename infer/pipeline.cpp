@@ -13,6 +13,7 @@
 #include "data/raster.h"
 #include "diffusion/conditioning.h"
 #include "diffusion/guidance.h"
+#include "infer/layout_guidance.h"
 #include "diffusion/sampler.h"
 #include "infer/scene_state.h"
 #include "relation/vae_batch.h"
@@ -312,8 +313,15 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
     guidance = std::make_unique<diffusion::X0Guidance<float>>(gc, loss_grad, numel);
     hooks.x0 = guidance->hook();
   }
+  std::unique_ptr<data::LayoutPenaltyBatch> layout_pb;  // read by the layout guidance while sampling
+  if (spec.id == diffusion::StageId::Box && cx.opt.layout_guidance > 0) {
+    const int t_off = offset[static_cast<int>(Field::Translation)];
+    layout_pb = std::make_unique<data::LayoutPenaltyBatch>(layout_guidance_batch(ms, scenes, N, W, t_off, known));
+    guidance = make_layout_guidance(*layout_pb, cx.opt.layout_guidance, W, t_off, numel);
+    hooks.x0 = guidance->hook();
+  }
   sampler.run(x.data(), model, &rng, hooks);
-  if (guidance) {
+  if (guidance && s3) {
     result->guidance_loss_first = first_loss;
     result->guidance_loss_last = guidance->last_loss();
   }

@@ -1,6 +1,6 @@
 #pragma once
 // The cascaded sampler: S1 type -> S2 property -> S3 relation latent -> S4 box
-// (MODEL.md §1, §9), any contiguous subset, any sampler preset, batched.
+// (docs/design/cascade.md §1, §9), any contiguous subset, any sampler preset, batched.
 //  - Each stage runs the sampler over its noised fields on the slots that take
 //    part; everything known (building elements, kept attributes, latents from a
 //    graph) is held clean (diffusion/conditioning.h, HeldClean) and copied into the
@@ -56,6 +56,8 @@ struct PipelineOptions {
   int64_t serial_tokens = 64;
   double latent_clip = 5.0;
   double guidance_weight = 1.0;  // completion: relation-CE guidance of S3 (Damped rule)
+  // > 0: S4's x̂0 guided out of walls and other objects with this weight (infer/layout_guidance.h).
+  double layout_guidance = 0.0;
   // Graph requests: after S2, objects joined by a symmetry edge take one size and
   // one set of feature codes (infer/relation_refine.h, symmetry_tie_sources).
   bool symmetry_ties = true;

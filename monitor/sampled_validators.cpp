@@ -74,6 +74,7 @@ infer::PipelineOptions pipeline_options(const train::TrainConfig& cfg, StageId f
   po.sampler = diffusion::sampler_preset(cfg.sample_sampler);
   po.sampler.num_steps = cfg.sample_steps;
   po.seed = cfg.sample_seed;
+  po.layout_guidance = cfg.sample_layout_guidance;
   po.batch = 32;
   po.first = first;
   po.last = last;
@@ -83,6 +84,7 @@ infer::PipelineOptions pipeline_options(const train::TrainConfig& cfg, StageId f
 std::string describe_settings(const train::TrainConfig& cfg, size_t rooms) {
   std::ostringstream os;
   os << rooms << " val rooms, " << cfg.sample_sampler << " " << cfg.sample_steps << " steps, seed " << cfg.sample_seed;
+  if (cfg.sample_layout_guidance > 0) os << ", layout guidance " << cfg.sample_layout_guidance;
   return os.str();
 }
 

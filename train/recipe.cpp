@@ -135,7 +135,7 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
           std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, unused);
       frozen_vae->load_model(CheckpointReader(path), "model");
       frozen_vae->set_training(false);
-      // S3 targets are standardised latents (MODEL.md §4); the box stage alone reads raw means.
+      // S3 targets are standardised latents (docs/design/cascade.md §4); the box stage alone reads raw means.
       const bool standardise = stage->spec().noised.has(diffusion::Field::RelLatent);
       latents = std::make_unique<EncoderLatents>(*frozen_vae, path, standardise);
       latents->fit(data, cfg.batch_size_for(name), derive_seed(cfg.seed, SeedStream::Init, 100 + task_id(name)));

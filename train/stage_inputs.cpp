@@ -148,7 +148,7 @@ StageTargets make_stage_targets(const diffusion::StageSpec& spec, const data::No
         slot_truth(nb, f, s, latent, out);
       } else {
         // Zero placeholder, except where the value is known: building elements'
-        // own attributes, and completion-kept furniture (MODEL.md §8).
+        // own attributes, and completion-kept furniture (docs/design/cascade.md §8).
         const bool element = nb.element_mask[s] > 0.5f;
         const bool kept = nb.furniture_mask[s] > 0.5f && nb.known_mask[s] > 0.5f;
         if ((element && element_attribute(f)) || kept) slot_truth(nb, f, s, latent, out);

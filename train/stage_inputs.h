@@ -1,11 +1,11 @@
 #pragma once
 // From a batch to one stage's network input and regression targets, driven by
-// the StageSpec alone (MODEL.md §1, §4, §8):
+// the StageSpec alone (docs/design/cascade.md §1, §4, §8):
 //  - noised fields: x_t = α x0 + σ ε on the coordinates that carry loss, x0
 //    held clean elsewhere (diffusion/objective.h);
 //  - given fields: ground truth; zero placeholders: 0, except on building
 //    elements (their OBB is always known) and on completion-kept furniture
-//    (their attributes replace the placeholders, MODEL.md §8);
+//    (their attributes replace the placeholders, docs/design/cascade.md §8);
 //  - targets: ε (or x0 / v) with a per-element weight, the number of valid slots
 //    (the IS normalisation: squared errors summed over a slot's channels, divided
 //    by the slots), and the architectural OBBs for L_rc.

@@ -1,5 +1,7 @@
 #include "train/stage_task.h"
 
+#include <cmath>
+
 #include "core/error.h"
 #include "core/ops/elementwise.h"
 #include "core/ops/loss.h"
@@ -17,6 +19,7 @@ StageTaskOptions stage_task_options(const TrainConfig& cfg) {
   o.size_weight = cfg.size_weight;
   o.floor_weight = cfg.floor_weight;
   o.overlap_weight = cfg.overlap_weight;
+  o.geometry_alpha_power = cfg.geometry_alpha_power;
   return o;
 }
 
@@ -53,10 +56,10 @@ void StageTask::add_layout_terms(const TrainBatch& batch, const StageTargets& st
   std::vector<double> alpha_bar(st.t.size());
   for (size_t b = 0; b < st.t.size(); ++b) {
     const double a = schedule_.level(st.t[b]).alpha;
-    alpha_bar[b] = a * a;
+    alpha_bar[b] = std::pow(a * a, opt_.geometry_alpha_power);
   }
   CL_CHECK(opt_.furniture.has_value(), "stage ", spec_.name, ": the geometric losses need the furniture bounds");
-  const LayoutPenaltyBatch pb = make_layout_penalty_batch(batch.nodes, *opt_.furniture, alpha_bar);
+  const data::LayoutPenaltyBatch pb = data::make_layout_penalty_batch(batch.nodes, *opt_.furniture, alpha_bar);
   const Var x0 = predicted_x0(out, st, schedule_, opt_.objective.prediction);
   const std::pair<const char*, double> terms[2] = {{"loss_floor", opt_.floor_weight},
                                                     {"loss_overlap", opt_.overlap_weight}};
@@ -65,7 +68,7 @@ void StageTask::add_layout_terms(const TrainBatch& batch, const StageTargets& st
     Var v = name == terms[0].first ? floor_penalty(x0, t_off, r_off, pb) : overlap_penalty(x0, t_off, r_off, pb);
     lt->total = add(lt->total, scale(v, static_cast<float>(weight)));
     lt->terms.emplace_back(name, v);
-    lt->term_counts.push_back(static_cast<double>(std::max<int64_t>(1, pb.predicted)));
+    lt->term_counts.push_back(pb.divisor);
     lt->term_coefs.push_back(weight);
   }
 }
@@ -152,13 +155,14 @@ nlohmann::json StageTask::header() const {
         {"beta_end", s.beta_end},
         {"prediction", diffusion::to_string(opt_.objective.prediction)},
         {"t_min", opt_.objective.t_min}}},
-      // MODEL.md §3 / SAMPLERS.md §11.14: what the network was told as its time.
+      // docs/design/cascade.md §3 / docs/design/samplers.md §11.14: what the network was told as its time.
       {"time_input", diffusion::to_string(opt_.time_input)},
       {"losses",
        {{"recon_weight", opt_.recon_weight},
         {"size_weight", opt_.size_weight},
         {"floor_weight", opt_.floor_weight},
-        {"overlap_weight", opt_.overlap_weight}}}};
+        {"overlap_weight", opt_.overlap_weight},
+        {"geometry_alpha_power", opt_.geometry_alpha_power}}}};
   if (latent_source_) h["rel_latent"] = latent_source_->header();
   return h;
 }

@@ -1,13 +1,14 @@
 #pragma once
 // StageTask: any of the four CasLayout stages as a TrainTask, built from its
-// StageSpec (nothing here asks which stage it is). Loss (MODEL.md §4):
+// StageSpec (nothing here asks which stage it is). Loss (docs/design/cascade.md §4):
 //   loss_eps   = Σ over weighted coordinates of (ε̂ − ε)², divided by the number
 //                of valid slots (summed over a slot's channels, not averaged);
 //   loss_recon = (1/m) Σ_i ‖B̂_i − B_i‖² over the m building-element slots (L_rc);
 //   total      = loss_eps + recon_weight · loss_recon;
-// the size channels' terms of loss_eps count size_weight times (1 = MODEL.md);
+// the size channels' terms of loss_eps count size_weight times (1 = docs/design/cascade.md);
 // with floor_weight / overlap_weight > 0 the box stage adds the geometric terms
-// of train/layout_penalty.h on its x̂0, weighted by ᾱ_t (loss_floor, loss_overlap).
+// of train/layout_penalty.h on its x̂0, weighted by ᾱ_t^geometry_alpha_power (loss_floor,
+// loss_overlap).
 // Stages that read relation latents take them from a LatentSource (the frozen,
 // co-trained encoder) or, while co-training, from loss_with()'s argument.
 #include <memory>
@@ -41,6 +42,7 @@ struct StageTaskOptions {
   double recon_weight = 1.0;
   double size_weight = 1.0;
   double floor_weight = 0.0, overlap_weight = 0.0;
+  double geometry_alpha_power = 1.0;
   // The normaliser's furniture bounds (x̂0 back to metres); required by the geometric terms.
   std::optional<data::Bounds> furniture;
 };

@@ -133,7 +133,7 @@ void parse_diffusion(const JsonCursor& o, TrainConfig& c) {
 
 void parse_losses(const JsonCursor& o, TrainConfig& c) {
   o.reject_unknown_keys({"recon_weight", "size_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent",
-                         "cotrain_noisy_vae_weight", "floor_weight", "overlap_weight"});
+                         "cotrain_noisy_vae_weight", "floor_weight", "overlap_weight", "geometry_alpha_power"});
   c.recon_weight = get_num(o, "recon_weight", c.recon_weight, 0, 1e6);
   c.size_weight = get_num(o, "size_weight", c.size_weight, 0, 1e6);
   c.cotrain_vae_weight = get_num(o, "cotrain_vae_weight", c.cotrain_vae_weight, 0, 1e6);
@@ -141,6 +141,7 @@ void parse_losses(const JsonCursor& o, TrainConfig& c) {
   c.cotrain_noisy_vae_weight = get_num(o, "cotrain_noisy_vae_weight", c.cotrain_noisy_vae_weight, 0, 1e6);
   c.floor_weight = get_num(o, "floor_weight", c.floor_weight, 0, 1e6);
   c.overlap_weight = get_num(o, "overlap_weight", c.overlap_weight, 0, 1e6);
+  c.geometry_alpha_power = get_num(o, "geometry_alpha_power", c.geometry_alpha_power, 0, 100);
   std::string l = o.get_string("cotrain_latent", "sample");
   if (l != "sample" && l != "mean") o.at("cotrain_latent").fail("expected \"sample\" or \"mean\", got \"" + l + "\"");
   c.cotrain_latent = l == "mean" ? CotrainLatent::Mean : CotrainLatent::Sample;
@@ -423,6 +424,7 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
         {"cotrain_noisy_vae_weight", c.cotrain_noisy_vae_weight},
         {"floor_weight", c.floor_weight},
         {"overlap_weight", c.overlap_weight},
+        {"geometry_alpha_power", c.geometry_alpha_power},
         {"cotrain_latent", c.cotrain_latent == CotrainLatent::Mean ? "mean" : "sample"}}},
       {"stages", stages},
       {"logging",

@@ -7,7 +7,7 @@
 // InputErrors with a "did you mean".
 //
 // File shape (every key but "room_type" and "model" optional; defaults follow
-// MODEL.md §7):
+// docs/design/cascade.md §7):
 //   {"format": "caslayout-train", "version": 1, "room_type": "bedroom",
 //    "model": "../models/bedroom_cpu128.json", "vae": {VaeConfig keys},
 //    "relations": "../relations/bedroom.json",
@@ -18,7 +18,8 @@
 //    "ema": {"max_decay", "power"},
 //    "diffusion": {"beta_schedule", "num_train_steps", "beta_start", "beta_end", "prediction", "time_input", "t_min"},
 //    "losses": {"recon_weight", "size_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent",
-//               "cotrain_noisy_vae_weight", "floor_weight", "overlap_weight"},
+//               "cotrain_noisy_vae_weight", "floor_weight", "overlap_weight",
+//               "geometry_alpha_power"},
 //    "stages": {"<stage>": {"steps", "batch_size"[, "init_vae" (cotrain)]}, ...},
 //    "logging": {"val_every", "val_batches", "checkpoint_every", "keep_checkpoints", "progress_every",
 //                "sample_metrics", "sample_every", "sample_rooms", "sample_steps", "sample_sampler",
@@ -41,13 +42,13 @@
 namespace caslayout::train {
 
 // The trainable units `caslayout train --stage` accepts. "cotrain" is the relation
-// VAE and the box stage trained jointly (MODEL.md §5); "vae" and "box" alone are
+// VAE and the box stage trained jointly (docs/design/cascade.md §5); "vae" and "box" alone are
 // the no-co-training ablation.
 const std::vector<std::string>& known_task_names();
 // `--stage all`: type, property, cotrain, relation_latent (S3 needs the co-trained encoder).
 const std::vector<std::string>& recipe_task_names();
 
-// Which latent the box stage reads while co-training (MODEL.md §5, open point 12).
+// Which latent the box stage reads while co-training (docs/design/cascade.md §5, open point 12).
 enum class CotrainLatent { Sample, Mean };
 
 struct StageRun {
@@ -80,7 +81,7 @@ struct TrainConfig {
   std::string featcodes_path;    // feature-code table (data/featcodes.h); "" = none, S2 learns sizes only
   std::string train_split = "train", val_split = "val";
   std::string filter;            // "" or "atiss"
-  bool augment = true;           // MODEL.md §8 (the G variant); false = CasLayout without augmentation
+  bool augment = true;           // docs/design/cascade.md §8 (the G variant); false = CasLayout without augmentation
   data::AugmentConfig augmentations;  // from the data config, then overridden here
   bool augmentations_overridden = false;
   // Probability of training on the room mirrored left/right (X -> -X) with its
@@ -110,7 +111,7 @@ struct TrainConfig {
   int val_batch_size = 0;  // 0 = batch_size
 
   nn::AdamWConfig adamw;
-  double grad_clip = 10.0;        // MODEL.md §7 (DS value)
+  double grad_clip = 10.0;        // docs/design/cascade.md §7 (DS value)
   bool decay_matrices_only = false;
   nn::LrSchedule lr;
   nn::EmaConfig ema;
@@ -119,10 +120,10 @@ struct TrainConfig {
   diffusion::ObjectiveConfig objective;
   diffusion::TimeInput time_input = diffusion::TimeInput::Index;
 
-  double recon_weight = 1.0;  // L = L_eps + w·L_rc (MODEL.md §4: weight 1 [PROP])
-  // Weight of the 3 size channels in S2's ε loss (MODEL.md §4 sums all 259 of
+  double recon_weight = 1.0;  // L = L_eps + w·L_rc (docs/design/cascade.md §4: weight 1 [PROP])
+  // Weight of the 3 size channels in S2's ε loss (docs/design/cascade.md §4 sums all 259 of
   // size + feature codes with weight 1, so sizes carry about 1 % of the loss;
-  // short CPU schedules then leave sizes nearly class-blind). 1 = MODEL.md.
+  // short CPU schedules then leave sizes nearly class-blind). 1 = docs/design/cascade.md.
   double size_weight = 1.0;
   double cotrain_vae_weight = 1.0, cotrain_box_weight = 1.0;  // paper: 1 : 1
   // Weight of a second, VAE-only term in co-training: the relation loss of the same
@@ -132,8 +133,9 @@ struct TrainConfig {
   // from undoing what the noise taught the vae stage (docs/relation_vae.md,
   // session 7). 0 = off, the paper's loss.
   double cotrain_noisy_vae_weight = 0.0;
-  // The box stage's geometric terms on x̂0 (train/layout_penalty.h); 0 = off (MODEL.md's loss).
+  // The box stage's geometric terms on x̂0 (train/layout_penalty.h); 0 = off (docs/design/cascade.md's loss).
   double floor_weight = 0.0, overlap_weight = 0.0;
+  double geometry_alpha_power = 1.0;  // each room's geometric terms weighted by ᾱ_t^p
   CotrainLatent cotrain_latent = CotrainLatent::Sample;
 
   std::map<std::string, StageRun> stages;  // by task name
@@ -154,6 +156,9 @@ struct TrainConfig {
   int sample_steps = 15;
   std::string sample_sampler = "unipc";
   uint64_t sample_seed = 1;
+  // S4's layout guidance weight while sampling (0 = off, the networks alone); not a config key:
+  // `train score --layout-guidance W` sets it to score guided sampling (infer/layout_guidance.h).
+  double sample_layout_guidance = 0.0;
   // logging.keep_best: task -> metric whose best sampled score keeps best.ckpt.
   // A plain string in the config applies to every task that logs that metric.
   std::map<std::string, std::string> keep_best;

@@ -3,7 +3,7 @@
 // picked at run time for the CPU; faster than Eigen 3.4 on the model's shapes),
 // Eigen's GEMM on a CPU with neither; Eigen's own threading is off
 // (EIGEN_DONT_PARALLELIZE). Large products are split over threads by output rows
-// or columns here (PERF.md §2).
+// or columns here (docs/design/performance.md §2).
 #include "core/var.h"
 
 namespace caslayout {

@@ -105,6 +105,7 @@ expect_bad unknown_class "throne" sample graph "${common[@]}" --no-floor-plan --
 echo '{"polygon": [[0, 0], [1, 0]]}' >"$tmp/two.json"
 expect_bad polygon "at least 3 points" sample generate "${common[@]}" --room "$tmp/two.json"
 expect_bad sampler "--sampler" sample generate "${common[@]}" --no-floor-plan --sampler euler
+expect_bad layout_guidance "--layout-guidance" sample generate "${common[@]}" --no-floor-plan --layout-guidance -1
 expect_bad restarts "--refine-restarts" sample graph "${common[@]}" --no-floor-plan --graph "$tmp/g.json" --refine-restarts 0
 expect_bad no_models "--models" sample generate --no-floor-plan
 expect_bad no_room "--room" sample rearrange --models "$models"

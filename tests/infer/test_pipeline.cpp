@@ -1,12 +1,14 @@
 // The model set loader and the cascaded pipeline on the tiny shipped model set.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
 
 #include "core/checkpoint_io.h"
 #include "core/error.h"
+#include "data/polygon.h"
 #include "infer/pipeline.h"
 #include "infer/tasks.h"
 #include "tests/infer/test_pipeline_util.h"
@@ -245,4 +247,58 @@ TEST_CASE("pipeline: requests that do not fit are InputErrors before sampling", 
     r.room.room_type = "livingroom";
     CHECK(error_of([&] { run_pipeline(ms, {r}, fast_options()); }).find("livingroom") != std::string::npos);
   }
+}
+
+namespace {
+
+// Σ over objects of how far their footprint corners lie outside the floor (metres).
+double outside_total(const std::vector<data::Room>& rooms) {
+  double total = 0;
+  for (const auto& r : rooms)
+    for (const auto& o : r.objects) {
+      const auto u = o.obb.axis_x(), v = o.obb.axis_y();
+      for (int k = 0; k < 4; ++k) {
+        const double sx = (k == 1 || k == 2) ? 1 : -1, sy = k >= 2 ? 1 : -1;
+        const double x = o.obb.cx + sx * o.obb.hx * u[0] + sy * o.obb.hy * v[0];
+        const double y = o.obb.cy + sx * o.obb.hx * u[1] + sy * o.obb.hy * v[1];
+        if (data::point_in_polygon(r.floor_polygon, x, y)) continue;
+        double best = INFINITY;
+        const auto& p = r.floor_polygon;
+        for (size_t i = 0, j = p.size() - 1; i < p.size(); j = i++) {
+          const double ex = p[i][0] - p[j][0], ey = p[i][1] - p[j][1];
+          const double t = std::clamp(((x - p[j][0]) * ex + (y - p[j][1]) * ey) / (ex * ex + ey * ey), 0.0, 1.0);
+          best = std::min(best, std::hypot(x - p[j][0] - t * ex, y - p[j][1] - t * ey));
+        }
+        total += best;
+      }
+    }
+  return total;
+}
+
+}  // namespace
+
+TEST_CASE("pipeline: layout guidance moves S4's boxes towards the floor and changes nothing before S4", "[infer]") {
+  const ModelSet& ms = testing::tiny_models();
+  TaskInput ti;
+  ti.rooms = testing::sample_bedrooms("test", 4);
+  ti.samples_per_room = 2;
+  auto req = make_requests(ti);
+  PipelineOptions plain = fast_options("unipc", 10), guided = plain;
+  guided.layout_guidance = 20;
+  const auto a = run_pipeline(ms, req, plain), b = run_pipeline(ms, req, guided);
+  REQUIRE(a.rooms.size() == b.rooms.size());
+  for (size_t i = 0; i < a.rooms.size(); ++i) {
+    REQUIRE(a.rooms[i].objects.size() == b.rooms[i].objects.size());
+    for (size_t k = 0; k < a.rooms[i].objects.size(); ++k) {
+      CHECK(a.rooms[i].objects[k].label == b.rooms[i].objects[k].label);
+      CHECK(a.rooms[i].objects[k].obb.hx == b.rooms[i].objects[k].obb.hx);  // sizes come from S2
+    }
+  }
+  const double before = outside_total(a.rooms), after = outside_total(b.rooms);
+  INFO("outside distance summed over corners: " << before << " m plain, " << after << " m guided");
+  // The tiny set's networks (30 steps of training) saturate at the room's corners, so
+  // this checks the direction of the push, not its size (docs/inference.md has the
+  // bedroom set's figures).
+  REQUIRE(before > 0.5);
+  CHECK(after < 0.95 * before);
 }

@@ -1,4 +1,5 @@
-// The box stage's geometric terms (train/layout_penalty.h): values on hand-made
+// The layout penalties (data/layout_penalty.h) and their training ops
+// (train/layout_penalty.h): values on hand-made
 // rooms, the hinge against the real layout, kept objects, and finite-difference
 // gradients through translation and rotation.
 #include <catch2/catch.hpp>
@@ -18,7 +19,7 @@ constexpr int kW = 5;  // x0 channels: translation (3), rotation (2), as the box
 // A batch of `rooms` rooms, each a 4 m × 4 m square floor centred at 0, with N slots
 // of furniture given as (X, Y, Z, θ, hx, hy, hz) in metres. ground = 4 m, Z in [0, 2].
 struct Scene {
-  LayoutPenaltyBatch pb;
+  data::LayoutPenaltyBatch pb;
   Tensor x0;  // the "predicted" layout, initially the truth
 
   Scene(int rooms, const std::vector<std::array<double, 7>>& boxes) {
@@ -29,7 +30,7 @@ struct Scene {
     pb.free.assign(static_cast<size_t>(rooms * N), 1);
     pb.weight.assign(static_cast<size_t>(rooms), 1.0);
     pb.floors.assign(static_cast<size_t>(rooms), data::Polygon{{-2, -2}, {2, -2}, {2, 2}, {-2, 2}});
-    pb.predicted = rooms * N;
+    pb.divisor = rooms * N;
     x0 = Tensor::zeros({rooms, N, kW});
     for (int b = 0; b < rooms; ++b)
       for (int i = 0; i < N; ++i) set(b, i, boxes[static_cast<size_t>(i)], true);
@@ -48,7 +49,7 @@ struct Scene {
 };
 
 // A unit (cos, sin) is read as a direction of length k (layout_penalty.h).
-const double k = 1 / std::sqrt(1 + kLayoutRotationEps);
+const double k = 1 / std::sqrt(1 + data::kLayoutRotationEps);
 
 double floor_of(const Scene& s) { return floor_penalty(Var(s.x0), 0, 3, s.pb).value()[0]; }
 double overlap_of(const Scene& s) { return overlap_penalty(Var(s.x0), 0, 3, s.pb).value()[0]; }
@@ -75,6 +76,14 @@ TEST_CASE("layout penalty: only the excess over the real room's own overshoot co
   CHECK(floor_of(s) == Approx(2 * (1.75 + 0.4 * k - 2.1) / 4).epsilon(1e-5));
   s.set(0, 0, {1.6, 0, 0.5, 0, 0.4, 0.3, 0.5}, false);  // less than the truth: no charge
   CHECK(floor_of(s) == 0);
+  // Without the hinge (sampling guidance: no real room), all of the overshoot counts.
+  s.pb.hinge_on_truth = false;
+  s.set(0, 0, {1.75, 0, 0.5, 0, 0.4, 0.3, 0.5}, false);
+  CHECK(floor_of(s) == Approx(2 * (1.75 + 0.4 * k - 2) / 4).epsilon(1e-5));
+  std::vector<float> g(static_cast<size_t>(kW), 0.f);
+  const double v = data::floor_penalty(s.pb, s.x0.data(), kW, 0, 3, g.data(), 2.0);
+  CHECK(v == Approx(floor_of(s)));
+  CHECK(g[0] == Approx(2.0 * 2 * 0.25 * 4).epsilon(1e-4));  // two corners, 1/4 each, ×ground 4, ×scale 2
 }
 
 TEST_CASE("layout penalty: penetration depths over the smaller box, beyond the real overlap",
@@ -105,7 +114,7 @@ TEST_CASE("layout penalty: room weights, kept objects and rooms without a floor 
   CHECK(overlap_of(s) == Approx((0.75 * k - 0.1) * 0.75 * k * 0.75 / 0.125 * (1.0 + 0.25) / 4).epsilon(1e-5));
   // Room 0's big box kept (its pose given): only the small one gets a gradient.
   s.pb.free[0] = 0;
-  s.pb.predicted = 3;
+  s.pb.divisor = 3;
   Var x(s.x0, true);
   overlap_penalty(x, 0, 3, s.pb).backward();
   for (int c = 0; c < kW; ++c) CHECK(x.grad()[c] == 0);
