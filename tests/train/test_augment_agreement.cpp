@@ -12,6 +12,7 @@
 #include <map>
 
 #include "data/layout.h"
+#include "data/layout_penalty.h"
 #include "train/train_data.h"
 #include "train_test_util.h"
 
@@ -130,4 +131,42 @@ TEST_CASE("augmentation: quarter-turned and mirrored rooms keep objects and wall
       INFO("mirrored " << mirror << ", quarter turns " << k);
       CHECK(seen[{mirror, k}] > 0);
     }
+}
+
+TEST_CASE("augmentation: the batch's floor polygon turns with its furniture (what the geometric losses read)",
+          "[train][augment][layout_penalty]") {
+  TrainConfig cfg = testing::tiny_config();
+  cfg.augment = true;
+  cfg.augmentations.rotate_90 = true;
+  cfg.augmentations.permute_slots = true;
+  cfg.augmentations.p_no_floor_plan = 0;
+  cfg.augmentations.p_completion = 0;
+  cfg.augmentations_overridden = true;
+  for (double p_mirror : {0.0, 1.0}) {
+    cfg.p_mirror = p_mirror;
+    TrainData d(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+    const size_t n = d.num_rooms(Split::Train);
+    std::vector<size_t> ids(n);
+    for (size_t i = 0; i < n; ++i) ids[i] = i;
+    std::vector<double> totals;
+    for (uint64_t seed = 1; seed <= 6; ++seed) {
+      const data::NodeBatch& nb = d.make(Split::Train, ids, seed).nodes;
+      data::LayoutPenaltyBatch pb = data::make_layout_penalty_batch(nb, d.normalizer().furniture,
+                                                                    std::vector<double>(n, 1.0));
+      pb.hinge_on_truth = false;  // the real furniture's own overshoot, not an excess over it
+      std::vector<float> x0(static_cast<size_t>(nb.B) * nb.N * 5);
+      for (size_t s = 0; s < static_cast<size_t>(nb.B) * nb.N; ++s) {
+        for (int q = 0; q < 3; ++q) x0[s * 5 + q] = nb.translation[s * 3 + q];
+        for (int q = 0; q < 2; ++q) x0[s * 5 + 3 + q] = nb.rotation[s * 2 + q];
+      }
+      totals.push_back(data::floor_penalty(pb, x0.data(), 5, 0, 3, nullptr));
+    }
+    INFO("mirror " << p_mirror << ": mean corner outside distance " << totals[0] << " m");
+    // Real furniture stands on its floor: a flipped axis or a polygon left unturned would
+    // put corners metres outside.
+    CHECK(totals[0] < 0.05);
+    // Quarter turns and the mirror move polygon and furniture together: the same overshoot
+    // for every draw of turns.
+    for (double t : totals) CHECK(t == Approx(totals[0]).epsilon(1e-4).margin(1e-6));
+  }
 }
