@@ -61,11 +61,15 @@ void StageTask::add_layout_terms(const TrainBatch& batch, const StageTargets& st
   CL_CHECK(opt_.furniture.has_value(), "stage ", spec_.name, ": the geometric losses need the furniture bounds");
   const data::LayoutPenaltyBatch pb = data::make_layout_penalty_batch(batch.nodes, *opt_.furniture, alpha_bar);
   const Var x0 = predicted_x0(out, st, schedule_, opt_.objective.prediction);
-  const std::pair<const char*, double> terms[2] = {{"loss_floor", opt_.floor_weight},
-                                                    {"loss_overlap", opt_.overlap_weight}};
-  for (const auto& [name, weight] : terms) {
+  using Penalty = Var (*)(const Var&, int, int, const data::LayoutPenaltyBatch&);
+  const struct {
+    const char* name;
+    double weight;
+    Penalty penalty;
+  } terms[2] = {{"loss_floor", opt_.floor_weight, floor_penalty}, {"loss_overlap", opt_.overlap_weight, overlap_penalty}};
+  for (const auto& [name, weight, penalty] : terms) {
     if (weight <= 0) continue;
-    Var v = name == terms[0].first ? floor_penalty(x0, t_off, r_off, pb) : overlap_penalty(x0, t_off, r_off, pb);
+    Var v = penalty(x0, t_off, r_off, pb);
     lt->total = add(lt->total, scale(v, static_cast<float>(weight)));
     lt->terms.emplace_back(name, v);
     lt->term_counts.push_back(pb.divisor);

@@ -67,18 +67,25 @@ Agreement agreement(const TrainBatch& tb, const TrainData& data, int64_t b) {
   return a;
 }
 
-}  // namespace
-
-TEST_CASE("augmentation: quarter-turned and mirrored rooms keep objects and walls where their mask is",
-          "[train][augment]") {
+// Quarter turns and slot permutation on; every wall present, always a floor plan,
+// no completion (so every object is predicted and every room has its polygon).
+TrainConfig turned_rooms_config() {
   TrainConfig cfg = testing::tiny_config();
   cfg.augment = true;
   cfg.augmentations.rotate_90 = true;
   cfg.augmentations.permute_slots = true;
-  cfg.augmentations.p_mask_elements = 0;  // every wall present
+  cfg.augmentations.p_mask_elements = 0;
   cfg.augmentations.p_no_floor_plan = 0;
   cfg.augmentations.p_completion = 0;
   cfg.augmentations_overridden = true;
+  return cfg;
+}
+
+}  // namespace
+
+TEST_CASE("augmentation: quarter-turned and mirrored rooms keep objects and walls where their mask is",
+          "[train][augment]") {
+  TrainConfig cfg = turned_rooms_config();
   cfg.p_mirror = 0;
   TrainData plain(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
   cfg.p_mirror = 1;
@@ -135,13 +142,7 @@ TEST_CASE("augmentation: quarter-turned and mirrored rooms keep objects and wall
 
 TEST_CASE("augmentation: the batch's floor polygon turns with its furniture (what the geometric losses read)",
           "[train][augment][layout_penalty]") {
-  TrainConfig cfg = testing::tiny_config();
-  cfg.augment = true;
-  cfg.augmentations.rotate_90 = true;
-  cfg.augmentations.permute_slots = true;
-  cfg.augmentations.p_no_floor_plan = 0;
-  cfg.augmentations.p_completion = 0;
-  cfg.augmentations_overridden = true;
+  TrainConfig cfg = turned_rooms_config();
   for (double p_mirror : {0.0, 1.0}) {
     cfg.p_mirror = p_mirror;
     TrainData d(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
