@@ -102,7 +102,8 @@ function(caslayout_layer name)
   endif()
 endfunction()
 
-# Layers: core <- nn <- diffusion, relation <- train, infer, eval; data uses core only.
+# Layers: core <- nn <- diffusion, relation <- train, infer, eval; data uses core only;
+# serve (the HTTP server over infer) <- cli.
 add_subdirectory(core)
 add_subdirectory(data)
 add_subdirectory(nn)
@@ -112,6 +113,7 @@ add_subdirectory(train)
 add_subdirectory(infer)
 add_subdirectory(eval)
 add_subdirectory(monitor)
+add_subdirectory(serve)
 add_subdirectory(cli)
 
 if(CASLAYOUT_TESTS)

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Fails if a source folder includes a header of a folder it must not depend on
 # (docs/design/style.md B2): core <- nn <- diffusion, relation <- train, infer, eval <- monitor;
+# infer <- serve;
 # data uses core only.
 root="${1:-.}"
 cd "$root" || exit 2
-grep -rHE '^#include "[a-z_]+/' core data nn diffusion relation train infer eval monitor \
+grep -rHE '^#include "[a-z_]+/' core data nn diffusion relation train infer eval monitor serve \
     --include='*.h' --include='*.cpp' 2>/dev/null |
 awk '
 BEGIN {
@@ -17,6 +18,7 @@ BEGIN {
   allowed["infer"] = " core nn data diffusion relation infer ";
   allowed["eval"] = " core nn data relation eval ";
   allowed["monitor"] = " core nn data diffusion relation train infer eval monitor ";
+  allowed["serve"] = " core nn data diffusion relation infer serve ";
   bad = 0;
 }
 {

@@ -6,7 +6,7 @@
 # about a third of the build); unset, everything is built (scripts/test.sh).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-pkgs=(cmake g++ make libeigen3-dev nlohmann-json3-dev libstb-dev catch2 zlib1g-dev)
+pkgs=(cmake g++ make libeigen3-dev nlohmann-json3-dev libstb-dev catch2 zlib1g-dev libcpp-httplib-dev)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
