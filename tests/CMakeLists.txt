@@ -47,6 +47,7 @@ caslayout_tests(train caslayout_train)
 caslayout_tests(infer caslayout_infer)
 caslayout_tests(eval caslayout_eval)
 caslayout_tests(monitor caslayout_monitor)
+caslayout_tests(serve caslayout_serve)
 
 # CLI-level tests: exit codes and messages of the real binary.
 file(GLOB cli_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.sh)
@@ -80,3 +81,11 @@ add_test(NAME coverage_quick
                  --data ${PROJECT_SOURCE_DIR}/samples/ssr3dfront --models ${PROJECT_SOURCE_DIR}/models
                  --rooms 3 --samplers unipc:15,dpm++3m:25 --out ${PROJECT_BINARY_DIR}/coverage_quick)
 set_tests_properties(coverage_quick PROPERTIES LABELS slow TIMEOUT 1200)
+
+# The page of `caslayout serve` in headless Chromium (playwright-core), label browser:
+# `ctest -L browser`. Its setup is scripts/setup_web.sh; without Chromium or the npm
+# packages it reports "skipped" with the reason (exit 77).
+add_test(NAME browser_page
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/browser/run.sh $<TARGET_FILE:caslayout> ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR}/browser_test)
+set_tests_properties(browser_page PROPERTIES LABELS browser SKIP_RETURN_CODE 77 TIMEOUT 600)
