@@ -252,6 +252,8 @@ struct Service::Impl {
       json j = c.raw();
       if (!j.contains("format")) j["format"] = "caslayout-room";
       if (!j.contains("version")) j["version"] = data::kRoomJsonVersion;
+      if (!j.contains("uid")) j["uid"] = "request";
+      if (!j.contains("room_type")) j["room_type"] = m.set->room_type();
       std::vector<data::Room> rs = data::parse_rooms_text(j.dump(), std::string(kRequest) + " " + c.pointer(),
                                                           &m.set->vocab());
       if (rs.size() != 1) c.fail("expected one room");

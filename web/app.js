@@ -114,8 +114,9 @@ function showInspector() {
   if (!o) { el.textContent = 'click an object'; el.className = 'muted'; $('relations').innerHTML = ''; return; }
   el.className = '';
   const deg = (o.angle * 180) / Math.PI;
+  const node = S.relations && S.relations.nodes.find((n) => n.kind === 'furniture' && n.source === i);
   el.innerHTML = `<table>
-    <tr><td>object</td><td>${i}: <b>${o.label}</b>${o.jid ? ` (${o.jid})` : ''}</td></tr>
+    <tr><td>object</td><td>${i}: <b>${o.label}</b>${node ? ` — graph id ${node.id}` : ''}${o.jid ? ` (${o.jid})` : ''}</td></tr>
     <tr><td>size</td><td>${fmt(2 * o.half_size[0])} × ${fmt(2 * o.half_size[2])} × ${fmt(2 * o.half_size[1])} m (w × d × h)</td></tr>
     <tr><td>position</td><td>X ${fmt(o.translation[0])}, Y ${fmt(o.translation[2])}, height ${fmt(o.translation[1])} m</td></tr>
     <tr><td>angle</td><td>${deg.toFixed(1)}°</td></tr></table>`;
@@ -455,7 +456,7 @@ async function main() {
 // For the browser test: what is shown and what was drawn.
 window.caslayout = {
   state: () => S,
-  drawn2d: () => plan.drawn.map((d) => ({ index: d.index, label: d.label, center: d.center, corners: d.corners })),
+  drawn2d: () => plan.drawn.map((d) => ({ index: d.index, label: d.label, center: d.center, corners: d.corners, color: d.color })),
   toPx: (p) => plan.toPx(p),
   meshes3d: () => (scene && scene.ok ? scene.meshes.map((m) => ({ index: m.userData.index, label: m.userData.label, position: m.position.toArray(), rotationY: m.rotation.y })) : null),
 };

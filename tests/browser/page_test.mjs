@@ -108,8 +108,8 @@ try {
 
   // Generate 3 samples quickly, flip to the second and back.
   await page.fill('#n', '3');
-  await page.selectOption('#sampler', 'ddim');
-  await page.fill('#steps', '10');
+  await page.selectOption('#sampler', 'unipc');
+  await page.fill('#steps', '0');
   await page.fill('#seed', '7');
   await page.click('#generate');
   await waitDone('generate:');
@@ -165,6 +165,19 @@ try {
   check(after.count > 1, `completion added objects (${after.count} in sample 1)`);
   check(after.locks[0] && after.locks[0].position, 'the lock moved with the object (now object 0)');
   await checkDrawn('completed');
+  // Click the locked object (now object 0): the inspector shows it with its relations.
+  const at = await page.evaluate(() => {
+    const o = window.caslayout.state().room.objects[0];
+    const c = window.caslayout.toPx([o.translation[0], o.translation[2]]);
+    const r = document.getElementById('plan').getBoundingClientRect();
+    const k = r.width / document.getElementById('plan').width;
+    return { x: r.left + c[0] * k, y: r.top + c[1] * k };
+  });
+  await page.mouse.click(at.x, at.y);
+  await page.waitForTimeout(300);
+  const sel = await page.evaluate(() => window.caslayout.state().selected);
+  check(sel >= 0, `a click selects object ${sel}`);
+  check(await page.isChecked('#lock-all') === (sel === 0), 'the inspector shows the lock of the clicked object');
   await page.screenshot({ path: join(out, '3_completed.png') });
 
   // Undo brings back the dragged room.

@@ -119,14 +119,18 @@ json fast_request(const std::string& task) {
   return {{"task", task}, {"models", "bedroom"}, {"sampler", "ddim"}, {"steps", 4}, {"seed", 3}, {"n", 2}};
 }
 
+// A bundled room with its real furniture (the one with the most objects).
 json generated_room() {
-  json req = fast_request("generate");
-  req["room"] = first_room_id();
-  req["n"] = 1;
   int st = 0;
-  json j = post_json("/api/sample", req, &st);
+  json rooms = get_json("/api/rooms?models=bedroom", &st);
   REQUIRE(st == 200);
-  return j["samples"][0]["room"];
+  std::string best;
+  int most = -1;
+  for (const auto& r : rooms["rooms"])
+    if (r["objects"].get<int>() > most) most = r["objects"], best = r["id"];
+  json j = get_json("/api/rooms/" + best, &st);
+  REQUIRE(st == 200);
+  return j["room"];
 }
 
 long rss_kib() {
