@@ -103,6 +103,8 @@ int run_serve(const std::vector<std::string>& args) {
   serve::HttpServer server(service, ho);
   const int bound = server.bind();
   for (const auto& line : service.describe()) std::cerr << "serve: " << line << "\n";
+  if (host != "127.0.0.1" && host != "localhost" && host != "::1")
+    std::cerr << "serve: listening on " << host << ": other machines can reach it, and it has no authentication\n";
   if (!port_file.empty()) {
     std::ofstream(port_file + ".tmp") << bound << "\n";
     fs::rename(port_file + ".tmp", port_file);

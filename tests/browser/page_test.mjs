@@ -212,12 +212,30 @@ try {
     check(dl.suggestedFilename().endsWith(`.${fmt}`), `downloaded ${dl.suggestedFilename()}`);
   }
 
+  // Upload a polygon floor plan with a door and a window, and generate on it.
+  const plan = {
+    format: 'caslayout-floor-plan', uid: 'studio', room_type: 'bedroom', ceiling: 2.8,
+    polygon: [[-2, -1.6], [2, -1.6], [2, 1.6], [-2, 1.6]],
+    doors: [{ from: [-1.2, 1.6], to: [-0.3, 1.6] }],
+    windows: [{ from: [2, -0.8], to: [2, 0.8] }],
+  };
+  await page.setInputFiles('#upload', { name: 'studio.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify(plan)) });
+  await page.waitForFunction(() => document.getElementById('status').textContent.startsWith('uploaded') ||
+    document.getElementById('status').textContent.startsWith('upload '));
+  check((await status()).startsWith('uploaded studio.json'), `upload: "${(await status()).slice(0, 100)}"`);
+  const els = await page.evaluate(() => window.caslayout.state().room.elements.map((e) => e.type));
+  check(els.includes('door') && els.includes('window'), `the uploaded plan has its door and window (${els.join(', ')})`);
+  await page.click('#generate');
+  await waitDone('generate:');
+  await checkDrawn('uploaded');
+  await page.screenshot({ path: join(out, '5_uploaded.png') });
+
   // A bad request shows the server's message and the page keeps working.
   await page.evaluate(() => { document.getElementById('graph').value = '{"object_list": ["spaceship_1"]}'; });
   await page.click('#graph-run');
   await page.waitForFunction(() => !window.caslayout.state().busy && document.getElementById('status').textContent.startsWith('error'));
   check((await status()).includes('spaceship'), `a bad graph shows the server's message: "${(await status()).slice(0, 120)}"`);
-  await page.screenshot({ path: join(out, '5_error.png') });
+  await page.screenshot({ path: join(out, '6_error.png') });
   check(consoleErrors.length === 0, `no errors in the page's console${consoleErrors.length ? ': ' + consoleErrors.join(' | ') : ''}`);
 } catch (e) {
   console.log(`FAIL exception: ${e.stack || e}`);

@@ -23,6 +23,7 @@ if [[ ! -d "$src/web/node_modules/playwright-core" || ! -f "$src/web/node_module
   exit 77
 fi
 mkdir -p "$out"
+rm -f "$out"/*.png "$out"/download.*
 port_file="$out/port"
 rm -f "$port_file"
 "$bin" serve --models "$src/models/bedroom" --rooms "$src/samples/ssr3dfront/bedroom" --split test \
