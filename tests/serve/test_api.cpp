@@ -487,7 +487,7 @@ TEST_CASE("serve: a sampling request while one runs is answered busy when the qu
     return json::parse(r->body)["rooms"][0]["id"].get<std::string>();
   }();
   json slow = {{"task", "generate"}, {"models", "bedroom"}, {"room", room}, {"sampler", "ddpm"},
-               {"steps", 400}, {"n", 4}, {"batch", 1}};
+               {"steps", 150}, {"n", 2}, {"batch", 1}};
   std::atomic<int> slow_status{0};
   std::thread t([&] {
     httplib::Client c2("127.0.0.1", s.port);
