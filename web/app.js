@@ -372,6 +372,8 @@ function wire() {
   // every sample); the model adds and places the rest.
   $('complete').addEventListener('click', () => {
     const locked = lockedIndices();
+    // Nothing locked: the rest is everything, a new layout for the floor plan.
+    if (!locked.length) { $('generate').click(); return; }
     const room = clone(S.room);
     room.objects = locked.map((i) => S.room.objects[i]);
     sample({ task: 'complete', ...params(), room }, { keptFirst: locked.length });
