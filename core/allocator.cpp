@@ -1,5 +1,6 @@
 #include "core/allocator.h"
 
+#include <cstdint>
 #include <cstdlib>
 #include <mutex>
 #include <new>
@@ -66,6 +67,12 @@ void pool_free(float* p, size_t capacity) {
   std::lock_guard<std::mutex> lock(pl.mu);
   pl.free_lists[capacity].push_back(p);
   pl.stats.live_bytes -= capacity * sizeof(float);
+}
+
+float* aligned_floats(std::vector<float>& buf, size_t n) {
+  if (buf.size() < n + 16) buf.resize(n + 16);
+  const auto p = reinterpret_cast<uintptr_t>(buf.data());
+  return reinterpret_cast<float*>((p + 63) & ~uintptr_t{63});
 }
 
 PoolStats pool_stats() {

@@ -6,6 +6,7 @@
 // its first iteration; pool_stats() lets tests and benchmarks prove that.
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace caslayout {
 
@@ -24,5 +25,13 @@ void pool_free(float* p, size_t capacity);
 PoolStats pool_stats();
 // Releases every cached (free) block to the system; live blocks are untouched.
 void pool_trim();
+
+// n floats of buf from its first 64-byte boundary (buf grows as needed, never
+// shrinks): per-thread scratch whose alignment never depends on where malloc put it.
+// Eigen splits a row into a scalar head, packets and a scalar tail by the address,
+// and exp() and sum() round differently on the two paths, so scratch at a
+// heap-dependent address made results depend on unrelated allocations (the sampled
+// layouts changed with the length of the --out path).
+float* aligned_floats(std::vector<float>& buf, size_t n);
 
 }  // namespace caslayout

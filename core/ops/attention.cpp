@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 
+#include "core/allocator.h"
 #include "core/error.h"
 #include "core/parallel.h"
 
@@ -40,17 +41,16 @@ struct Masks {
 };
 
 // Per-thread scratch that persists across calls (OpenMP keeps its threads), so
-// the per-(b, h) loops never allocate in steady state.
+// the per-(b, h) loops never allocate in steady state; 64-byte aligned, so that the
+// softmax rows round the same wherever the heap put the buffer (core/allocator.h).
 float* scratch(size_t n) {
   thread_local std::vector<float> buf;
-  if (buf.size() < n) buf.resize(n);
-  return buf.data();
+  return aligned_floats(buf, n);
 }
 // A second per-thread buffer: the combined key × attention mask of one row.
 float* scratch_keep(size_t n) {
   thread_local std::vector<float> buf;
-  if (buf.size() < n) buf.resize(n);
-  return buf.data();
+  return aligned_floats(buf, n);
 }
 
 // In place on s (Nq × Nk, ld = Nk): masked softmax over each row. Disallowed

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/allocator.h"
 #include "core/cpu_features.h"
 #include "core/error.h"
 #include "core/ops/gemm_kernels_isa.h"
@@ -72,10 +73,7 @@ const isa::Table* current_table() { return table_of(level()); }
 // so steady-state calls never allocate).
 float* scratch(int64_t floats) {
   thread_local std::vector<float> buf;
-  const size_t n = static_cast<size_t>(floats) + 16;
-  if (buf.size() < n) buf.resize(n);
-  auto p = reinterpret_cast<uintptr_t>(buf.data());
-  return reinterpret_cast<float*>((p + 63) & ~uintptr_t{63});
+  return aligned_floats(buf, static_cast<size_t>(floats));
 }
 
 // C = β·C [+ bias] when the product itself is zero (K = 0 or α = 0).
