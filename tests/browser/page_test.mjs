@@ -67,11 +67,31 @@ async function checkDrawn(tag) {
       centreErr = Math.max(centreErr, Math.hypot(c[0] - d.center[0], c[1] - d.center[1]));
       const px = d.corners.map((p) => window.caslayout.toPx(p));
       const pxRoom = d.corners;
-      // Points between the centre and each corner; skip those a later (higher) box covers.
+      // Points between the centre and each corner and edge midpoint; skip those a later (higher) box or
+      // its outline covers, those near this box's own outline and front edge, and the
+      // labels written over the boxes.
+      const segDist = ([x, y], a, b) => {
+        const dx = b[0] - a[0], dy = b[1] - a[1];
+        const t = Math.max(0, Math.min(1, ((x - a[0]) * dx + (y - a[1]) * dy) / (dx * dx + dy * dy || 1)));
+        return Math.hypot(x - a[0] - t * dx, y - a[1] - t * dy);
+      };
+      const edgeDist = (q, polyPx) => Math.min(...polyPx.map((a, i) => segDist(q, a, polyPx[(i + 1) % polyPx.length])));
+      const targets = [];
       for (let q = 0; q < 4; ++q) {
-        const P = [0.5 * (pxRoom[q][0] + o.translation[0]), 0.5 * (pxRoom[q][1] + o.translation[2])];
-        if (drawn.slice(k + 1).some((e) => inPoly(P, e.corners))) continue;
-        const [x, y] = window.caslayout.toPx(P);
+        const a = pxRoom[q], b = pxRoom[(q + 1) % 4];
+        targets.push(a, [(a[0] + b[0]) / 2, (a[1] + b[1]) / 2]);
+      }
+      for (const [T, f] of targets.flatMap((t) => [[t, 0.35], [t, 0.7]])) {
+        const P = [o.translation[0] + f * (T[0] - o.translation[0]), o.translation[2] + f * (T[1] - o.translation[2])];
+        const Ppx = window.caslayout.toPx(P);
+        if (drawn.slice(k + 1).some((e) => inPoly(P, e.corners) || edgeDist(Ppx, e.corners.map(window.caslayout.toPx)) < 5)) continue;
+        if (edgeDist(Ppx, px) < 6) continue;
+        ctx.font = '10px sans-serif';
+        if (drawn.some((e) => {
+          const w = ctx.measureText(`${e.index}:${e.label}`).width / 2 + 3;
+          return Math.abs(Ppx[0] - e.center[0]) < w && Ppx[1] > e.center[1] - 10 && Ppx[1] < e.center[1] + 7;
+        })) continue;
+        const [x, y] = Ppx;
         const v = ctx.getImageData(Math.round(x), Math.round(y), 1, 1).data;
         pixelsChecked++;
         if (Math.abs(v[0] - d.color[0]) + Math.abs(v[1] - d.color[1]) + Math.abs(v[2] - d.color[2]) < 30) pixelsMatched++;
@@ -110,7 +130,7 @@ try {
   await page.fill('#n', '3');
   await page.selectOption('#sampler', 'unipc');
   await page.fill('#steps', '0');
-  await page.fill('#seed', '7');
+  await page.fill('#seed', '1');
   await page.click('#generate');
   await waitDone('generate:');
   check((await page.textContent('#which')).trim() === '1 / 3', 'three samples to flip through');
