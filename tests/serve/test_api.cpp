@@ -75,9 +75,18 @@ struct TestServer {
   }
 };
 
-fs::path& web_root() {
-  static fs::path p = make_web_dir();
-  return p;
+// Removed at exit (after the server, which is made after it).
+struct TempRoot {
+  fs::path p = make_web_dir();
+  ~TempRoot() {
+    std::error_code ec;
+    fs::remove_all(p, ec);
+  }
+};
+
+const fs::path& web_root() {
+  static TempRoot r;
+  return r.p;
 }
 
 TestServer& server() {
@@ -190,6 +199,31 @@ TEST_CASE("serve: generate, the same seed twice, the pipeline's own time", "[ser
   free["n"] = 1;
   json c = post_json("/api/sample", free, &st);
   CHECK(st == 200);
+}
+
+TEST_CASE("serve: generate gives what `caslayout sample generate` writes for the same seed", "[serve]") {
+  const std::string bin = std::string(CASLAYOUT_BINARY_DIR) + "/caslayout";
+  if (!fs::exists(bin)) {
+    WARN("no " << bin << " to compare with (build the caslayout target)");
+    return;
+  }
+  const std::string id = first_room_id();
+  json req = fast_request("generate");
+  req["room"] = id;
+  int st = 0;
+  json api = post_json("/api/sample", req, &st);
+  REQUIRE(st == 200);
+  const fs::path out = web_root() / "cli_out";
+  const std::string cmd = bin + " sample generate --models " + kSrc + "/models/bedroom --room " + kSrc +
+                          "/samples/ssr3dfront/bedroom/" + id +
+                          " --n 2 --sampler ddim --steps 4 --seed 3 --no-png --no-contact-sheet --mesh none --quiet --out " +
+                          out.string() + " 2>/dev/null";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  for (int k = 0; k < 2; ++k) {
+    const json cli = json::parse(data::read_text_file((out / (id + "_" + std::to_string(k) + ".json")).string()));
+    INFO("sample " << k);
+    CHECK(cli == api["samples"][k]["room"]);
+  }
 }
 
 TEST_CASE("serve: rearrange, complete and edit keep what they should", "[serve]") {
