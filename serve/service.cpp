@@ -160,6 +160,10 @@ struct Service::Impl {
   Clock::time_point run_start;
   int64_t completed = 0;
   double last_ms = 0;
+  // Pipeline ms per (scene x sampler step) of the last run, per model set: the estimate
+  // /api/progress gives for the running request (0 = none yet).
+  std::map<std::string, double> ms_per_scene_step;
+  double run_estimate_ms = 0;
 
   const ModelEntry& find_models(const std::string& name, const std::string& field) const {
     if (name.empty()) {
@@ -764,6 +768,10 @@ Reply Service::sample(const std::string& body) {
     s.run_scenes = static_cast<int>(p.requests.size());
     s.run_line = "starting";
     s.run_start = t_run;
+    auto it = s.ms_per_scene_step.find(p.m->name);
+    s.run_estimate_ms = it == s.ms_per_scene_step.end()
+                            ? 0.0
+                            : it->second * static_cast<double>(p.requests.size()) * p.po.sampler.num_steps;
   }
   struct Done {
     Impl& s;
@@ -787,6 +795,11 @@ Reply Service::sample(const std::string& body) {
     res = infer::run_pipeline(*p.m->set, p.requests, p.po);
     return Reply{};
   });
+  if (failed.status == 200 && !p.requests.empty() && p.po.sampler.num_steps > 0) {
+    std::lock_guard<std::mutex> lock(s.mu);
+    s.ms_per_scene_step[p.m->name] =
+        res.seconds * 1000.0 / (static_cast<double>(p.requests.size()) * p.po.sampler.num_steps);
+  }
   run_lock.unlock();
   if (failed.status != 200) return failed;
   const double queue_ms = std::chrono::duration<double, std::milli>(t_run - t0).count() - prepare_ms;
@@ -917,6 +930,7 @@ Reply Service::progress() const {
                {"models", s.run_models},
                {"scenes", s.run_scenes},
                {"elapsed_ms", ms_since(s.run_start)},
+               {"estimate_ms", s.run_estimate_ms > 0 ? json(s.run_estimate_ms) : json(nullptr)},
                {"line", s.run_line}};
   return ok_json({{"busy", s.running},
                   {"queued", s.waiting},

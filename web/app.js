@@ -241,7 +241,9 @@ async function pollProgress() {
     try {
       const p = await getJson('/api/progress');
       if (S.busy && p.running)
-        status(`running ${p.running.task} (${p.running.scenes} scenes) ${(p.running.elapsed_ms / 1000).toFixed(1)} s — ${p.running.line}` +
+        status(`running ${p.running.task} (${p.running.scenes} scenes) ${(p.running.elapsed_ms / 1000).toFixed(1)} s` +
+          (p.running.estimate_ms ? ` of about ${(p.running.estimate_ms / 1000).toFixed(1)} s (${Math.min(99, Math.round(100 * p.running.elapsed_ms / p.running.estimate_ms))} %)` : '') +
+          ` — ${p.running.line}` +
           (p.queued ? `; ${p.queued} queued` : ''), 'busy');
       else if (S.busy) status('waiting in the queue…', 'busy');
     } catch { /* the request itself reports */ }
