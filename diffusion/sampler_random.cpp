@@ -5,19 +5,11 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "core/random_bits.h"
 
 namespace caslayout::diffusion {
 
 namespace {
-
-uint64_t splitmix64(uint64_t& x) {
-  uint64_t z = (x += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
-inline uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
 double gauss_pdf(double x) { return std::exp(-0.5 * x * x); }  // unnormalised
 
@@ -69,15 +61,9 @@ void SeededRandom::next_block(uint64_t* out) {
   std::memcpy(&d, lanes_[3], sizeof d);
   for (int j = 0; j < kBlock / kLanes; ++j) {
     const Lanes sum = a + d;
-    const Lanes result = ((sum << 23) | (sum >> 41)) + a;
+    const Lanes result = ((sum << 23) | (sum >> 41)) + a;  // rotl64, lane by lane
     std::memcpy(out + j * kLanes, &result, sizeof result);
-    const Lanes t = b << 17;
-    c ^= a;
-    d ^= b;
-    b ^= c;
-    a ^= d;
-    c ^= t;
-    d = (d << 45) | (d >> 19);
+    xoshiro256_advance(a, b, c, d);
   }
   std::memcpy(lanes_[0], &a, sizeof a);
   std::memcpy(lanes_[1], &b, sizeof b);
@@ -144,14 +130,8 @@ void SeededRandom::fill_bulk_float(float* out, size_t n) {
 }
 
 uint64_t SeededRandom::next_u64() {
-  const uint64_t result = rotl(s_[0] + s_[3], 23) + s_[0];
-  const uint64_t t = s_[1] << 17;
-  s_[2] ^= s_[0];
-  s_[3] ^= s_[1];
-  s_[1] ^= s_[2];
-  s_[0] ^= s_[3];
-  s_[2] ^= t;
-  s_[3] = rotl(s_[3], 45);
+  const uint64_t result = rotl64(s_[0] + s_[3], 23) + s_[0];
+  xoshiro256_advance(s_[0], s_[1], s_[2], s_[3]);
   return result;
 }
 

@@ -5,11 +5,11 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/math_constants.h"
 
 namespace caslayout::diffusion {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 // numpy.linspace(start, stop, num)[k]: k * step + start, the last value exactly stop.
 double linspace_at(double start, double stop, int num, int k) {

@@ -4,13 +4,12 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/math_constants.h"
 
 namespace caslayout::relation {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-double deg2rad(double d) { return d * kPi / 180.0; }
 
 double point_segment_distance(double px, double py, const std::array<double, 2>& s0,
                               const std::array<double, 2>& s1) {

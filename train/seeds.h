@@ -6,6 +6,8 @@
 // same noise at every evaluation, which makes val losses comparable.
 #include <cstdint>
 
+#include "core/random_bits.h"
+
 namespace caslayout::train {
 
 enum class SeedStream : uint64_t {
@@ -19,13 +21,7 @@ enum class SeedStream : uint64_t {
   Init = 8,        // parameter initialisation
 };
 
-// splitmix64 finaliser over the three inputs; distinct inputs give unrelated seeds.
-inline uint64_t mix64(uint64_t x) {
-  x += 0x9e3779b97f4a7c15ull;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-  return x ^ (x >> 31);
-}
+// splitmix64 finaliser (core/random_bits.h) over the three inputs; distinct inputs give unrelated seeds.
 inline uint64_t derive_seed(uint64_t seed, SeedStream stream, uint64_t index) {
   return mix64(mix64(mix64(seed) ^ static_cast<uint64_t>(stream)) ^ index);
 }

@@ -6,13 +6,12 @@
 #include <string>
 #include <vector>
 
+#include "core/math_constants.h"
 #include "data/layout.h"
 #include "relation/extract.h"
 #include "relation/relation_config.h"
 
 namespace caslayout::relation::test {
-
-constexpr double kPi = 3.14159265358979323846;
 
 inline data::Object obj(const std::string& label, double cx, double cy, double hx, double hy,
                         double theta = 0, double z_bot = 0, double hz = 0.4,
