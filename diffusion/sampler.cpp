@@ -7,6 +7,17 @@
 
 namespace caslayout::diffusion {
 
+namespace {
+
+// ε = (x - α x0̂)/σ, the noise a clean estimate implies at level (α, σ).
+template <typename S>
+void eps_from_x0(const S* x, const S* x0, double a, double s, size_t n, S* eps) {
+  const S cx = S(1 / s), cm = S(-a / s);
+  for (size_t i = 0; i < n; ++i) eps[i] = cx * x[i] + cm * x0[i];
+}
+
+}  // namespace
+
 template <typename S>
 Sampler<S>::Sampler(const Schedule& schedule, const SamplerConfig& config, size_t numel)
     : config_(config), grid_(build_grid(schedule, config)), numel_(numel) {
@@ -80,9 +91,7 @@ void Sampler<S>::evaluate(const S* x, const ModelFn<S>& model, const Level& leve
     }
     case PredictionType::X0: {
       std::copy(o, o + n, m);
-      const S cx = S(1 / s), cm = S(-a / s);  // ε = (x - α x0)/σ
-      if (eps)
-        for (size_t i = 0; i < n; ++i) eps[i] = cx * x[i] + cm * o[i];
+      if (eps) eps_from_x0(x, o, a, s, n, eps);
       break;
     }
     case PredictionType::V: {
@@ -96,17 +105,11 @@ void Sampler<S>::evaluate(const S* x, const ModelFn<S>& model, const Level& leve
   if (hooks.x0) {
     hooks.x0(m, x, level, step);
     // Guidance changed x0̂: the ε the update uses must follow (docs/design/samplers.md §8).
-    if (eps) {
-      const S cx = S(1 / s), cm = S(-a / s);
-      for (size_t i = 0; i < n; ++i) eps[i] = cx * x[i] + cm * m[i];
-    }
+    if (eps) eps_from_x0(x, m, a, s, n, eps);
   }
   if (config_.clip_x0) {
     kernels::clip(m, n, config_.clip_range);
-    if (eps && config_.use_clipped_model_output) {
-      const S cx = S(1 / s), cm = S(-a / s);
-      for (size_t i = 0; i < n; ++i) eps[i] = cx * x[i] + cm * m[i];
-    }
+    if (eps && config_.use_clipped_model_output) eps_from_x0(x, m, a, s, n, eps);
   }
 }
 
