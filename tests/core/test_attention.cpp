@@ -14,25 +14,12 @@
 #include "core/ops/matmul.h"
 #include "core/ops/shape_ops.h"
 #include "core/ops/softmax.h"
+#include "tests/core/op_test_util.h"
 
 using namespace caslayout;
+using namespace caslayout::test;
 
 namespace {
-
-Var rv(const Shape& s, uint64_t seed, float lo = -1.f, float hi = 1.f) {
-  Rng r(seed);
-  return Var(random_tensor(s, r, lo, hi), true);
-}
-
-// A 0/1 mask written as a string of '0'/'1' (spaces ignored). Masks are spelled
-// this way, not as float brace lists: GCC 12.2 with -march=native miscompiles some
-// constant initializer lists (a wrong vpbroadcastq), which corrupted test masks.
-Tensor mask_of(const Shape& s, const char* bits) {
-  std::vector<float> v;
-  for (const char* c = bits; *c; ++c)
-    if (*c == '0' || *c == '1') v.push_back(*c == '1' ? 1.f : 0.f);
-  return Tensor::from(s, v);
-}
 
 // A random 0/1 tensor with roughly `keep` of its entries 1.
 Tensor random_mask(const Shape& s, uint64_t seed, double keep) {
@@ -81,9 +68,9 @@ struct Case {
 
 void compare_fused_composed(const Case& c) {
   INFO(c.name);
-  Var q = rv({c.b, c.nq, c.heads * c.d}, 1, -2.f, 2.f);
-  Var k = rv({c.b, c.nk, c.heads * c.d}, 2, -2.f, 2.f);
-  Var v = rv({c.b, c.nk, c.heads * c.dv}, 3);
+  Var q = leaf({c.b, c.nq, c.heads * c.d}, 1, -2.f, 2.f);
+  Var k = leaf({c.b, c.nk, c.heads * c.d}, 2, -2.f, 2.f);
+  Var v = leaf({c.b, c.nk, c.heads * c.dv}, 3);
   Tensor km = c.key_mask ? random_mask({c.b, c.nk}, 4, 0.7) : Tensor();
   if (c.key_mask) {
     for (int64_t j = 0; j < c.nk; ++j) km[j] = 0.f;  // batch 0: every key padded
@@ -138,7 +125,7 @@ TEST_CASE("fused attention: finite-difference gradients with masks", "[grad]") {
     auto rep = grad_check(
         "attention",
         [&](std::vector<Var>& in) { return attention(in[0], in[1], in[2], 2, k_mask, a_mask); },
-        {rv({2, 3, 4}, 11), rv({2, 5, 4}, 12), rv({2, 5, 6}, 13)}, opt);
+        {leaf({2, 3, 4}, 11), leaf({2, 5, 4}, 12), leaf({2, 5, 6}, 13)}, opt);
     INFO("variant " << variant << "\n" << rep.text);
     REQUIRE(rep.ok);
   }
@@ -148,9 +135,9 @@ TEST_CASE("attention on fused projections equals attention on the split parts, v
           "[core][grad]") {
   Tensor km = mask_of({2, 5}, "11010 11111");
   // Self-attention from one (B, N, 3C) tensor.
-  Var qkv = rv({2, 5, 12}, 21);
+  Var qkv = leaf({2, 5, 12}, 21);
   auto parts = split(qkv, {4, 4, 4}, -1);
-  Tensor seed = rv({2, 5, 4}, 22).value();
+  Tensor seed = leaf({2, 5, 4}, 22).value();
   Var fused = attention_qkv(qkv, 2, km);
   Var ref = attention(parts[0], parts[1], parts[2], 2, km);
   REQUIRE(max_rel_diff(fused.value(), ref.value()) < 1e-6);
@@ -160,11 +147,11 @@ TEST_CASE("attention on fused projections equals attention on the split parts, v
   ref.backward(seed);
   REQUIRE(max_rel_diff(g_fused, qkv.grad()) < 1e-6);
   // Cross-attention with k and v from one (B, Nk, 2C) tensor.
-  Var q = rv({2, 3, 4}, 23), kv = rv({2, 5, 8}, 24);
+  Var q = leaf({2, 3, 4}, 23), kv = leaf({2, 5, 8}, 24);
   auto kvp = split(kv, {4, 4}, -1);
   Var f2 = attention_kv(q, kv, 2, km), r2 = attention(q, kvp[0], kvp[1], 2, km);
   REQUIRE(max_rel_diff(f2.value(), r2.value()) < 1e-6);
-  Tensor seed2 = rv({2, 3, 4}, 25).value();
+  Tensor seed2 = leaf({2, 3, 4}, 25).value();
   f2.backward(seed2);
   Tensor gq = q.grad().clone(), gkv = kv.grad().clone();
   q.zero_grad();
@@ -173,16 +160,16 @@ TEST_CASE("attention on fused projections equals attention on the split parts, v
   REQUIRE(max_rel_diff(gq, q.grad()) < 1e-6);
   REQUIRE(max_rel_diff(gkv, kv.grad()) < 1e-6);
   auto rep = grad_check("attention_qkv", [&](std::vector<Var>& in) { return attention_qkv(in[0], 2, km); },
-                        {rv({2, 5, 12}, 26)});
+                        {leaf({2, 5, 12}, 26)});
   INFO(rep.text);
   REQUIRE(rep.ok);
-  REQUIRE_THROWS_AS(attention_qkv(rv({2, 5, 10}, 1), 2), InternalError);
-  REQUIRE_THROWS_AS(attention_kv(q, rv({2, 5, 6}, 1), 2), InternalError);
+  REQUIRE_THROWS_AS(attention_qkv(leaf({2, 5, 10}, 1), 2), InternalError);
+  REQUIRE_THROWS_AS(attention_kv(q, leaf({2, 5, 6}, 1), 2), InternalError);
 }
 
 TEST_CASE("attention: masked keys get zero weight; all-masked queries output 0", "[core]") {
   const int64_t b = 2, nq = 3, nk = 4, heads = 2, d = 2;
-  Var q = rv({b, nq, heads * d}, 21), k = rv({b, nk, heads * d}, 22), v = rv({b, nk, heads * d}, 23);
+  Var q = leaf({b, nq, heads * d}, 21), k = leaf({b, nk, heads * d}, 22), v = leaf({b, nk, heads * d}, 23);
   Tensor km = mask_of({b, nk}, "1010 0000");
   Tensor am = mask_of({nq, nk}, "1111 0101 1000");
   Var out = attention(q, k, v, static_cast<int>(heads), km, am);
@@ -218,7 +205,7 @@ TEST_CASE("attention: masked keys get zero weight; all-masked queries output 0",
 }
 
 TEST_CASE("attention without grad gives the same output and builds no graph", "[core]") {
-  Var q = rv({3, 5, 8}, 31), k = rv({3, 6, 8}, 32), v = rv({3, 6, 8}, 33);
+  Var q = leaf({3, 5, 8}, 31), k = leaf({3, 6, 8}, 32), v = leaf({3, 6, 8}, 33);
   Tensor km = random_mask({3, 6}, 34, 0.7);
   Tensor with_grad = attention(q, k, v, 2, km).value();
   NoGradGuard ng;
@@ -228,7 +215,7 @@ TEST_CASE("attention without grad gives the same output and builds no graph", "[
 }
 
 TEST_CASE("attention over an empty key set outputs 0", "[core]") {
-  Var q = rv({2, 3, 4}, 46), k = rv({2, 0, 4}, 47), v = rv({2, 0, 4}, 48);
+  Var q = leaf({2, 3, 4}, 46), k = leaf({2, 0, 4}, 47), v = leaf({2, 0, 4}, 48);
   Var out = attention(q, k, v, 2);
   REQUIRE(out.shape() == Shape({2, 3, 4}));
   for (int64_t i = 0; i < out.numel(); ++i) CHECK(out.value()[i] == 0.f);
@@ -236,10 +223,10 @@ TEST_CASE("attention over an empty key set outputs 0", "[core]") {
 }
 
 TEST_CASE("attention rejects mismatched shapes", "[core]") {
-  Var q = rv({2, 3, 8}, 41), k = rv({2, 4, 8}, 42), v = rv({2, 4, 8}, 43);
+  Var q = leaf({2, 3, 8}, 41), k = leaf({2, 4, 8}, 42), v = leaf({2, 4, 8}, 43);
   REQUIRE_THROWS_AS(attention(q, k, v, 3), InternalError);                           // 3 ∤ 8
-  REQUIRE_THROWS_AS(attention(q, rv({2, 4, 6}, 44), v, 2), InternalError);           // q/k channels
-  REQUIRE_THROWS_AS(attention(q, k, rv({2, 5, 8}, 45), 2), InternalError);           // Nk of v
+  REQUIRE_THROWS_AS(attention(q, leaf({2, 4, 6}, 44), v, 2), InternalError);           // q/k channels
+  REQUIRE_THROWS_AS(attention(q, k, leaf({2, 5, 8}, 45), 2), InternalError);           // Nk of v
   REQUIRE_THROWS_AS(attention(q, k, v, 2, Tensor::zeros({2, 3})), InternalError);    // key mask
   REQUIRE_THROWS_AS(attention(q, k, v, 2, Tensor(), Tensor::zeros({4, 3})), InternalError);
 }
@@ -247,7 +234,7 @@ TEST_CASE("attention rejects mismatched shapes", "[core]") {
 TEST_CASE("attention at the docs/design/performance.md shape", "[bench]") {
   // B 64, 8 heads, Nq 32, Nk 64, D 32 (cross-attention of the denoiser).
   const int64_t b = 64, nq = 32, nk = 64, heads = 8, d = 32;
-  Var q = rv({b, nq, heads * d}, 51), k = rv({b, nk, heads * d}, 52), v = rv({b, nk, heads * d}, 53);
+  Var q = leaf({b, nq, heads * d}, 51), k = leaf({b, nk, heads * d}, 52), v = leaf({b, nk, heads * d}, 53);
   Tensor km = random_mask({b, nk}, 54, 0.8);
   Rng rr(55);
   Tensor seed = random_tensor({b, nq, heads * d}, rr);

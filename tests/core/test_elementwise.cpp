@@ -5,21 +5,10 @@
 #include "core/error.h"
 #include "core/grad_check.h"
 #include "core/ops/elementwise.h"
+#include "tests/core/op_test_util.h"
 
 using namespace caslayout;
-
-namespace {
-Var rv(const Shape& s, uint64_t seed, float lo = -1.f, float hi = 1.f) {
-  Rng r(seed);
-  return Var(random_tensor(s, r, lo, hi));
-}
-void check(const std::string& name, const std::function<Var(std::vector<Var>&)>& fn,
-           std::vector<Var> in, GradCheckOptions o = {}) {
-  auto rep = grad_check(name, fn, std::move(in), o);
-  INFO(rep.text);
-  REQUIRE(rep.ok);
-}
-}  // namespace
+using namespace caslayout::test;
 
 TEST_CASE("binary ops: gradients, same shape and broadcast", "[grad]") {
   using F = Var (*)(const Var&, const Var&);

@@ -11,6 +11,7 @@
 #include "core/ops/matmul.h"
 #include "core/parallel.h"
 #include "core/rng.h"
+#include "tests/core/gemm_test_util.h"
 
 #include <cmath>
 #include <limits>
@@ -18,69 +19,10 @@
 #include <vector>
 
 using namespace caslayout;
+using namespace caslayout::test;
 namespace gk = caslayout::gemm_kernels;
 
 namespace {
-
-struct Case {
-  int64_t M, N, K;
-  bool ta, tb;
-  float alpha, beta;
-  bool bias;
-};
-
-std::string str(const Case& g) {
-  std::ostringstream os;
-  os << "M=" << g.M << " N=" << g.N << " K=" << g.K << " ta=" << g.ta << " tb=" << g.tb << " alpha=" << g.alpha
-     << " beta=" << g.beta << " bias=" << g.bias;
-  return os.str();
-}
-
-// Runs one case on buffers whose leading dims are padded past the logical width
-// (a kernel that assumes packed rows reads the padding and fails) and returns
-// "" or what went wrong: an element off by more than a float-rounding bound
-// (K·eps relative to Σ|a·b|, checked in double), or a write into C's padding.
-template <typename Run>
-std::string check(const Case& g, Run&& run) {
-  Rng rng(static_cast<uint64_t>(g.M * 131 + g.N * 17 + g.K * 7 + g.ta + 2 * g.tb));
-  const int64_t ar = g.ta ? g.K : g.M, ac = g.ta ? g.M : g.K, br = g.tb ? g.N : g.K, bc = g.tb ? g.K : g.N;
-  const int64_t lda = ac + 3, ldb = bc + 5, ldc = g.N + 2;
-  std::vector<float> A(static_cast<size_t>(ar * lda)), B(static_cast<size_t>(br * ldb)),
-      C(static_cast<size_t>(g.M * ldc)), bias(static_cast<size_t>(g.N));
-  for (auto& v : A) v = rng.uniform() * 2.f - 1.f;
-  for (auto& v : B) v = rng.uniform() * 2.f - 1.f;
-  for (auto& v : bias) v = rng.uniform() * 2.f - 1.f;
-  // β == 0 must never read C: start from NaN there.
-  for (auto& v : C) v = g.beta == 0.f ? std::numeric_limits<float>::quiet_NaN() : rng.uniform() * 2.f - 1.f;
-  const std::vector<float> C0 = C;
-  run(g, A.data(), lda, B.data(), ldb, C.data(), ldc, g.bias ? bias.data() : nullptr);
-  for (int64_t i = 0; i < g.M; ++i) {
-    for (int64_t j = 0; j < g.N; ++j) {
-      double s = 0, mag = 0;
-      for (int64_t k = 0; k < g.K; ++k) {
-        const double a = g.ta ? A[static_cast<size_t>(k * lda + i)] : A[static_cast<size_t>(i * lda + k)];
-        const double b = g.tb ? B[static_cast<size_t>(j * ldb + k)] : B[static_cast<size_t>(k * ldb + j)];
-        s += a * b;
-        mag += std::fabs(a * b);
-      }
-      double ref = g.alpha * s + (g.bias ? bias[static_cast<size_t>(j)] : 0.0);
-      if (g.beta != 0.f) ref += double(g.beta) * C0[static_cast<size_t>(i * ldc + j)];
-      const double tol = 1e-6 * (g.K + 4) * (std::fabs(g.alpha) * mag + 1.0);
-      const double got = C[static_cast<size_t>(i * ldc + j)];
-      if (!(std::fabs(got - ref) <= tol)) {
-        std::ostringstream os;
-        os << "C(" << i << ", " << j << ") = " << got << ", expected " << ref;
-        return os.str();
-      }
-    }
-    for (int64_t j = g.N; j < ldc; ++j) {
-      const float now = C[static_cast<size_t>(i * ldc + j)], was = C0[static_cast<size_t>(i * ldc + j)];
-      if (!(now == was || (std::isnan(now) && std::isnan(was)))) return "padding of C written at row " +
-                                                                        std::to_string(i);
-    }
-  }
-  return "";
-}
 
 // Every level this CPU runs, the widest first; restores the level in use at the end.
 struct EachLevel {
@@ -93,7 +35,7 @@ struct EachLevel {
   ~EachLevel() { gk::set_level(saved); }
 };
 
-void serial_gemm(const Case& c, const float* A, int64_t lda, const float* B, int64_t ldb, float* C, int64_t ldc,
+void serial_gemm(const GemmCase& c, const float* A, int64_t lda, const float* B, int64_t ldb, float* C, int64_t ldc,
                  const float* bias) {
   gemm_bias(c.ta, c.tb, c.M, c.N, c.K, c.alpha, A, lda, B, ldb, c.beta, C, ldc, bias, false);
 }
@@ -130,8 +72,8 @@ TEST_CASE("gemm at every kernel level equals a triple loop on a grid of M, N, K 
           for (int kk = 0; kk < 2; ++kk, ++v) {
             // K walks the same edge list at other strides, so every (M, K) and (N, K) pair comes up.
             const int64_t k = kEdges[(v * 7 + f + 5 * kk) % 16];
-            const Case g{m, n, k, (f & 1) != 0, (f & 2) != 0, alpha_of(v), beta_of(v / 2), v % 2 == 0};
-            const std::string err = check(g, serial_gemm);
+            const GemmCase g{m, n, k, (f & 1) != 0, (f & 2) != 0, alpha_of(v), beta_of(v / 2), v % 2 == 0};
+            const std::string err = gemm_error(g, serial_gemm);
             if (!err.empty()) FAIL(gk::level_name(l) << ": " << str(g) << ": " << err);
           }
   }
@@ -150,8 +92,8 @@ TEST_CASE("gemm at every kernel level: K, column and row blocking, threaded spli
     for (auto& s : shapes)
       for (int f = 0; f < 4; ++f, ++v)
         for (bool threads : {false, true}) {
-          const Case g{s[0], s[1], s[2], (f & 1) != 0, (f & 2) != 0, alpha_of(v), beta_of(v), v % 2 == 1};
-          const std::string err = check(g, [threads](const Case& c, const float* A, int64_t lda, const float* B,
+          const GemmCase g{s[0], s[1], s[2], (f & 1) != 0, (f & 2) != 0, alpha_of(v), beta_of(v), v % 2 == 1};
+          const std::string err = gemm_error(g, [threads](const GemmCase& c, const float* A, int64_t lda, const float* B,
                                                      int64_t ldb, float* C, int64_t ldc, const float* bias) {
             gemm_bias(c.ta, c.tb, c.M, c.N, c.K, c.alpha, A, lda, B, ldb, c.beta, C, ldc, bias, threads);
           });
@@ -172,14 +114,14 @@ TEST_CASE("small-M x·Wᵀ kernels at every kernel level, at every M they may be
     int v = 0;
     for (int64_t m : ms)
       for (auto [n, k] : nk) {
-        const Case g{m, n, k, false, true, alpha_of(v), beta_of(v), v % 2 == 0};
+        const GemmCase g{m, n, k, false, true, alpha_of(v), beta_of(v), v % 2 == 0};
         ++v;
-        std::string err = check(g, [](const Case& c, const float* A, int64_t lda, const float* B, int64_t ldb,
+        std::string err = gemm_error(g, [](const GemmCase& c, const float* A, int64_t lda, const float* B, int64_t ldb,
                                        float* C, int64_t ldc, const float* bias) {
           gk::gemm_small_tb(c.M, c.N, c.K, c.alpha, A, lda, B, ldb, c.beta, C, ldc, bias);
         });
         if (!err.empty()) FAIL(gk::level_name(l) << " small_tb: " << str(g) << ": " << err);
-        err = check(g, [](const Case& c, const float* A, int64_t lda, const float* B, int64_t ldb, float* C,
+        err = gemm_error(g, [](const GemmCase& c, const float* A, int64_t lda, const float* B, int64_t ldb, float* C,
                           int64_t ldc, const float* bias) {
           gk::gemm_dot_tb(c.M, c.N, c.K, c.alpha, A, lda, B, ldb, c.beta, C, ldc, bias);
         });

@@ -8,22 +8,12 @@
 #include "core/ops/elementwise.h"
 #include "core/ops/layer_norm.h"
 #include "core/ops/reduce.h"
+#include "tests/core/op_test_util.h"
 
 using namespace caslayout;
+using namespace caslayout::test;
 
 namespace {
-
-Var rv(const Shape& s, uint64_t seed, float lo = -1.f, float hi = 1.f) {
-  Rng r(seed);
-  return Var(random_tensor(s, r, lo, hi));
-}
-
-void check(const std::string& name, const std::function<Var(std::vector<Var>&)>& fn,
-           std::vector<Var> in) {
-  auto rep = grad_check(name, fn, std::move(in));
-  INFO(rep.text);
-  REQUIRE(rep.ok);
-}
 
 // Reference from primitive ops: (x − mean) / sqrt(var + eps) · gamma + beta.
 Var composed_layer_norm(const Var& x, const Var& gamma, const Var& beta, float eps) {

@@ -12,29 +12,12 @@
 #include "core/ops/reduce.h"
 #include "core/ops/shape_ops.h"
 #include "core/ops/softmax.h"
+#include "tests/core/op_test_util.h"
 
 using namespace caslayout;
+using namespace caslayout::test;
 
 namespace {
-
-Var rv(const Shape& s, uint64_t seed, float lo = -1.f, float hi = 1.f) {
-  Rng r(seed);
-  return Var(random_tensor(s, r, lo, hi));
-}
-
-Tensor mask_of(const Shape& s, const char* bits) {  // see test_attention.cpp
-  std::vector<float> v;
-  for (const char* c = bits; *c; ++c)
-    if (*c == '0' || *c == '1') v.push_back(*c == '1' ? 1.f : 0.f);
-  return Tensor::from(s, v);
-}
-
-void check(const std::string& name, const std::function<Var(std::vector<Var>&)>& fn,
-           std::vector<Var> in) {
-  auto rep = grad_check(name, fn, std::move(in));
-  INFO(rep.text);
-  REQUIRE(rep.ok);
-}
 
 float scalar(const Var& v) { return v.value()[0]; }
 

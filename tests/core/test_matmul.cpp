@@ -7,18 +7,17 @@
 #include "core/ops/gemm_kernels.h"
 #include "core/ops/matmul.h"
 #include "core/parallel.h"
+#include "tests/core/gemm_test_util.h"
+#include "tests/core/op_test_util.h"
 
 #include <cmath>
 #include <limits>
 #include <vector>
 
 using namespace caslayout;
+using namespace caslayout::test;
 
 namespace {
-Var rv(const Shape& s, uint64_t seed) {
-  Rng r(seed);
-  return Var(random_tensor(s, r));
-}
 // Reference C = op(A) op(B) in double.
 std::vector<double> naive(const Tensor& a, const Tensor& b, bool ta, bool tb) {
   int64_t M = ta ? a.size(1) : a.size(0), K = ta ? a.size(0) : a.size(1);
@@ -88,57 +87,12 @@ TEST_CASE("linear on a large batch equals the serial product (threaded split is 
 }
 
 namespace {
-// One raw-GEMM case on strided buffers (leading dims padded past the logical
-// width, so a kernel that assumes packed rows reads the padding and fails):
-// C = alpha·op(A)·op(B) + beta·C0 [+ bias], checked element-wise against a
-// double loop with a float-rounding bound (K·eps relative to Σ|a·b|).
-struct GemmCase {
-  int64_t M, N, K;
-  bool ta, tb;
-  float alpha, beta;
-  bool bias;
-};
-
+// A raw-GEMM case (tests/core/gemm_test_util.h) as a Catch2 requirement.
 template <typename Gemm>
 void check_gemm(const GemmCase& g, Gemm&& run) {
-  Rng rng(static_cast<uint64_t>(g.M * 131 + g.N * 17 + g.K * 7 + g.ta + 2 * g.tb));
-  const int64_t ar = g.ta ? g.K : g.M, ac = g.ta ? g.M : g.K, br = g.tb ? g.N : g.K, bc = g.tb ? g.K : g.N;
-  const int64_t lda = ac + 3, ldb = bc + 5, ldc = g.N + 2;
-  std::vector<float> A(static_cast<size_t>(ar * lda)), B(static_cast<size_t>(br * ldb)),
-      C(static_cast<size_t>(g.M * ldc)), bias(static_cast<size_t>(g.N));
-  for (auto& v : A) v = rng.uniform() * 2.f - 1.f;
-  for (auto& v : B) v = rng.uniform() * 2.f - 1.f;
-  for (auto& v : bias) v = rng.uniform() * 2.f - 1.f;
-  // beta == 0 must never read C: start from NaN there.
-  for (auto& v : C) v = g.beta == 0.f ? std::numeric_limits<float>::quiet_NaN() : rng.uniform() * 2.f - 1.f;
-  const std::vector<float> C0 = C;
-  run(g, A.data(), lda, B.data(), ldb, C.data(), ldc, g.bias ? bias.data() : nullptr);
-  double worst = 0;
-  for (int64_t i = 0; i < g.M; ++i)
-    for (int64_t j = 0; j < g.N; ++j) {
-      double s = 0, mag = 0;
-      for (int64_t k = 0; k < g.K; ++k) {
-        const double a = g.ta ? A[static_cast<size_t>(k * lda + i)] : A[static_cast<size_t>(i * lda + k)];
-        const double b = g.tb ? B[static_cast<size_t>(j * ldb + k)] : B[static_cast<size_t>(k * ldb + j)];
-        s += a * b;
-        mag += std::fabs(a * b);
-      }
-      double ref = g.alpha * s + (g.bias ? bias[static_cast<size_t>(j)] : 0.0);
-      if (g.beta != 0.f) ref += double(g.beta) * C0[static_cast<size_t>(i * ldc + j)];
-      const double tol = 1e-6 * (g.K + 4) * (std::fabs(g.alpha) * mag + 1.0);
-      const double err = std::fabs(double(C[static_cast<size_t>(i * ldc + j)]) - ref);
-      worst = std::max(worst, std::isnan(err) ? 1e30 : err / tol);
-    }
-  // Padding columns of C past N are never written.
-  for (int64_t i = 0; i < g.M; ++i)
-    for (int64_t j = g.N; j < ldc; ++j) {
-      const float now = C[static_cast<size_t>(i * ldc + j)], was = C0[static_cast<size_t>(i * ldc + j)];
-      INFO("padding of C written at row " << i << " col " << j);
-      REQUIRE((now == was || (std::isnan(now) && std::isnan(was))));
-    }
-  INFO("M=" << g.M << " N=" << g.N << " K=" << g.K << " ta=" << g.ta << " tb=" << g.tb << " alpha=" << g.alpha
-            << " beta=" << g.beta << " bias=" << g.bias);
-  REQUIRE(worst <= 1.0);
+  const std::string err = gemm_error(g, run);
+  INFO(str(g) << ": " << err);
+  REQUIRE(err.empty());
 }
 
 std::vector<GemmCase> small_m_cases(bool ta, bool tb) {

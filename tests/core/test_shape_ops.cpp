@@ -5,15 +5,12 @@
 #include "core/error.h"
 #include "core/grad_check.h"
 #include "core/ops/shape_ops.h"
+#include "tests/core/op_test_util.h"
 
 using namespace caslayout;
+using namespace caslayout::test;
 
 namespace {
-
-Var rv(const Shape& s, uint64_t seed) {
-  Rng r(seed);
-  return Var(random_tensor(s, r));
-}
 
 // 0, 1, 2, ... in the given shape: makes element moves easy to read.
 Var iota(const Shape& s) {
@@ -27,13 +24,6 @@ std::vector<float> fl(std::initializer_list<int> xs) {  // ints spelled as float
   std::vector<float> out;
   for (int x : xs) out.push_back(static_cast<float>(x));
   return out;
-}
-
-void check(const std::string& name, const std::function<Var(std::vector<Var>&)>& fn,
-           std::vector<Var> in) {
-  auto rep = grad_check(name, fn, std::move(in));
-  INFO(rep.text);
-  REQUIRE(rep.ok);
 }
 
 }  // namespace

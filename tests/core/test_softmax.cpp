@@ -7,42 +7,23 @@
 #include "core/grad_check.h"
 #include "core/parallel.h"
 #include "core/ops/softmax.h"
+#include "tests/core/op_test_util.h"
 
 using namespace caslayout;
+using namespace caslayout::test;
 
 namespace {
-
-Var rv(const Shape& s, uint64_t seed, float lo = -2.f, float hi = 2.f) {
-  Rng r(seed);
-  return Var(random_tensor(s, r, lo, hi));
-}
-
-// A 0/1 mask from a string of '0'/'1' (spaces ignored); see test_attention.cpp
-// for why masks are not written as float brace lists.
-Tensor mask_of(const Shape& s, const char* bits) {
-  std::vector<float> v;
-  for (const char* c = bits; *c; ++c)
-    if (*c == '0' || *c == '1') v.push_back(*c == '1' ? 1.f : 0.f);
-  return Tensor::from(s, v);
-}
-
-void check(const std::string& name, const std::function<Var(std::vector<Var>&)>& fn,
-           std::vector<Var> in) {
-  auto rep = grad_check(name, fn, std::move(in));
-  INFO(rep.text);
-  REQUIRE(rep.ok);
-}
 
 }  // namespace
 
 TEST_CASE("softmax and log_softmax: finite-difference gradients, with and without mask", "[grad]") {
   // Row 2 fully masked, row 0 keeps a single entry.
   const Tensor mask = mask_of({2, 2, 5}, "00100 11011 00000 10101");
-  check("softmax", [](std::vector<Var>& v) { return softmax(v[0]); }, {rv({3, 7}, 1)});
-  check("softmax masked", [&](std::vector<Var>& v) { return softmax(v[0], mask); }, {rv({2, 2, 5}, 2)});
-  check("log_softmax", [](std::vector<Var>& v) { return log_softmax(v[0]); }, {rv({3, 7}, 3)});
+  check("softmax", [](std::vector<Var>& v) { return softmax(v[0]); }, {rv({3, 7}, 1, -2.f, 2.f)});
+  check("softmax masked", [&](std::vector<Var>& v) { return softmax(v[0], mask); }, {rv({2, 2, 5}, 2, -2.f, 2.f)});
+  check("log_softmax", [](std::vector<Var>& v) { return log_softmax(v[0]); }, {rv({3, 7}, 3, -2.f, 2.f)});
   check("log_softmax masked", [&](std::vector<Var>& v) { return log_softmax(v[0], mask); },
-        {rv({2, 2, 5}, 4)});
+        {rv({2, 2, 5}, 4, -2.f, 2.f)});
 }
 
 // The threaded row loop is checked against one thread (bit-exact: rows are
@@ -58,7 +39,7 @@ TEST_CASE("softmax and log_softmax: threaded rows equal the serial result", "[co
     const int threads = num_threads();
     for (int t : {1, threads}) {
       set_num_threads(t);
-      Var x = rv({64, 300}, 6);
+      Var x = rv({64, 300}, 6, -2.f, 2.f);
       x.set_requires_grad(true);
       Var y = log_form ? log_softmax(x, mask) : softmax(x, mask);
       y.backward(seed);
@@ -107,7 +88,7 @@ TEST_CASE("softmax rows sum to 1; masked entries are exactly 0; all-masked rows 
 
 TEST_CASE("all-masked softmax rows give zero, finite gradients", "[core]") {
   const Tensor mask = mask_of({2, 3}, "000 110");
-  Var x = rv({2, 3}, 21);
+  Var x = rv({2, 3}, 21, -2.f, 2.f);
   x.set_requires_grad(true);
   Rng r(22);
   softmax(x, mask).backward(random_tensor({2, 3}, r));
@@ -120,6 +101,6 @@ TEST_CASE("all-masked softmax rows give zero, finite gradients", "[core]") {
 }
 
 TEST_CASE("softmax rejects a mask of the wrong shape", "[core]") {
-  REQUIRE_THROWS_AS(softmax(rv({2, 3}, 31), Tensor::zeros({3, 2})), InternalError);
-  REQUIRE_THROWS_AS(log_softmax(rv({2, 3}, 32), Tensor::zeros({6})), InternalError);
+  REQUIRE_THROWS_AS(softmax(rv({2, 3}, 31, -2.f, 2.f), Tensor::zeros({3, 2})), InternalError);
+  REQUIRE_THROWS_AS(log_softmax(rv({2, 3}, 32, -2.f, 2.f), Tensor::zeros({6})), InternalError);
 }
