@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/timer.h"
+#include "core/train_checkpoint.h"
 #include "data/normalize.h"
 #include "diffusion/sampler_config.h"
 #include "monitor/sampled_validators.h"
@@ -28,7 +29,7 @@ namespace fs = std::filesystem;
 
 // The task a trainer checkpoint belongs to.
 std::string checkpoint_task(const CheckpointReader& r) {
-  if (r.meta().value("format", "") != "caslayout-train-checkpoint")
+  if (r.meta().value("format", "") != kTrainCheckpointFormat)
     throw InputError(SourceLoc{r.path(), 0, 0, "meta/format"}, "not a caslayout training checkpoint");
   return r.meta().value("task", std::string());
 }

@@ -16,8 +16,8 @@ int64_t positive_int(const data::JsonCursor& obj, const char* key, int64_t dflt)
 
 }  // namespace
 
-ModelConfig load_model_config(const std::string& path) {
-  data::JsonCursor root = data::JsonCursor::parse_file(path);
+// The config at root; root.file() names it (ModelConfig::source).
+static ModelConfig model_config_from_cursor(const data::JsonCursor& root) {
   root.reject_unknown_keys({"format", "version", "room_type", "size_name", "vocab_size", "n_max", "d_model",
                             "heads", "blocks", "ffn_hidden", "t_dim", "dropout", "encoders", "floor_plan",
                             "stages", "comment"});
@@ -26,7 +26,7 @@ ModelConfig load_model_config(const std::string& path) {
   if (root.has("version") && root.at("version").as_int() != 1)
     root.at("version").fail("this build reads model config version 1");
   ModelConfig mc;
-  mc.source = path;
+  mc.source = root.file();
   mc.room_type = root.at("room_type").as_string();
   if (mc.room_type != "bedroom" && mc.room_type != "livingroom" && mc.room_type != "diningroom")
     root.at("room_type").fail("expected \"bedroom\", \"livingroom\" or \"diningroom\", got \"" + mc.room_type + "\"");
@@ -74,6 +74,14 @@ ModelConfig load_model_config(const std::string& path) {
     mc.stages = all_stages();
   }
   return mc;
+}
+
+ModelConfig load_model_config(const std::string& path) {
+  return model_config_from_cursor(data::JsonCursor::parse_file(path));
+}
+
+ModelConfig model_config_from_json(const nlohmann::json& j, const std::string& source) {
+  return model_config_from_cursor(data::JsonCursor::parse(j.dump(), source));
 }
 
 }  // namespace caslayout::diffusion

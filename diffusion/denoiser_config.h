@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "diffusion/stage_spec.h"
 
 namespace caslayout::diffusion {
@@ -40,5 +42,8 @@ struct ModelConfig {
 // Reads and validates a model config (unknown keys, bad values: InputError with
 // the file and the JSON pointer).
 ModelConfig load_model_config(const std::string& path);
+// The same from JSON in memory (a checkpoint header's block); `source` names it in
+// errors ("file /json/pointer") and becomes ModelConfig::source.
+ModelConfig model_config_from_json(const nlohmann::json& j, const std::string& source);
 
 }  // namespace caslayout::diffusion

@@ -1,13 +1,11 @@
 #include "infer/model_set.h"
 
-#include <unistd.h>
-
-#include <cstdio>
+#include <algorithm>
 #include <filesystem>
-#include <fstream>
 
 #include "core/checkpoint_io.h"
 #include "core/error.h"
+#include "core/train_checkpoint.h"
 #include "core/rng.h"
 #include "core/var.h"
 #include "data/json_cursor.h"
@@ -30,28 +28,27 @@ const json& require(const json& obj, const std::string& key, const std::string& 
   return obj.at(key);
 }
 
-// load_model_config reads files only (it names the file in its errors): the
-// header's block goes through a private temporary file.
 diffusion::ModelConfig model_config_from_header(const json& j, const std::string& ckpt, const std::string& ptr) {
-  char tmpl[] = "/tmp/caslayout_model_config_XXXXXX";
-  int fd = mkstemp(tmpl);
-  if (fd < 0) fail(ckpt, ptr, "cannot create a temporary file to read the model config");
-  const std::string text = j.dump();
-  bool ok = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
-  ::close(fd);
-  if (!ok) {
-    std::remove(tmpl);
-    fail(ckpt, ptr, "cannot write a temporary file to read the model config");
-  }
   try {
-    diffusion::ModelConfig mc = diffusion::load_model_config(tmpl);
-    std::remove(tmpl);
-    mc.source = ckpt + " " + ptr;
-    return mc;
+    return diffusion::model_config_from_json(j, ckpt + " " + ptr);
   } catch (const InputError& e) {
-    std::remove(tmpl);
     fail(ckpt, ptr, std::string("bad model config: ") + e.what());
   }
+}
+
+// A string field of the header; a missing one or one of another type is bad input.
+std::string string_at(const json& obj, const std::string& key, const std::string& file, const std::string& ptr) {
+  const json& v = require(obj, key, file, ptr);
+  if (!v.is_string())
+    fail(file, ptr + "/" + key, std::string("expected a string, found ") + v.type_name() + " " + data::json_excerpt(v));
+  return v.get<std::string>();
+}
+
+// An optional string field: `dflt` when absent, bad input when of another type.
+std::string string_or(const json& obj, const std::string& key, const std::string& dflt, const std::string& file,
+                      const std::string& ptr) {
+  if (!obj.is_object() || !obj.contains(key)) return dflt;
+  return string_at(obj, key, file, ptr);
 }
 
 diffusion::ScheduleConfig schedule_from_header(const json& d, const std::string& file, const std::string& ptr) {
@@ -73,7 +70,7 @@ std::unique_ptr<StageModel> build_stage(const CheckpointReader& r, const json& t
   const std::string& file = r.path();
   auto sm = std::make_unique<StageModel>();
   sm->path = file;
-  const std::string stage = require(th, "stage", file, ptr).get<std::string>();
+  const std::string stage = string_at(th, "stage", file, ptr);
   if (stage != diffusion::stage_name(expected))
     fail(file, ptr + "/stage",
          "expected a checkpoint of stage \"" + std::string(diffusion::stage_name(expected)) + "\", found \"" + stage +
@@ -82,13 +79,9 @@ std::unique_ptr<StageModel> build_stage(const CheckpointReader& r, const json& t
   sm->model = model_config_from_header(require(th, "model_config", file, ptr), file, ptr + "/model_config");
   const json& diff = require(th, "diffusion", file, ptr);
   sm->schedule = std::make_unique<diffusion::Schedule>(schedule_from_header(diff, file, ptr + "/diffusion"));
-  try {
-    if (diff.contains("prediction"))
-      sm->prediction = diffusion::parse_prediction_type(diff.at("prediction").get<std::string>());
-    if (th.contains("time_input")) sm->time_input = diffusion::parse_time_input(th.at("time_input").get<std::string>());
-  } catch (const json::exception& e) {
-    fail(file, ptr, std::string("malformed header: ") + e.what());
-  }
+  if (diff.contains("prediction"))
+    sm->prediction = diffusion::parse_prediction_type(string_at(diff, "prediction", file, ptr + "/diffusion"));
+  if (th.contains("time_input")) sm->time_input = diffusion::parse_time_input(string_at(th, "time_input", file, ptr));
   Rng rng(0);  // initial values are overwritten by the checkpoint
   sm->net = std::make_unique<diffusion::StageDenoiser>(*sm->spec, sm->model.denoiser, rng);
   sm->net->load_state(r, prefix);
@@ -111,12 +104,15 @@ std::unique_ptr<relation::RelationVae> build_vae(const CheckpointReader& r, cons
 
 std::string task_of(const CheckpointReader& r) {
   const json& m = r.meta();
-  if (!m.is_object() || m.value("format", std::string()) != "caslayout-train-checkpoint")
-    fail(r.path(), "/format", "not a caslayout training checkpoint (expected format \"caslayout-train-checkpoint\")");
-  if (!m.contains("task") || !m.at("task").is_string()) fail(r.path(), "/task", "missing in the checkpoint header");
+  const bool tagged = m.is_object() && m.contains("format") && m.at("format").is_string() &&
+                      m.at("format").get<std::string>() == kTrainCheckpointFormat;
+  if (!tagged)
+    fail(r.path(), "/format",
+         std::string("not a caslayout training checkpoint (expected format \"") + kTrainCheckpointFormat + "\")");
+  const std::string task = string_at(m, "task", r.path(), "");
   if (!m.contains("task_header") || !m.at("task_header").is_object())
     fail(r.path(), "/task_header", "missing in the checkpoint header");
-  return m.at("task").get<std::string>();
+  return task;
 }
 
 void expect_task(const CheckpointReader& r, const std::string& want) {
@@ -175,6 +171,131 @@ void ModelSet::adopt_data_header(const json& meta, const std::string& path) {
   norm_ = data::normalizer_from_json(data::JsonCursor::parse(ref.at("normalizer").dump(), path + " /data/normalizer"));
 }
 
+namespace {
+
+std::string model_path(const std::string& dir, const std::string& sub) {
+  return (fs::path(dir) / sub / "model.ckpt").string();
+}
+
+[[noreturn]] void missing(const std::string& p, const std::string& what) {
+  throw InputError(SourceLoc{p, 0, 0, ""}, "missing model file (" + what + "); train it with `caslayout train`");
+}
+
+}  // namespace
+
+void ModelSet::check_stage_model(const StageModel& sm) const {
+  if (sm.model.denoiser.vocab_size != vocab_.num_node_types())
+    fail(sm.path, "/task_header/model_config/vocab_size",
+         "the network has " + std::to_string(sm.model.denoiser.vocab_size) + " node types, the vocabulary " +
+             std::to_string(vocab_.num_node_types()));
+  if (sm.model.denoiser.n_max != n_max_)
+    fail(sm.path, "/task_header/model_config/n_max",
+         "the network has " + std::to_string(sm.model.denoiser.n_max) + " slots, the data header " +
+             std::to_string(n_max_));
+  if (sm.model.room_type != vocab_.room_type)
+    fail(sm.path, "/task_header/model_config/room_type",
+         "room type \"" + sm.model.room_type + "\", the other files \"" + vocab_.room_type + "\"");
+}
+
+void ModelSet::read_latent_stats(const json& th, const std::string& p) {
+  const json& rl = require(th, "rel_latent", p, "/task_header");
+  try {
+    latent_stats_.mean = rl.at("mean").get<std::vector<double>>();
+    latent_stats_.std = rl.at("std").get<std::vector<double>>();
+    if (rl.contains("standardised") && !rl.at("standardised").get<bool>()) {
+      latent_stats_.mean.assign(latent_stats_.mean.size(), 0.0);
+      latent_stats_.std.assign(latent_stats_.std.size(), 1.0);
+    }
+  } catch (const json::exception& e) {
+    fail(p, "/task_header/rel_latent", std::string("malformed latent statistics: ") + e.what());
+  }
+  if (latent_stats_.mean.size() != static_cast<size_t>(diffusion::kRelLatentDims) ||
+      latent_stats_.std.size() != static_cast<size_t>(diffusion::kRelLatentDims))
+    fail(p, "/task_header/rel_latent", "expected " + std::to_string(diffusion::kRelLatentDims) +
+                                           " means and standard deviations");
+  for (double s : latent_stats_.std)
+    if (!(s > 0)) fail(p, "/task_header/rel_latent/std", "expected positive standard deviations");
+}
+
+// One of S1-S3 from its own file.
+void ModelSet::load_stage_file(StageId id, const std::string& p) {
+  const std::string name = diffusion::stage_name(id);
+  CheckpointReader r(p);
+  expect_task(r, name);
+  adopt_data_header(r.meta(), p);
+  const json& th = r.meta().at("task_header");
+  auto sm = build_stage(r, th, "/task_header", id, "model." + string_or(th, "network_prefix", "denoiser", p, "/task_header"));
+  if (id == StageId::Property) {
+    const json& d = r.meta().at("data");
+    const std::string fc = string_or(d, "feature_codes", "none", p, "/data");
+    sm->feat_trained = fc.rfind("none", 0) != 0;
+  }
+  if (id == StageId::RelationLatent) read_latent_stats(th, p);
+  check_stage_model(*sm);
+  stages_[static_cast<size_t>(id)] = std::move(sm);
+}
+
+// S4 and the VAE: co-trained (cotrain/), or the ablation pair box/ + vae/.
+void ModelSet::load_box_and_vae(const std::string& dir, bool want_box, bool want_vae) {
+  const size_t box = static_cast<size_t>(StageId::Box);
+  const std::string cot = model_path(dir, "cotrain"), boxp = model_path(dir, "box"), vaep = model_path(dir, "vae");
+  expected_paths_[box] = cot;
+  if (fs::exists(cot)) {
+    CheckpointReader r(cot);
+    expect_task(r, "cotrain");
+    adopt_data_header(r.meta(), cot);
+    const json& th = r.meta().at("task_header");
+    const json& bh = require(th, "box", cot, "/task_header");
+    auto sm = build_stage(r, bh, "/task_header/box", StageId::Box,
+                          "model." + string_or(bh, "network_prefix", "denoiser", cot, "/task_header/box"));
+    check_stage_model(*sm);
+    stages_[box] = std::move(sm);
+    const json& vh = require(th, "vae", cot, "/task_header");
+    vae_ = build_vae(r, vh, "/task_header/vae", "model." + string_or(vh, "network_prefix", "vae", cot, "/task_header/vae"));
+    vae_path_ = cot;
+  } else {
+    if (fs::exists(boxp)) {
+      CheckpointReader r(boxp);
+      expect_task(r, "box");
+      adopt_data_header(r.meta(), boxp);
+      const json& th = r.meta().at("task_header");
+      auto sm = build_stage(r, th, "/task_header", StageId::Box,
+                            "model." + string_or(th, "network_prefix", "denoiser", boxp, "/task_header"));
+      check_stage_model(*sm);
+      stages_[box] = std::move(sm);
+      expected_paths_[box] = boxp;
+    } else if (want_box) {
+      missing(cot, "the co-trained box stage and relation VAE");
+    }
+    if (fs::exists(vaep)) {
+      CheckpointReader r(vaep);
+      expect_task(r, "vae");
+      adopt_data_header(r.meta(), vaep);
+      const json& th = r.meta().at("task_header");
+      vae_ = build_vae(r, th, "/task_header", "model." + string_or(th, "network_prefix", "vae", vaep, "/task_header"));
+      vae_path_ = vaep;
+    }
+  }
+  if (want_vae && !vae_) missing(cot, "the relation VAE (co-trained with the box stage)");
+}
+
+// The files agree with each other: the VAE's slots and types, some file at all, S3's statistics for S4.
+void ModelSet::check_set(const std::string& dir) const {
+  if (vae_) {
+    const relation::VaeConfig& vc = vae_->config();
+    if (vc.vocab_size != vocab_.num_node_types() || vc.n_max != n_max_)
+      fail(vae_path_, "/task_header/vae/vae_config",
+           "the relation VAE has " + std::to_string(vc.vocab_size) + " node types and " + std::to_string(vc.n_max) +
+               " slots, the stage networks " + std::to_string(vocab_.num_node_types()) + " and " +
+               std::to_string(n_max_));
+  }
+  if (!have_data_)
+    throw InputError(SourceLoc{dir, 0, 0, ""}, "no model files found (expected " + model_path(dir, "type") + ", " +
+                                                   model_path(dir, "cotrain") + ", ...)");
+  if (has(StageId::Box) && has(StageId::RelationLatent) && latent_stats_.mean.empty())
+    fail(stage(StageId::RelationLatent).path, "/task_header/rel_latent", "missing latent statistics");
+}
+
 std::unique_ptr<ModelSet> ModelSet::load(const std::string& dir, const LoadModelsOptions& opt) {
   std::unique_ptr<ModelSet> ms(new ModelSet());
   ms->dir_ = dir;
@@ -183,125 +304,19 @@ std::unique_ptr<ModelSet> ModelSet::load(const std::string& dir, const LoadModel
                      "not a model directory (expected the output folder of `caslayout train`, holding "
                      "type/, property/, cotrain/, relation_latent/)");
   auto required = [&](StageId id) {
-    for (StageId r : opt.required)
-      if (r == id) return true;
-    return false;
+    return std::find(opt.required.begin(), opt.required.end(), id) != opt.required.end();
   };
-  auto path_of = [&](const std::string& sub) { return (fs::path(dir) / sub / "model.ckpt").string(); };
-  auto missing = [&](const std::string& p, const std::string& what) {
-    throw InputError(SourceLoc{p, 0, 0, ""}, "missing model file (" + what + "); train it with `caslayout train`");
-  };
-  auto check_stage_model = [&](const StageModel& sm) {
-    if (sm.model.denoiser.vocab_size != ms->vocab_.num_node_types())
-      fail(sm.path, "/task_header/model_config/vocab_size",
-           "the network has " + std::to_string(sm.model.denoiser.vocab_size) + " node types, the vocabulary " +
-               std::to_string(ms->vocab_.num_node_types()));
-    if (sm.model.denoiser.n_max != ms->n_max_)
-      fail(sm.path, "/task_header/model_config/n_max",
-           "the network has " + std::to_string(sm.model.denoiser.n_max) + " slots, the data header " +
-               std::to_string(ms->n_max_));
-    if (sm.model.room_type != ms->vocab_.room_type)
-      fail(sm.path, "/task_header/model_config/room_type",
-           "room type \"" + sm.model.room_type + "\", the other files \"" + ms->vocab_.room_type + "\"");
-  };
-
-  // S1-S3: one stage task each.
   for (StageId id : {StageId::Type, StageId::Property, StageId::RelationLatent}) {
     const std::string name = diffusion::stage_name(id);
-    const std::string p = path_of(name);
+    const std::string p = model_path(dir, name);
     ms->expected_paths_[static_cast<size_t>(id)] = p;
-    if (!fs::exists(p)) {
-      if (required(id)) missing(p, "stage " + name);
-      continue;
-    }
-    CheckpointReader r(p);
-    expect_task(r, name);
-    ms->adopt_data_header(r.meta(), p);
-    const json& th = r.meta().at("task_header");
-    auto sm = build_stage(r, th, "/task_header", id, "model." + th.value("network_prefix", std::string("denoiser")));
-    if (id == StageId::Property) {
-      const json& d = r.meta().at("data");
-      const std::string fc = d.value("feature_codes", std::string("none"));
-      sm->feat_trained = fc.rfind("none", 0) != 0;
-    }
-    if (id == StageId::RelationLatent) {
-      const json& rl = require(th, "rel_latent", p, "/task_header");
-      try {
-        ms->latent_stats_.mean = rl.at("mean").get<std::vector<double>>();
-        ms->latent_stats_.std = rl.at("std").get<std::vector<double>>();
-        if (rl.contains("standardised") && !rl.at("standardised").get<bool>()) {
-          ms->latent_stats_.mean.assign(ms->latent_stats_.mean.size(), 0.0);
-          ms->latent_stats_.std.assign(ms->latent_stats_.std.size(), 1.0);
-        }
-      } catch (const json::exception& e) {
-        fail(p, "/task_header/rel_latent", std::string("malformed latent statistics: ") + e.what());
-      }
-      if (ms->latent_stats_.mean.size() != static_cast<size_t>(diffusion::kRelLatentDims) ||
-          ms->latent_stats_.std.size() != static_cast<size_t>(diffusion::kRelLatentDims))
-        fail(p, "/task_header/rel_latent", "expected " + std::to_string(diffusion::kRelLatentDims) +
-                                               " means and standard deviations");
-      for (double s : ms->latent_stats_.std)
-        if (!(s > 0)) fail(p, "/task_header/rel_latent/std", "expected positive standard deviations");
-    }
-    check_stage_model(*sm);
-    ms->stages_[static_cast<size_t>(id)] = std::move(sm);
+    if (fs::exists(p))
+      ms->load_stage_file(id, p);
+    else if (required(id))
+      missing(p, "stage " + name);
   }
-
-  // S4 and the VAE: co-trained, or the ablation pair box/ + vae/.
-  const size_t box = static_cast<size_t>(StageId::Box);
-  const std::string cot = path_of("cotrain"), boxp = path_of("box"), vaep = path_of("vae");
-  const bool want_box = required(StageId::Box), want_vae = opt.require_vae;
-  ms->expected_paths_[box] = cot;
-  if (fs::exists(cot)) {
-    CheckpointReader r(cot);
-    expect_task(r, "cotrain");
-    ms->adopt_data_header(r.meta(), cot);
-    const json& th = r.meta().at("task_header");
-    const json& bh = require(th, "box", cot, "/task_header");
-    auto sm = build_stage(r, bh, "/task_header/box", StageId::Box,
-                          "model." + bh.value("network_prefix", std::string("denoiser")));
-    check_stage_model(*sm);
-    ms->stages_[box] = std::move(sm);
-    const json& vh = require(th, "vae", cot, "/task_header");
-    ms->vae_ = build_vae(r, vh, "/task_header/vae", "model." + vh.value("network_prefix", std::string("vae")));
-    ms->vae_path_ = cot;
-  } else {
-    if (fs::exists(boxp)) {
-      CheckpointReader r(boxp);
-      expect_task(r, "box");
-      ms->adopt_data_header(r.meta(), boxp);
-      const json& th = r.meta().at("task_header");
-      auto sm = build_stage(r, th, "/task_header", StageId::Box,
-                            "model." + th.value("network_prefix", std::string("denoiser")));
-      check_stage_model(*sm);
-      ms->stages_[box] = std::move(sm);
-      ms->expected_paths_[box] = boxp;
-    } else if (want_box) {
-      missing(cot, "the co-trained box stage and relation VAE");
-    }
-    if (fs::exists(vaep)) {
-      CheckpointReader r(vaep);
-      expect_task(r, "vae");
-      ms->adopt_data_header(r.meta(), vaep);
-      const json& th = r.meta().at("task_header");
-      ms->vae_ = build_vae(r, th, "/task_header", "model." + th.value("network_prefix", std::string("vae")));
-      ms->vae_path_ = vaep;
-    }
-  }
-  if (want_vae && !ms->vae_) missing(cot, "the relation VAE (co-trained with the box stage)");
-  if (ms->vae_) {
-    const relation::VaeConfig& vc = ms->vae_->config();
-    if (vc.vocab_size != ms->vocab_.num_node_types() || vc.n_max != ms->n_max_)
-      fail(ms->vae_path_, "/task_header/vae/vae_config",
-           "the relation VAE has " + std::to_string(vc.vocab_size) + " node types and " + std::to_string(vc.n_max) +
-               " slots, the stage networks " + std::to_string(ms->vocab_.num_node_types()) + " and " +
-               std::to_string(ms->n_max_));
-  }
-  if (!ms->have_data_)
-    throw InputError(SourceLoc{dir, 0, 0, ""},
-                     "no model files found (expected " + path_of("type") + ", " + path_of("cotrain") + ", ...)");
-  if (ms->has(StageId::Box) && ms->has(StageId::RelationLatent) && ms->latent_stats_.mean.empty())
-    fail(ms->stage(StageId::RelationLatent).path, "/task_header/rel_latent", "missing latent statistics");
+  ms->load_box_and_vae(dir, required(StageId::Box), opt.require_vae);
+  ms->check_set(dir);
   return ms;
 }
 

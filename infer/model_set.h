@@ -78,6 +78,13 @@ class ModelSet {
  private:
   ModelSet() = default;
   void adopt_data_header(const nlohmann::json& meta, const std::string& path);
+  // The steps of load(): S1-S3 (one file each), S4 and the VAE (co-trained, or
+  // box/ + vae/), the checks of the whole set.
+  void load_stage_file(diffusion::StageId id, const std::string& path);
+  void read_latent_stats(const nlohmann::json& task_header, const std::string& path);
+  void load_box_and_vae(const std::string& dir, bool want_box, bool want_vae);
+  void check_stage_model(const StageModel& sm) const;
+  void check_set(const std::string& dir) const;
   std::string dir_;
   bool have_data_ = false;
   nlohmann::json data_ref_;  // vocab/slots/normalizer of the first file, compared with the others

@@ -5,6 +5,7 @@
 
 #include "core/checkpoint_io.h"
 #include "core/error.h"
+#include "core/train_checkpoint.h"
 #include "train/train_config.h"
 
 namespace caslayout::train {
@@ -37,7 +38,7 @@ std::vector<ExportedFile> export_model_set(const std::string& from, const std::s
     if (!fs::exists(src) || (task == "vae" && has_cotrain)) continue;
     CheckpointReader r(src.string());
     const auto& meta = r.meta();
-    if (meta.value("format", "") != "caslayout-train-checkpoint" || meta.value("task", "") != task)
+    if (meta.value("format", "") != kTrainCheckpointFormat || meta.value("task", "") != task)
       throw InputError(SourceLoc{src.string(), 0, 0, "/meta/task"},
                        "not the inference file of a \"" + task + "\" training run");
     if (!use_best && !meta.value("completed", false))
