@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/random_bits.h"
 #include "core/timer.h"
 #include "core/var.h"
 #include "data/augment.h"
@@ -46,13 +47,6 @@ class PerSampleRandom final : public diffusion::RandomSource {
   size_t per_;
   std::vector<std::unique_ptr<diffusion::SeededRandom>> gens_;
 };
-
-uint64_t mix64(uint64_t z) {
-  z += 0x9E3779B97F4A7C15ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 
 bool element_attribute(Field f) {
   return f == Field::Category || f == Field::Size || f == Field::Translation || f == Field::Rotation;
@@ -135,91 +129,112 @@ struct GuidanceTarget {
   bool any = false;
 };
 
-// One stage over a batch of scenes. Returns false when there was nothing to generate.
-bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneState*>& scenes,
-               const GuidanceTarget* guide, PipelineResult* result) {
-  const ModelSet& ms = cx.models;
-  const diffusion::StageSpec& spec = *sm.spec;
-  const int V = ms.vocab().num_node_types();
-  const int64_t B = static_cast<int64_t>(scenes.size()), N = ms.n_max();
-  const size_t BN = static_cast<size_t>(B * N);
-  const bool s3 = spec.noised.has(Field::RelLatent);
-
+// Where each noised field sits among a slot's W values of the sampler state.
+struct StateLayout {
   std::array<int, kNumFields> offset{}, width{};
   int W = 0;
+  int at(Field f) const { return offset[static_cast<int>(f)]; }
+};
+
+StateLayout state_layout(const diffusion::StageSpec& spec, int V) {
+  StateLayout l;
   for (int i = 0; i < kNumFields; ++i) {
     Field f = static_cast<Field>(i);
-    width[i] = diffusion::field_width(f, V);
-    offset[i] = W;
-    if (spec.noised.has(f)) W += width[i];
+    l.width[i] = diffusion::field_width(f, V);
+    l.offset[i] = l.W;
+    if (spec.noised.has(f)) l.W += l.width[i];
   }
-  const size_t numel = BN * static_cast<size_t>(W);
-  std::vector<uint8_t> known(numel, 0);
-  std::vector<float> values(numel, 0.f);
-  std::vector<float> tmp(static_cast<size_t>(std::max(V, diffusion::kFeatDims)));
-  bool anything = false;
+  return l;
+}
+
+// The sampler state's conditioning: which values are held clean, and their values.
+struct HeldValues {
+  std::vector<uint8_t> known;
+  std::vector<float> values;
+  bool anything = false;  // some value is to be generated
+};
+
+HeldValues held_values(const ModelSet& ms, const StageModel& sm, const std::vector<SceneState*>& scenes,
+                       const StateLayout& l) {
+  const diffusion::StageSpec& spec = *sm.spec;
+  const int64_t B = static_cast<int64_t>(scenes.size()), N = ms.n_max();
+  const size_t numel = static_cast<size_t>(B * N) * static_cast<size_t>(l.W);
+  const bool s3 = spec.noised.has(Field::RelLatent);
+  HeldValues h;
+  h.known.assign(numel, 0);
+  h.values.assign(numel, 0.f);
+  std::vector<float> tmp(static_cast<size_t>(std::max(ms.vocab().num_node_types(), diffusion::kFeatDims)));
   for (int64_t b = 0; b < B; ++b)
     for (int64_t n = 0; n < N; ++n) {
       const Slot& s = scenes[static_cast<size_t>(b)]->slots[static_cast<size_t>(n)];
-      const size_t base = static_cast<size_t>(b * N + n) * W;
+      const size_t base = static_cast<size_t>(b * N + n) * l.W;
       for (int i = 0; i < kNumFields; ++i) {
         Field f = static_cast<Field>(i);
         if (!spec.noised.has(f)) continue;
         const bool k = slot_known(sm, s, f);
-        anything |= !k;
+        h.anything |= !k;
         slot_value(ms, s, f, s3, tmp.data());
-        for (int q = 0; q < width[i]; ++q) {
-          known[base + offset[i] + q] = k;
-          values[base + offset[i] + q] = k ? tmp[static_cast<size_t>(q)] : 0.f;
+        for (int q = 0; q < l.width[i]; ++q) {
+          h.known[base + l.offset[i] + q] = k;
+          h.values[base + l.offset[i] + q] = k ? tmp[static_cast<size_t>(q)] : 0.f;
         }
       }
     }
-  if (!anything) return false;
+  return h;
+}
 
-  // The network runs on the first Nr slots only: trailing slots that neither take part
-  // in self-attention (slot_mask 0, so every query ignores them as keys, and the S4
-  // latent context masks them the same way) nor have anything to generate are dropped.
-  // Slot i keeps PE(i), so the kept slots' predictions equal the full forward's up to
-  // float rounding (tests/infer: "trimmed padding"). The dropped slots stay in the
-  // sampler's state with ε = 0 there; HeldClean resets them to their clean values at
-  // every state change and the sampler is elementwise, so nothing reaches the kept ones.
-  // S1 denoises its padding slots (they may become objects): nothing to trim there.
-  int64_t Nr = N;
-  if (cx.opt.trim_padding && !spec.noise_padding_slots) {
-    Nr = 1;
-    for (int64_t b = 0; b < B; ++b)
-      for (int64_t n = N - 1; n >= Nr; --n) {
-        const Slot& s = scenes[static_cast<size_t>(b)]->slots[static_cast<size_t>(n)];
-        const size_t base = static_cast<size_t>(b * N + n) * W;
-        bool active = s.occupied();
-        for (int q = 0; q < W && !active; ++q) active = !known[base + static_cast<size_t>(q)];
-        if (active) {
-          Nr = n + 1;
-          break;
-        }
+// How many leading slots the network runs on. Trailing slots that neither take part
+// in self-attention (slot_mask 0, so every query ignores them as keys, and the S4
+// latent context masks them the same way) nor have anything to generate are dropped.
+// Slot i keeps PE(i), so the kept slots' predictions equal the full forward's up to
+// float rounding (tests/infer: "trimmed padding"). The dropped slots stay in the
+// sampler's state with ε = 0 there; HeldClean resets them to their clean values at
+// every state change and the sampler is elementwise, so nothing reaches the kept ones.
+// S1 denoises its padding slots (they may become objects): nothing to trim there.
+int64_t network_slots(const StageContext& cx, const diffusion::StageSpec& spec, const std::vector<SceneState*>& scenes,
+                      const StateLayout& l, const std::vector<uint8_t>& known) {
+  const int64_t B = static_cast<int64_t>(scenes.size()), N = cx.models.n_max();
+  if (!cx.opt.trim_padding || spec.noise_padding_slots) return N;
+  int64_t Nr = 1;
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t n = N - 1; n >= Nr; --n) {
+      const Slot& s = scenes[static_cast<size_t>(b)]->slots[static_cast<size_t>(n)];
+      const size_t base = static_cast<size_t>(b * N + n) * l.W;
+      bool active = s.occupied();
+      for (int q = 0; q < l.W && !active; ++q) active = !known[base + static_cast<size_t>(q)];
+      if (active) {
+        Nr = n + 1;
+        break;
       }
-  }
-  const size_t BNr = static_cast<size_t>(B * Nr);
+    }
+  return Nr;
+}
 
-  Stopwatch sw;
-  NoGradGuard ng;
-  const SerialRegion serial(static_cast<int64_t>(BNr) <= cx.opt.serial_tokens);
+// The network's input over the first Nr slots: the given and held fields filled, the
+// noised ones in `noised` (refilled from x_t at every evaluation).
+struct StageInput {
   diffusion::DenoiserInput in;
-  std::array<Tensor, kNumFields> noised_buf;
+  std::array<Tensor, kNumFields> noised;
+};
+
+void make_stage_input(const ModelSet& ms, const diffusion::StageSpec& spec, const std::vector<SceneState*>& scenes,
+                      const StateLayout& l, int64_t Nr, StageInput* si) {
+  const int64_t B = static_cast<int64_t>(scenes.size());
+  diffusion::DenoiserInput& in = si->in;
   for (int i = 0; i < kNumFields; ++i) {
     Field f = static_cast<Field>(i);
     if (!spec.encoded.has(f)) continue;
-    Tensor t = Tensor::zeros({B, Nr, width[i]});
+    Tensor t = Tensor::zeros({B, Nr, l.width[i]});
     if (!spec.noised.has(f)) {
       float* d = t.data();
       for (int64_t b = 0; b < B; ++b)
         for (int64_t n = 0; n < Nr; ++n) {
           const Slot& s = scenes[static_cast<size_t>(b)]->slots[static_cast<size_t>(n)];
-          float* out = d + (b * Nr + n) * width[i];
+          float* out = d + (b * Nr + n) * l.width[i];
           if (spec.given.has(f) || placeholder_filled(s, f)) slot_value(ms, s, f, false, out);
         }
     } else {
-      noised_buf[i] = t;
+      si->noised[i] = t;
     }
     in.field(f) = Var(t);
   }
@@ -235,156 +250,211 @@ bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneSt
     std::copy(scenes[static_cast<size_t>(b)]->floor.begin(), scenes[static_cast<size_t>(b)]->floor.end(),
               in.floor_mask.data() + b * M * M);
   in.t = Tensor::zeros({B});
-  const diffusion::DenoiserContext ctx = sm.net->encode_context(in, /*cache_kv=*/true);
+}
 
-  diffusion::SamplerConfig cfg = cx.opt.sampler;
-  cfg.prediction = sm.prediction;
-  // Every field lives in [-1, 1] (one-hots, min-max scaled boxes, cos/sin) or is
-  // standardised (S3 latents): clipping x0̂ keeps the early, high-noise estimates
-  // (x0̂ = (x_t - σ ε̂)/α with α ~ 0.006 at n = 999) from blowing up the trajectory.
-  if (cx.opt.clip_x0) cfg.clip_x0 = true, cfg.clip_range = s3 ? cx.opt.latent_clip : 1.0;
-  diffusion::Sampler<float> sampler(*sm.schedule, cfg, numel);
-  std::vector<uint64_t> seeds;
-  for (SceneState* sc : scenes) seeds.push_back(mix64(sc->seed ^ (0x51ED2700ull + static_cast<uint64_t>(spec.id))));
-  PerSampleRandom rng(seeds, static_cast<size_t>(N * W));
-  std::vector<float> x(numel);
-  rng.fill_normal(x.data(), numel);
-
-  const int T = sm.schedule->num_train_steps();
-  const size_t kept = static_cast<size_t>(Nr) * W, per_sample = static_cast<size_t>(N) * W;
-  auto model = [&](const float* x_t, const diffusion::Level& level, float* out) {
+// The network as the sampler's model: x_t's kept slots in, ε̂ out, zero on the trimmed slots.
+diffusion::ModelFn<float> stage_model_fn(const StageModel& sm, StageInput& si, const diffusion::DenoiserContext& ctx,
+                                         const StateLayout& l, int64_t B, int64_t N, int64_t Nr) {
+  return [&sm, &si, &ctx, &l, B, N, Nr](const float* x_t, const diffusion::Level& level, float* out) {
+    const size_t BNr = static_cast<size_t>(B * Nr), W = static_cast<size_t>(l.W);
+    const size_t kept = static_cast<size_t>(Nr) * W, per_sample = static_cast<size_t>(N) * W;
     for (int i = 0; i < kNumFields; ++i) {
-      if (!noised_buf[i].defined()) continue;
-      float* d = noised_buf[i].data();
+      if (!si.noised[i].defined()) continue;
+      float* d = si.noised[i].data();
       for (size_t s = 0; s < BNr; ++s) {
         const size_t b = s / static_cast<size_t>(Nr), n = s % static_cast<size_t>(Nr);
-        std::copy_n(x_t + (b * N + n) * W + offset[i], width[i], d + s * static_cast<size_t>(width[i]));
+        std::copy_n(x_t + (b * N + n) * W + l.offset[i], l.width[i], d + s * static_cast<size_t>(l.width[i]));
       }
     }
+    const int T = sm.schedule->num_train_steps();
     const float tv = static_cast<float>(diffusion::network_time(sm.time_input, level.timestep, T));
-    in.t.fill(tv);
-    diffusion::DenoiserOutput o = sm.net->forward(in, &ctx);
+    si.in.t.fill(tv);
+    diffusion::DenoiserOutput o = sm.net->forward(si.in, &ctx);
     const Tensor& e = o.eps.value();
-    CL_CHECK(e.numel() == static_cast<int64_t>(BNr) * W, "stage ", spec.name, " predicted ", e.numel(),
+    CL_CHECK(e.numel() == static_cast<int64_t>(BNr * W), "stage ", sm.spec->name, " predicted ", e.numel(),
              " values, expected ", BNr * W);
     for (int64_t b = 0; b < B; ++b) {
       std::copy_n(e.data() + b * kept, kept, out + b * per_sample);
       std::fill(out + b * per_sample + kept, out + (b + 1) * per_sample, 0.f);
     }
   };
-  diffusion::PartialConditioning<float> cond(diffusion::ConditioningMode::HeldClean, known, values);
-  diffusion::SamplerHooks<float> hooks;
-  hooks.xt = cond.hook();
+}
 
+diffusion::SamplerConfig stage_sampler_config(const PipelineOptions& opt, const StageModel& sm, bool s3) {
+  diffusion::SamplerConfig cfg = opt.sampler;
+  cfg.prediction = sm.prediction;
+  // Every field lives in [-1, 1] (one-hots, min-max scaled boxes, cos/sin) or is
+  // standardised (S3 latents): clipping x0̂ keeps the early, high-noise estimates
+  // (x0̂ = (x_t - σ ε̂)/α with α ~ 0.006 at n = 999) from blowing up the trajectory.
+  if (opt.clip_x0) cfg.clip_x0 = true, cfg.clip_range = s3 ? opt.latent_clip : 1.0;
+  return cfg;
+}
+
+// Completion's guidance of S3: the relation CE of the given objects' latents
+// (x̂0 de-standardised) against their relations, through the VAE decoder.
+struct RelationGuidance {
   std::unique_ptr<diffusion::X0Guidance<float>> guidance;
   double first_loss = -1;
-  if (s3 && guide && guide->any && cx.opt.guidance_weight > 0) {
-    const auto& st = ms.latent_stats();
-    const relation::VaeBatch& tb = guide->target;
-    const int L = diffusion::kRelLatentDims;
-    relation::RelationVae& vae = ms.vae();
-    auto loss_grad = [&, L](const float* x0, float* grad) -> double {
-      Tensor z = Tensor::zeros({tb.B, tb.N, L});
-      for (int b = 0; b < tb.B; ++b)
-        for (int k = 0; k < tb.N; ++k) {
-          const int32_t slot = tb.slot[b * tb.N + k];
-          if (slot < 0) continue;
-          for (int l = 0; l < L; ++l)
-            z[(b * tb.N + k) * L + l] =
-                static_cast<float>(x0[(b * N + slot) * W + l] * st.std[static_cast<size_t>(l)] + st.mean[static_cast<size_t>(l)]);
-        }
-      double loss = 0;
-      Tensor g = relation::relation_ce_latent_grad(vae, z, tb, &loss);
-      std::fill(grad, grad + numel, 0.f);
-      for (int b = 0; b < tb.B; ++b)
-        for (int k = 0; k < tb.N; ++k) {
-          const int32_t slot = tb.slot[b * tb.N + k];
-          if (slot < 0) continue;
-          for (int l = 0; l < L; ++l)
-            grad[(b * N + slot) * W + l] = static_cast<float>(g[(b * tb.N + k) * L + l] * st.std[static_cast<size_t>(l)]);
-        }
-      if (first_loss < 0) first_loss = loss;
-      return loss;
-    };
-    diffusion::GuidanceConfig gc;
-    gc.rule = diffusion::GuidanceRule::Damped;
-    gc.weight = cx.opt.guidance_weight;
-    gc.data_std = 1.0;  // S3 latents are standardised
-    guidance = std::make_unique<diffusion::X0Guidance<float>>(gc, loss_grad, numel);
-    hooks.x0 = guidance->hook();
-  }
-  std::unique_ptr<data::LayoutPenaltyBatch> layout_pb;  // read by the layout guidance while sampling
-  if (spec.id == diffusion::StageId::Box && cx.opt.layout_guidance > 0) {
-    const int t_off = offset[static_cast<int>(Field::Translation)];
-    layout_pb = std::make_unique<data::LayoutPenaltyBatch>(layout_guidance_batch(ms, scenes, N, W, t_off, known));
-    guidance = make_layout_guidance(*layout_pb, cx.opt.layout_guidance, W, t_off, numel);
-    hooks.x0 = guidance->hook();
-  }
-  sampler.run(x.data(), model, &rng, hooks);
-  if (guidance && s3) {
-    result->guidance_loss_first = first_loss;
-    result->guidance_loss_last = guidance->last_loss();
-  }
+};
 
-  // Decode into the slots.
+std::unique_ptr<RelationGuidance> relation_guidance(const StageContext& cx, const GuidanceTarget& guide, int64_t N,
+                                                    int W, size_t numel) {
+  auto rg = std::make_unique<RelationGuidance>();
+  const ModelSet& ms = cx.models;
   const auto& st = ms.latent_stats();
-  const int C = ms.vocab().num_classes(), none = ms.vocab().none_type();
-  for (int64_t b = 0; b < B; ++b) {
-    SceneState& sc = *scenes[static_cast<size_t>(b)];
-    for (int64_t n = 0; n < N; ++n) {
-      Slot& s = sc.slots[static_cast<size_t>(n)];
-      const float* v = x.data() + static_cast<size_t>(b * N + n) * W;
-      auto clip = [](float a) { return std::isfinite(a) ? std::max(-1.f, std::min(1.f, a)) : 0.f; };
-      if (spec.noised.has(Field::Category) && !slot_known(sm, s, Field::Category)) {
-        const float* c = v + offset[static_cast<int>(Field::Category)];
-        int best = 0;
-        for (int k = 1; k < C; ++k)
-          if (c[k] > c[best]) best = k;
-        // A free slot may stay empty (None); a listed object always gets a class.
-        if (s.kind == SlotKind::Free && !(c[none] <= c[best])) {
-          s.kind = SlotKind::Empty;
-          s.type = none;
-        } else {
-          if (s.kind == SlotKind::Free) s.kind = SlotKind::Furniture, s.obj = -1;
-          s.type = best;
-        }
+  const relation::VaeBatch& tb = guide.target;
+  const int L = diffusion::kRelLatentDims;
+  relation::RelationVae& vae = ms.vae();
+  double* first_loss = &rg->first_loss;
+  auto loss_grad = [&st, &tb, &vae, first_loss, N, W, L, numel](const float* x0, float* grad) -> double {
+    Tensor z = Tensor::zeros({tb.B, tb.N, L});
+    for (int b = 0; b < tb.B; ++b)
+      for (int k = 0; k < tb.N; ++k) {
+        const int32_t slot = tb.slot[b * tb.N + k];
+        if (slot < 0) continue;
+        for (int l = 0; l < L; ++l)
+          z[(b * tb.N + k) * L + l] =
+              static_cast<float>(x0[(b * N + slot) * W + l] * st.std[static_cast<size_t>(l)] + st.mean[static_cast<size_t>(l)]);
       }
-      if (s.kind != SlotKind::Furniture && s.kind != SlotKind::Element) continue;
-      if (spec.noised.has(Field::Size) && !slot_known(sm, s, Field::Size))
-        for (int q = 0; q < 3; ++q) s.size[q] = clip(v[offset[static_cast<int>(Field::Size)] + q]);
-      if (spec.noised.has(Field::Feat) && !slot_known(sm, s, Field::Feat))
-        s.feat.assign(v + offset[static_cast<int>(Field::Feat)], v + offset[static_cast<int>(Field::Feat)] + diffusion::kFeatDims);
-      if (spec.noised.has(Field::RelLatent) && !slot_known(sm, s, Field::RelLatent)) {
-        for (int q = 0; q < diffusion::kRelLatentDims; ++q) {
-          float z = v[offset[static_cast<int>(Field::RelLatent)] + q];
-          if (!std::isfinite(z)) z = 0.f;
-          s.latent[static_cast<size_t>(q)] =
-              static_cast<float>(z * st.std[static_cast<size_t>(q)] + st.mean[static_cast<size_t>(q)]);
-        }
-        s.latent_known = true;
+    double loss = 0;
+    Tensor g = relation::relation_ce_latent_grad(vae, z, tb, &loss);
+    std::fill(grad, grad + numel, 0.f);
+    for (int b = 0; b < tb.B; ++b)
+      for (int k = 0; k < tb.N; ++k) {
+        const int32_t slot = tb.slot[b * tb.N + k];
+        if (slot < 0) continue;
+        for (int l = 0; l < L; ++l)
+          grad[(b * N + slot) * W + l] = static_cast<float>(g[(b * tb.N + k) * L + l] * st.std[static_cast<size_t>(l)]);
       }
-      if (spec.noised.has(Field::Translation) && !slot_known(sm, s, Field::Translation))
-        for (int q = 0; q < 3; ++q) s.trans[q] = clip(v[offset[static_cast<int>(Field::Translation)] + q]);
-      if (spec.noised.has(Field::Rotation) && !slot_known(sm, s, Field::Rotation)) {
-        float c = v[offset[static_cast<int>(Field::Rotation)]], sn = v[offset[static_cast<int>(Field::Rotation)] + 1];
-        float r = std::sqrt(c * c + sn * sn);
-        if (!(r > 1e-6f) || !std::isfinite(r)) c = 1.f, sn = 0.f, r = 1.f;
-        s.rot = {c / r, sn / r};
-      }
-      if (spec.noised.has(Field::Translation) || spec.noised.has(Field::Rotation)) s.placed = true;
-      if (spec.noised.has(Field::Size)) s.sized = true;
-    }
+    if (*first_loss < 0) *first_loss = loss;
+    return loss;
+  };
+  diffusion::GuidanceConfig gc;
+  gc.rule = diffusion::GuidanceRule::Damped;
+  gc.weight = cx.opt.guidance_weight;
+  gc.data_std = 1.0;  // S3 latents are standardised
+  rg->guidance = std::make_unique<diffusion::X0Guidance<float>>(gc, loss_grad, numel);
+  return rg;
+}
+
+// A class from the one-hot estimate: a free slot may stay empty (None); a listed
+// object always gets a class.
+void decode_category(const float* c, int C, int none, Slot& s) {
+  int best = 0;
+  for (int k = 1; k < C; ++k)
+    if (c[k] > c[best]) best = k;
+  if (s.kind == SlotKind::Free && !(c[none] <= c[best])) {
+    s.kind = SlotKind::Empty;
+    s.type = none;
+  } else {
+    if (s.kind == SlotKind::Free) s.kind = SlotKind::Furniture, s.obj = -1;
+    s.type = best;
   }
+}
+
+// The sampled values of one slot (v: its W values of the final state) into the slot.
+void decode_slot(const ModelSet& ms, const StageModel& sm, const StateLayout& l, const float* v, Slot& s) {
+  const diffusion::StageSpec& spec = *sm.spec;
+  const auto& st = ms.latent_stats();
+  auto generated = [&](Field f) { return spec.noised.has(f) && !slot_known(sm, s, f); };
+  auto clip = [](float a) { return std::isfinite(a) ? std::max(-1.f, std::min(1.f, a)) : 0.f; };
+  if (generated(Field::Category))
+    decode_category(v + l.at(Field::Category), ms.vocab().num_classes(), ms.vocab().none_type(), s);
+  if (s.kind != SlotKind::Furniture && s.kind != SlotKind::Element) return;
+  if (generated(Field::Size))
+    for (int q = 0; q < 3; ++q) s.size[q] = clip(v[l.at(Field::Size) + q]);
+  if (generated(Field::Feat)) s.feat.assign(v + l.at(Field::Feat), v + l.at(Field::Feat) + diffusion::kFeatDims);
+  if (generated(Field::RelLatent)) {
+    for (int q = 0; q < diffusion::kRelLatentDims; ++q) {
+      float z = v[l.at(Field::RelLatent) + q];
+      if (!std::isfinite(z)) z = 0.f;
+      s.latent[static_cast<size_t>(q)] = static_cast<float>(z * st.std[static_cast<size_t>(q)] + st.mean[static_cast<size_t>(q)]);
+    }
+    s.latent_known = true;
+  }
+  if (generated(Field::Translation))
+    for (int q = 0; q < 3; ++q) s.trans[q] = clip(v[l.at(Field::Translation) + q]);
+  if (generated(Field::Rotation)) {
+    float c = v[l.at(Field::Rotation)], sn = v[l.at(Field::Rotation) + 1];
+    float r = std::sqrt(c * c + sn * sn);
+    if (!(r > 1e-6f) || !std::isfinite(r)) c = 1.f, sn = 0.f, r = 1.f;
+    s.rot = {c / r, sn / r};
+  }
+  if (spec.noised.has(Field::Translation) || spec.noised.has(Field::Rotation)) s.placed = true;
+  if (spec.noised.has(Field::Size)) s.sized = true;
+}
+
+void decode_slots(const ModelSet& ms, const StageModel& sm, const StateLayout& l, const std::vector<float>& x,
+                  std::vector<SceneState*>& scenes) {
+  const int64_t N = ms.n_max();
+  for (size_t b = 0; b < scenes.size(); ++b)
+    for (int64_t n = 0; n < N; ++n)
+      decode_slot(ms, sm, l, x.data() + (static_cast<int64_t>(b) * N + n) * l.W,
+                  scenes[b]->slots[static_cast<size_t>(n)]);
+}
+
+void record_timing(PipelineResult* result, StageId stage, double seconds, int64_t B, int64_t Nr) {
   auto& timings = result->timings;
-  auto it = std::find_if(timings.begin(), timings.end(), [&](const StageTiming& t) { return t.stage == spec.id; });
+  auto it = std::find_if(timings.begin(), timings.end(), [&](const StageTiming& t) { return t.stage == stage; });
   if (it == timings.end()) {
-    timings.push_back(StageTiming{spec.id, 0, 0, 0, 0});
+    timings.push_back(StageTiming{stage, 0, 0, 0, 0});
     it = timings.end() - 1;
   }
-  it->seconds += sw.seconds();
+  it->seconds += seconds;
   it->runs += 1;
   it->scenes += B;
   it->slots += B * Nr;
+}
+
+// One stage over a batch of scenes. Returns false when there was nothing to generate.
+bool run_stage(const StageContext& cx, const StageModel& sm, std::vector<SceneState*>& scenes,
+               const GuidanceTarget* guide, PipelineResult* result) {
+  const ModelSet& ms = cx.models;
+  const diffusion::StageSpec& spec = *sm.spec;
+  const int64_t B = static_cast<int64_t>(scenes.size()), N = ms.n_max();
+  const bool s3 = spec.noised.has(Field::RelLatent);
+  const StateLayout l = state_layout(spec, ms.vocab().num_node_types());
+  const size_t numel = static_cast<size_t>(B * N) * static_cast<size_t>(l.W);
+  const HeldValues held = held_values(ms, sm, scenes, l);
+  if (!held.anything) return false;
+  const int64_t Nr = network_slots(cx, spec, scenes, l, held.known);
+
+  Stopwatch sw;
+  NoGradGuard ng;
+  const SerialRegion serial(B * Nr <= cx.opt.serial_tokens);
+  StageInput si;
+  make_stage_input(ms, spec, scenes, l, Nr, &si);
+  const diffusion::DenoiserContext ctx = sm.net->encode_context(si.in, /*cache_kv=*/true);
+  diffusion::Sampler<float> sampler(*sm.schedule, stage_sampler_config(cx.opt, sm, s3), numel);
+  std::vector<uint64_t> seeds;
+  for (SceneState* sc : scenes) seeds.push_back(mix64(sc->seed ^ (0x51ED2700ull + static_cast<uint64_t>(spec.id))));
+  PerSampleRandom rng(seeds, static_cast<size_t>(N * l.W));
+  std::vector<float> x(numel);
+  rng.fill_normal(x.data(), numel);
+
+  diffusion::PartialConditioning<float> cond(diffusion::ConditioningMode::HeldClean, held.known, held.values);
+  diffusion::SamplerHooks<float> hooks;
+  hooks.xt = cond.hook();
+  std::unique_ptr<RelationGuidance> rel_guide;
+  if (s3 && guide && guide->any && cx.opt.guidance_weight > 0) {
+    rel_guide = relation_guidance(cx, *guide, N, l.W, numel);
+    hooks.x0 = rel_guide->guidance->hook();
+  }
+  std::unique_ptr<data::LayoutPenaltyBatch> layout_pb;  // read by the layout guidance while sampling
+  std::unique_ptr<diffusion::X0Guidance<float>> layout_guide;
+  if (spec.id == diffusion::StageId::Box && cx.opt.layout_guidance > 0) {
+    const int t_off = l.at(Field::Translation);
+    layout_pb = std::make_unique<data::LayoutPenaltyBatch>(layout_guidance_batch(ms, scenes, N, l.W, t_off, held.known));
+    layout_guide = make_layout_guidance(*layout_pb, cx.opt.layout_guidance, l.W, t_off, numel);
+    hooks.x0 = layout_guide->hook();
+  }
+  sampler.run(x.data(), stage_model_fn(sm, si, ctx, l, B, N, Nr), &rng, hooks);
+  if (rel_guide) {
+    result->guidance_loss_first = rel_guide->first_loss;
+    result->guidance_loss_last = rel_guide->guidance->last_loss();
+  }
+  decode_slots(ms, sm, l, x, scenes);
+  record_timing(result, spec.id, sw.seconds(), B, Nr);
   return true;
 }
 
@@ -435,19 +505,11 @@ int tie_symmetric_sizes(SceneState& sc) {
   return tied;
 }
 
-bool in_range(StageId id, const PipelineOptions& opt) {
-  return static_cast<int>(id) >= static_cast<int>(opt.first) && static_cast<int>(id) <= static_cast<int>(opt.last);
-}
-
-}  // namespace
-
-PipelineResult run_pipeline(const ModelSet& models, const std::vector<SceneRequest>& requests,
-                            const PipelineOptions& opt) {
-  if (static_cast<int>(opt.first) > static_cast<int>(opt.last))
-    throw InputError(SourceLoc{"", 0, 0, "stages"}, "the first stage comes after the last");
-  if (opt.batch <= 0) throw InputError(SourceLoc{"", 0, 0, "--batch"}, "expected a positive batch size");
+// Every stage the run needs is loaded and reads the data's floor-mask size; the VAE
+// is there when a request needs it.
+void check_models(const ModelSet& models, const std::vector<SceneRequest>& requests, const PipelineOptions& opt) {
   for (StageId id : diffusion::all_stages())
-    if (in_range(id, opt)) {
+    if (opt.runs(id)) {
       const StageModel& sm = models.stage(id);  // throws naming the missing file
       if (sm.model.denoiser.floor_resolution != models.mask_size())
         throw InputError(SourceLoc{sm.path, 0, 0, "/task_header/model_config/floor_plan/resolution"},
@@ -457,6 +519,75 @@ PipelineResult run_pipeline(const ModelSet& models, const std::vector<SceneReque
   bool needs_vae = false;
   for (const auto& r : requests) needs_vae |= r.graph != nullptr || (r.guide_relations && opt.guidance_weight > 0);
   if (needs_vae) models.vae();
+}
+
+// Types and sizes are final before S3: the relation graphs are encoded, and S3's
+// completion guidance gets its target.
+GuidanceTarget prepare_relation_stages(const ModelSet& models, const PipelineOptions& opt, StageId id,
+                                       std::vector<SceneState*>& batch) {
+  GuidanceTarget guide;
+  if (id != StageId::RelationLatent && id != StageId::Box) return guide;
+  encode_graph_latents(models, batch, opt.runs(StageId::RelationLatent));
+  if (id == StageId::RelationLatent) {
+    bool any = false;
+    relation::VaeBatch t = guidance_target(models, batch, opt.extractor, &any);
+    guide.target = std::move(t);
+    guide.any = any;
+  }
+  if (id == StageId::Box)
+    for (SceneState* sc : batch)
+      for (const Slot& s : sc->slots)
+        if (s.occupied() && !s.latent_known)
+          throw InputError(SourceLoc{"", 0, 0, "sample " + sc->uid},
+                           "the box stage needs relation latents: run the relation_latent stage or give a graph");
+  return guide;
+}
+
+// The cascade's stages over one batch of scenes.
+void run_batch(const StageContext& cx, std::vector<SceneState*>& batch, PipelineResult* result) {
+  for (StageId id : diffusion::all_stages()) {
+    if (!cx.opt.runs(id)) continue;
+    const StageModel& sm = cx.models.stage(id);
+    const GuidanceTarget guide = prepare_relation_stages(cx.models, cx.opt, id, batch);
+    const bool ran = run_stage(cx, sm, batch, &guide, result);
+    if (ran && id == StageId::Property && cx.opt.symmetry_ties)
+      for (SceneState* sc : batch) result->symmetry_ties += tie_symmetric_sizes(*sc);
+    if (id == StageId::Type)
+      for (SceneState* sc : batch) repack(*sc);
+  }
+}
+
+// Relation refinement of the graph requests' decoded rooms (infer/relation_refine.h).
+void refine_graph_scenes(const std::vector<SceneState>& scenes, const PipelineOptions& opt, PipelineResult* result) {
+  for (size_t k = 0; k < scenes.size(); ++k) {
+    const SceneState& sc = scenes[k];
+    if (!sc.req->graph) continue;
+    CL_CHECK(opt.extractor != nullptr, "relation refinement needs a relation extractor");
+    // The decoded objects come in slot order, which is the keep order too.
+    std::vector<uint8_t> keep;
+    for (const Slot& s : sc.slots)
+      if (s.kind == SlotKind::Furniture) keep.push_back(s.keep);
+    const RefineStats st = refine_layout(*sc.req->graph, keep, *opt.extractor, opt.refine, &result->rooms[k]);
+    RefineSummary& rs = result->refine;
+    rs.seconds += st.seconds;
+    rs.scenes += 1;
+    rs.applied += st.applied ? 1 : 0;
+    rs.edges += st.edges;
+    rs.satisfied_before += st.satisfied_before;
+    rs.satisfied_after += st.satisfied_after;
+    rs.sweeps += st.sweeps;
+  }
+}
+
+}  // namespace
+
+PipelineResult run_pipeline(const ModelSet& models, const std::vector<SceneRequest>& requests,
+                            const PipelineOptions& opt) {
+  if (!opt.stage_order_ok()) throw InputError(SourceLoc{"", 0, 0, "stages"}, "the first stage comes after the last");
+  if (opt.batch <= 0)
+    throw InputError(SourceLoc{"", 0, 0, "PipelineOptions::batch"}, "expected a positive batch size, found " +
+                                                                         std::to_string(opt.batch));
+  check_models(models, requests, opt);
 
   // Build every scene first: bad requests fail before anything is sampled.
   std::vector<SceneState> scenes;
@@ -467,37 +598,11 @@ PipelineResult run_pipeline(const ModelSet& models, const std::vector<SceneReque
   PipelineResult result;
   Stopwatch total;
   StageContext cx{models, opt};
-  const size_t nb = (scenes.size() + static_cast<size_t>(opt.batch) - 1) / static_cast<size_t>(opt.batch);
+  const size_t bs = static_cast<size_t>(opt.batch), nb = (scenes.size() + bs - 1) / bs;
   for (size_t bi = 0; bi < nb; ++bi) {
     std::vector<SceneState*> batch;
-    for (size_t k = bi * static_cast<size_t>(opt.batch); k < std::min(scenes.size(), (bi + 1) * static_cast<size_t>(opt.batch)); ++k)
-      batch.push_back(&scenes[k]);
-    for (StageId id : diffusion::all_stages()) {
-      if (!in_range(id, opt)) continue;
-      const StageModel& sm = models.stage(id);
-      GuidanceTarget guide;
-      if (id == StageId::RelationLatent || id == StageId::Box) {
-        // Types and sizes are final here: relation graphs can be encoded.
-        encode_graph_latents(models, batch, in_range(StageId::RelationLatent, opt));
-        if (id == StageId::RelationLatent) {
-          bool any = false;
-          relation::VaeBatch t = guidance_target(models, batch, opt.extractor, &any);
-          guide.target = std::move(t);
-          guide.any = any;
-        }
-      }
-      if (id == StageId::Box)
-        for (SceneState* sc : batch)
-          for (const Slot& s : sc->slots)
-            if (s.occupied() && !s.latent_known)
-              throw InputError(SourceLoc{"", 0, 0, "sample " + sc->uid},
-                               "the box stage needs relation latents: run the relation_latent stage or give a graph");
-      const bool ran = run_stage(cx, sm, batch, &guide, &result);
-      if (ran && id == StageId::Property && opt.symmetry_ties)
-        for (SceneState* sc : batch) result.symmetry_ties += tie_symmetric_sizes(*sc);
-      if (id == StageId::Type)
-        for (SceneState* sc : batch) repack(*sc);
-    }
+    for (size_t k = bi * bs; k < std::min(scenes.size(), (bi + 1) * bs); ++k) batch.push_back(&scenes[k]);
+    run_batch(cx, batch, &result);
     if (opt.progress) {
       *opt.progress << "sample: batch " << bi + 1 << "/" << nb << " (" << batch.size() << " scenes), "
                     << static_cast<int>(total.seconds() * 1000) << " ms so far\n";
@@ -505,26 +610,7 @@ PipelineResult run_pipeline(const ModelSet& models, const std::vector<SceneReque
     }
   }
   for (const SceneState& sc : scenes) result.rooms.push_back(decode_scene(models, sc));
-  if (opt.refine.steps > 0) {
-    for (size_t k = 0; k < scenes.size(); ++k) {
-      const SceneState& sc = scenes[k];
-      if (!sc.req->graph) continue;
-      CL_CHECK(opt.extractor != nullptr, "relation refinement needs a relation extractor");
-      // The decoded objects come in slot order, which is the keep order too.
-      std::vector<uint8_t> keep;
-      for (const Slot& s : sc.slots)
-        if (s.kind == SlotKind::Furniture) keep.push_back(s.keep);
-      const RefineStats st = refine_layout(*sc.req->graph, keep, *opt.extractor, opt.refine, &result.rooms[k]);
-      RefineSummary& rs = result.refine;
-      rs.seconds += st.seconds;
-      rs.scenes += 1;
-      rs.applied += st.applied ? 1 : 0;
-      rs.edges += st.edges;
-      rs.satisfied_before += st.satisfied_before;
-      rs.satisfied_after += st.satisfied_after;
-      rs.sweeps += st.sweeps;
-    }
-  }
+  if (opt.refine.steps > 0) refine_graph_scenes(scenes, opt, &result);
   result.seconds = total.seconds();
   return result;
 }

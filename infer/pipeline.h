@@ -68,6 +68,12 @@ struct PipelineOptions {
   // Needed for completion guidance (the given objects' relations) and refinement.
   const relation::RelationExtractor* extractor = nullptr;
   std::ostream* progress = nullptr;  // one line per batch
+
+  // Whether the cascade runs stage id (first <= id <= last), and whether first <= last.
+  bool runs(diffusion::StageId id) const {
+    return static_cast<int>(id) >= static_cast<int>(first) && static_cast<int>(id) <= static_cast<int>(last);
+  }
+  bool stage_order_ok() const { return static_cast<int>(first) <= static_cast<int>(last); }
 };
 
 struct StageTiming {

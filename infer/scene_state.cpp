@@ -23,9 +23,6 @@ namespace {
   throw InputError(SourceLoc{"", 0, 0, "sample " + uid}, what);
 }
 
-bool in_range(StageId id, const PipelineOptions& opt) {
-  return static_cast<int>(id) >= static_cast<int>(opt.first) && static_cast<int>(id) <= static_cast<int>(opt.last);
-}
 
 NodeKind node_kind(data::ElementKind k) {
   switch (k) {
@@ -87,39 +84,105 @@ relation::VaeBatchSpec vae_spec(const ModelSet& ms) {
 
 }  // namespace
 
+namespace {
+
+// The request's room without its objects: no floor plan, or its polygon checked and
+// its walls (from the polygon when it lists none) and elements reduced to the slots.
+data::Room scene_room(const ModelSet& ms, const SceneRequest& req) {
+  if (!req.room.room_type.empty() && req.room.room_type != ms.room_type())
+    fail(req.uid, "a " + req.room.room_type + " cannot be sampled with " + ms.room_type() + " models (" + ms.dir() + ")");
+  data::Room room = req.room;
+  room.objects.clear();
+  room.room_type = ms.room_type();
+  if (!req.floor_plan) {
+    room.elements.clear();
+    room.floor_polygon.clear();
+    return room;
+  }
+  const std::string problem = data::polygon_problem(room.floor_polygon);
+  if (!problem.empty()) fail(req.uid, "bad floor polygon: " + problem + " (or sample with --no-floor-plan)");
+  bool walls = false;
+  for (const auto& e : room.elements) walls |= e.kind == data::ElementKind::Wall;
+  if (!walls) {
+    // The training rooms list their walls (one per merged polygon edge).
+    auto w = data::walls_from_polygon(data::merge_collinear(room.floor_polygon), room.ceiling);
+    room.elements.insert(room.elements.begin(), w.begin(), w.end());
+  }
+  data::reduce_elements(room, ms.m_max());
+  return room;
+}
+
+// Slot m + k for request object k: its class and the kept attributes, scaled.
+void fill_object_slot(const ModelSet& ms, const SceneRequest& req, const PipelineOptions& opt, int k, Slot* slot) {
+  const data::Vocab& vocab = ms.vocab();
+  const bool s1 = opt.runs(StageId::Type), s2 = opt.runs(StageId::Property);
+  const bool later_than_s2 = opt.runs(StageId::RelationLatent) || opt.runs(StageId::Box);
+  const ObjectRequest& o = req.objects[static_cast<size_t>(k)];
+  Slot& s = *slot;
+  s.kind = SlotKind::Furniture;
+  s.obj = k;
+  s.keep = o.keep;
+  const std::string where = "object " + std::to_string(k) + " (\"" + o.object.label + "\")";
+  if (o.keep & kKeepType) {
+    s.type = vocab.class_index(o.object.label);
+    if (s.type < 0)
+      fail(req.uid, where + ": unknown class for " + ms.room_type() + " models (classes: " + class_list(vocab) + ")");
+  } else if (!s1) {
+    fail(req.uid, where + ": the type stage is not run, so every object needs its class");
+  }
+  if (!(o.keep & kKeepSize) && !s2 && later_than_s2)
+    fail(req.uid, where + ": the property stage is not run, so every object needs its size");
+  const data::Obb& b = o.object.obb;
+  for (double v : {b.cx, b.cy, b.cz, b.hx, b.hy, b.hz, b.theta})
+    if (!std::isfinite(v)) fail(req.uid, where + ": non-finite box value");
+  scale_into(ms.normalizer().furniture, b, &s);
+  if (!(o.keep & kKeepSize)) s.size = {0, 0, 0};
+  if (!(o.keep & kKeepPosition)) s.trans = {0, 0, 0};
+  if (!(o.keep & kKeepRotation)) s.rot = {0, 0};
+}
+
+// The floor mask at the networks' resolution (all floor without a floor plan).
+std::vector<float> floor_mask(const ModelSet& ms, const SceneRequest& req, const data::Room& room) {
+  const int M = ms.mask_size();
+  std::vector<float> floor(static_cast<size_t>(M) * M, 1.f);
+  if (!req.floor_plan) return floor;
+  data::Mask big = data::rasterize_floor(room.floor_polygon, ms.render_size(), ms.mask_extent());
+  data::Mask small = ms.render_size() == M ? big : data::downsample_mask(big, M);
+  for (size_t p = 0; p < floor.size(); ++p) floor[p] = small.pixels[p] ? 1.f : 0.f;
+  return floor;
+}
+
+// A graph request's graph lists exactly the request's objects, and elements only with a floor plan.
+void check_request_graph(const SceneRequest& req) {
+  const relation::RelationGraph& g = *req.graph;
+  const int n_obj = static_cast<int>(req.objects.size());
+  if (g.num_furniture() != n_obj)
+    fail(req.uid, "the graph lists " + std::to_string(g.num_furniture()) + " objects, the request " +
+                      std::to_string(n_obj));
+  for (const Node& nd : g.nodes) {
+    if (nd.kind == NodeKind::Furniture) {
+      if (nd.source < 0 || nd.source >= n_obj || req.objects[static_cast<size_t>(nd.source)].object.label != nd.label)
+        fail(req.uid, "graph node " + nd.id + " does not match the request's objects");
+      continue;
+    }
+    if (!req.floor_plan) fail(req.uid, "graph node " + nd.id + " names a building element, but there is no floor plan");
+  }
+}
+
+}  // namespace
+
 SceneState make_scene_state(const ModelSet& ms, const SceneRequest& req, const PipelineOptions& opt, uint64_t seed) {
   SceneState sc;
   sc.uid = req.uid;
   sc.req = &req;
   sc.seed = seed;
   const data::Vocab& vocab = ms.vocab();
-  if (!req.room.room_type.empty() && req.room.room_type != ms.room_type())
-    fail(req.uid, "a " + req.room.room_type + " cannot be sampled with " + ms.room_type() + " models (" + ms.dir() + ")");
-  sc.room = req.room;
-  sc.room.objects.clear();
-  sc.room.room_type = ms.room_type();
-  if (!req.floor_plan) {
-    sc.room.elements.clear();
-    sc.room.floor_polygon.clear();
-  } else {
-    const std::string problem = data::polygon_problem(sc.room.floor_polygon);
-    if (!problem.empty()) fail(req.uid, "bad floor polygon: " + problem + " (or sample with --no-floor-plan)");
-    bool walls = false;
-    for (const auto& e : sc.room.elements) walls |= e.kind == data::ElementKind::Wall;
-    if (!walls) {
-      // The training rooms list their walls (one per merged polygon edge).
-      auto w = data::walls_from_polygon(data::merge_collinear(sc.room.floor_polygon), sc.room.ceiling);
-      sc.room.elements.insert(sc.room.elements.begin(), w.begin(), w.end());
-    }
-    data::reduce_elements(sc.room, ms.m_max());
-  }
+  sc.room = scene_room(ms, req);
   const int N = ms.n_max(), m = static_cast<int>(sc.room.elements.size());
   const int n_obj = static_cast<int>(req.objects.size());
   if (m + n_obj > N)
     fail(req.uid, std::to_string(n_obj) + " objects and " + std::to_string(m) + " building elements exceed the " +
                       std::to_string(N) + " slots of the models");
-  const bool s1 = in_range(StageId::Type, opt), s2 = in_range(StageId::Property, opt);
-  const bool later_than_s2 = in_range(StageId::RelationLatent, opt) || in_range(StageId::Box, opt);
   sc.slots.assign(static_cast<size_t>(N), Slot{});
   for (int e = 0; e < m; ++e) {
     Slot& s = sc.slots[static_cast<size_t>(e)];
@@ -128,56 +191,15 @@ SceneState make_scene_state(const ModelSet& ms, const SceneRequest& req, const P
     s.type = vocab.element_type(sc.room.elements[static_cast<size_t>(e)].kind);
     scale_into(ms.normalizer().elements, sc.room.elements[static_cast<size_t>(e)].obb, &s);
   }
-  for (int k = 0; k < n_obj; ++k) {
-    const ObjectRequest& o = req.objects[static_cast<size_t>(k)];
-    Slot& s = sc.slots[static_cast<size_t>(m + k)];
-    s.kind = SlotKind::Furniture;
-    s.obj = k;
-    s.keep = o.keep;
-    const std::string where = "object " + std::to_string(k) + " (\"" + o.object.label + "\")";
-    if (o.keep & kKeepType) {
-      s.type = vocab.class_index(o.object.label);
-      if (s.type < 0)
-        fail(req.uid, where + ": unknown class for " + ms.room_type() + " models (classes: " + class_list(vocab) + ")");
-    } else if (!s1) {
-      fail(req.uid, where + ": the type stage is not run, so every object needs its class");
-    }
-    if (!(o.keep & kKeepSize) && !s2 && later_than_s2)
-      fail(req.uid, where + ": the property stage is not run, so every object needs its size");
-    const data::Obb& b = o.object.obb;
-    for (double v : {b.cx, b.cy, b.cz, b.hx, b.hy, b.hz, b.theta})
-      if (!std::isfinite(v)) fail(req.uid, where + ": non-finite box value");
-    scale_into(ms.normalizer().furniture, b, &s);
-    if (!(o.keep & kKeepSize)) s.size = {0, 0, 0};
-    if (!(o.keep & kKeepPosition)) s.trans = {0, 0, 0};
-    if (!(o.keep & kKeepRotation)) s.rot = {0, 0};
-  }
+  for (int k = 0; k < n_obj; ++k) fill_object_slot(ms, req, opt, k, &sc.slots[static_cast<size_t>(m + k)]);
+  const bool s1 = opt.runs(StageId::Type);
   for (int n = m + n_obj; n < N; ++n) {
     Slot& s = sc.slots[static_cast<size_t>(n)];
     s.kind = (s1 && req.add_objects) ? SlotKind::Free : SlotKind::Empty;
     s.type = vocab.none_type();
   }
-  const int M = ms.mask_size();
-  sc.floor.assign(static_cast<size_t>(M) * M, 1.f);
-  if (req.floor_plan) {
-    data::Mask big = data::rasterize_floor(sc.room.floor_polygon, ms.render_size(), ms.mask_extent());
-    data::Mask small = ms.render_size() == M ? big : data::downsample_mask(big, M);
-    for (size_t p = 0; p < sc.floor.size(); ++p) sc.floor[p] = small.pixels[p] ? 1.f : 0.f;
-  }
-  if (req.graph) {
-    const relation::RelationGraph& g = *req.graph;
-    if (g.num_furniture() != n_obj)
-      fail(req.uid, "the graph lists " + std::to_string(g.num_furniture()) + " objects, the request " +
-                        std::to_string(n_obj));
-    for (const Node& nd : g.nodes) {
-      if (nd.kind == NodeKind::Furniture) {
-        if (nd.source < 0 || nd.source >= n_obj || req.objects[static_cast<size_t>(nd.source)].object.label != nd.label)
-          fail(req.uid, "graph node " + nd.id + " does not match the request's objects");
-        continue;
-      }
-      if (!req.floor_plan) fail(req.uid, "graph node " + nd.id + " names a building element, but there is no floor plan");
-    }
-  }
+  sc.floor = floor_mask(ms, req, sc.room);
+  if (req.graph) check_request_graph(req);
   return sc;
 }
 
@@ -195,76 +217,84 @@ void repack(SceneState& sc) {
 
 }
 
+namespace {
+
+// A scene's graph as the VAE encodes it: the graph's objects (request objects
+// 0..k-1), then the added ones, then every element of the room (as in training),
+// the graph's element nodes mapped onto them. slots: each node's slot; from_graph:
+// whether the node comes from the request's graph.
+relation::RelationGraph vae_graph(const ModelSet& ms, const SceneState& sc, std::vector<int>* slots,
+                                  std::vector<bool>* from_graph) {
+  const relation::RelationGraph& g = *sc.req->graph;
+  relation::RelationGraph out;
+  out.room_uid = sc.uid;
+  out.room_type = ms.room_type();
+  std::vector<int> slot_of_obj(sc.req->objects.size(), -1);
+  std::vector<int> added;
+  for (size_t n = 0; n < sc.slots.size(); ++n) {
+    const Slot& s = sc.slots[n];
+    if (s.kind != SlotKind::Furniture) continue;
+    if (s.obj >= 0) slot_of_obj[static_cast<size_t>(s.obj)] = static_cast<int>(n);
+    else added.push_back(static_cast<int>(n));
+  }
+  std::vector<int> remap(g.nodes.size(), -1);
+  for (size_t k = 0; k < g.nodes.size(); ++k) {
+    const Node& nd = g.nodes[k];
+    if (nd.kind != NodeKind::Furniture) continue;
+    remap[k] = static_cast<int>(out.nodes.size());
+    Node c = nd;
+    c.source = static_cast<int>(out.nodes.size());
+    out.nodes.push_back(c);
+    slots->push_back(slot_of_obj[static_cast<size_t>(nd.source)]);
+    from_graph->push_back(true);
+  }
+  for (int n : added) {
+    Node c;
+    c.kind = NodeKind::Furniture;
+    c.label = ms.vocab().classes[static_cast<size_t>(sc.slots[static_cast<size_t>(n)].type)];
+    c.id = c.label + "_added_" + std::to_string(out.nodes.size());
+    c.source = static_cast<int>(out.nodes.size());
+    out.nodes.push_back(c);
+    slots->push_back(n);
+    from_graph->push_back(false);
+  }
+  ElementNodes en = element_nodes(sc);
+  const int base = static_cast<int>(out.nodes.size());
+  for (size_t e = 0; e < en.nodes.size(); ++e) {
+    out.nodes.push_back(en.nodes[e]);
+    slots->push_back(en.slots[e]);
+    from_graph->push_back(true);
+  }
+  for (size_t k = 0; k < g.nodes.size(); ++k) {
+    const Node& nd = g.nodes[k];
+    if (nd.kind == NodeKind::Furniture) continue;
+    const auto& list = en.by_kind[static_cast<size_t>(kind_index(nd.kind))];
+    if (nd.source < 0 || nd.source >= static_cast<int>(list.size()))
+      fail(sc.uid, "the graph names " + nd.id + " but the room has " + std::to_string(list.size()) + " " +
+                       relation::node_kind_name(nd.kind) + (list.size() == 1 ? "" : "s"));
+    remap[k] = base + list[static_cast<size_t>(nd.source)];
+  }
+  for (const relation::RelationEdge& e : g.edges) {
+    relation::RelationEdge c = e;
+    c.subj = remap[static_cast<size_t>(e.subj)];
+    c.ref = remap[static_cast<size_t>(e.ref)];
+    out.edges.push_back(c);
+  }
+  out.sort_edges();
+  return out;
+}
+
+}  // namespace
+
 void encode_graph_latents(const ModelSet& ms, const std::vector<SceneState*>& batch, bool s3_runs) {
   std::vector<SceneState*> todo;
   for (SceneState* sc : batch)
     if (sc->req->graph && !sc->graph_encoded) todo.push_back(sc);
   if (todo.empty()) return;
-  const data::Vocab& vocab = ms.vocab();
   std::vector<relation::RelationGraph> graphs(todo.size());
   std::vector<std::vector<int>> slots(todo.size());
   std::vector<std::vector<bool>> from_graph(todo.size());
-  for (size_t i = 0; i < todo.size(); ++i) {
-    SceneState& sc = *todo[i];
-    const relation::RelationGraph& g = *sc.req->graph;
-    relation::RelationGraph& out = graphs[i];
-    out.room_uid = sc.uid;
-    out.room_type = ms.room_type();
-    // Furniture: the graph's objects (request objects 0..k-1), then the added ones.
-    std::vector<int> slot_of_obj(sc.req->objects.size(), -1);
-    std::vector<int> added;
-    for (size_t n = 0; n < sc.slots.size(); ++n) {
-      const Slot& s = sc.slots[n];
-      if (s.kind != SlotKind::Furniture) continue;
-      if (s.obj >= 0) slot_of_obj[static_cast<size_t>(s.obj)] = static_cast<int>(n);
-      else added.push_back(static_cast<int>(n));
-    }
-    std::vector<int> remap(g.nodes.size(), -1);
-    for (size_t k = 0; k < g.nodes.size(); ++k) {
-      const Node& nd = g.nodes[k];
-      if (nd.kind != NodeKind::Furniture) continue;
-      remap[k] = static_cast<int>(out.nodes.size());
-      Node c = nd;
-      c.source = static_cast<int>(out.nodes.size());
-      out.nodes.push_back(c);
-      slots[i].push_back(slot_of_obj[static_cast<size_t>(nd.source)]);
-      from_graph[i].push_back(true);
-    }
-    for (int n : added) {
-      Node c;
-      c.kind = NodeKind::Furniture;
-      c.label = vocab.classes[static_cast<size_t>(sc.slots[static_cast<size_t>(n)].type)];
-      c.id = c.label + "_added_" + std::to_string(out.nodes.size());
-      c.source = static_cast<int>(out.nodes.size());
-      out.nodes.push_back(c);
-      slots[i].push_back(n);
-      from_graph[i].push_back(false);
-    }
-    // Every element of the room is a node (as in training); graph element nodes map onto them.
-    ElementNodes en = element_nodes(sc);
-    const int base = static_cast<int>(out.nodes.size());
-    for (size_t e = 0; e < en.nodes.size(); ++e) {
-      out.nodes.push_back(en.nodes[e]);
-      slots[i].push_back(en.slots[e]);
-      from_graph[i].push_back(true);
-    }
-    for (size_t k = 0; k < g.nodes.size(); ++k) {
-      const Node& nd = g.nodes[k];
-      if (nd.kind == NodeKind::Furniture) continue;
-      const auto& list = en.by_kind[static_cast<size_t>(kind_index(nd.kind))];
-      if (nd.source < 0 || nd.source >= static_cast<int>(list.size()))
-        fail(sc.uid, "the graph names " + nd.id + " but the room has " + std::to_string(list.size()) + " " +
-                         relation::node_kind_name(nd.kind) + (list.size() == 1 ? "" : "s"));
-      remap[k] = base + list[static_cast<size_t>(nd.source)];
-    }
-    for (const relation::RelationEdge& e : g.edges) {
-      relation::RelationEdge c = e;
-      c.subj = remap[static_cast<size_t>(e.subj)];
-      c.ref = remap[static_cast<size_t>(e.ref)];
-      out.edges.push_back(c);
-    }
-    out.sort_edges();
-  }
+  for (size_t i = 0; i < todo.size(); ++i) graphs[i] = vae_graph(ms, *todo[i], &slots[i], &from_graph[i]);
   std::vector<relation::VaeRoom> rooms;
   for (size_t i = 0; i < todo.size(); ++i) rooms.push_back({&todo[i]->room, &graphs[i], slots[i]});
   NoGradGuard ng;

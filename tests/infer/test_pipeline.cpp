@@ -117,6 +117,14 @@ TEST_CASE("model set: bad folders and files are InputErrors naming the file", "[
     CHECK(e.find("type/model.ckpt") != std::string::npos);
     CHECK(e.find("project.weight") != std::string::npos);
   }
+  SECTION("a header field of the wrong type is bad input naming the file, the field and the type expected") {
+    std::string d = testing::tiny_set_copy("field_type");
+    rewrite(d + "/type/model.ckpt", [](nlohmann::json& m) { m["task_header"]["stage"] = 3; });
+    std::string e = error_of([&] { ModelSet::load(d); });
+    CHECK(e.find("type/model.ckpt") != std::string::npos);
+    CHECK(e.find("/task_header/stage") != std::string::npos);
+    CHECK(e.find("expected a string") != std::string::npos);
+  }
   SECTION("not a training checkpoint") {
     std::string d = testing::tiny_set_copy("format");
     rewrite(d + "/cotrain/model.ckpt", [](nlohmann::json& m) { m["format"] = "something-else"; });
@@ -301,4 +309,13 @@ TEST_CASE("pipeline: layout guidance moves S4's boxes towards the floor and chan
   // bedroom set's figures).
   REQUIRE(before > 0.5);
   CHECK(after < 0.95 * before);
+}
+
+TEST_CASE("pipeline: a bad batch size is bad input naming the option, not a CLI flag", "[infer]") {
+  const ModelSet& ms = testing::tiny_models();
+  PipelineOptions opt = fast_options();
+  opt.batch = 0;
+  const std::string e = error_of([&] { run_pipeline(ms, {}, opt); });
+  CHECK(e.find("batch") != std::string::npos);
+  CHECK(e.find("--batch") == std::string::npos);
 }
