@@ -3,14 +3,13 @@
 // infer/sample_output.h. Everything is read and sampled before anything is
 // written, so a bad input leaves no files behind (exit 2).
 #include <filesystem>
-#include <iomanip>
 #include <iostream>
-#include <sstream>
 
 #include "cli/args.h"
 #include "cli/command.h"
 #include "cli/config_search.h"
 #include "cli/json_out.h"
+#include "cli/sample_reports.h"
 #include "core/parallel.h"
 #include "data/augment.h"
 #include "infer/floor_plan_input.h"
@@ -18,7 +17,6 @@
 #include "infer/pipeline.h"
 #include "infer/sample_output.h"
 #include "infer/tasks.h"
-#include "relation/compliance.h"
 #include "relation/graph_json.h"
 #include "relation/relation_config.h"
 
@@ -33,12 +31,6 @@ StageId parse_stage(const std::string& flag, const std::string& name) {
   for (StageId id : diffusion::all_stages())
     if (name == diffusion::stage_name(id)) return id;
   throw UsageError(flag + ": unknown stage \"" + name + "\" (expected type, property, relation_latent or box)");
-}
-
-std::string ms_text(double s) {
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(2) << s * 1000.0 << " ms";
-  return os.str();
 }
 
 struct Flags {
@@ -77,10 +69,37 @@ const char* task_help(Task t) {
   return "";
 }
 
-int run_task(Task task, const std::vector<std::string>& args) {
-  const std::string cmd = std::string("sample ") + infer::task_name(task);
-  ArgParser p(cmd, task_help(task));
-  Flags f;
+// The flags only some tasks take.
+void add_task_flags(ArgParser& p, Task task, Flags& f) {
+  if (task == Task::Complete) {
+    p.option("--keep-objects", &f.keep_objects, "K", "keep the first K objects of each room (-1 = all)");
+    p.option("--guidance", &f.guidance, "W", "weight of the relation-latent gradient guidance (0 = off)");
+  }
+  if (task == Task::Graph) {
+    p.option("--graph", &f.graph, "FILE", "relation graph JSON (object_list, element_list, relationships)");
+    p.flag("--graph-from-room", &f.graph_from_room,
+           "use each room's own sparse relation graph (extracted), e.g. to measure compliance on real rooms");
+    p.flag("--no-complete", &f.no_complete, "do not add objects the graph does not list");
+    p.option("--compliance-json", &f.compliance_json, "FILE", "write the per-category compliance as JSON");
+    p.option("--refine-steps", &f.refine_steps, "N",
+             "relation refinement after sampling: at most N sweeps moving the graph's objects towards its edges "
+             "(0 = the model's layout as sampled; see docs/inference.md)");
+    p.option("--refine-restarts", &f.refine_restarts, "R",
+             "refinement runs per scene, each visiting the objects in another order; the one meeting the most "
+             "edges is kept (fewer = faster, lower compliance)");
+    p.flag("--no-symmetry-ties", &f.no_ties,
+           "do not give the two objects of a symmetry edge one size and one set of feature codes after the "
+           "property stage");
+  }
+  if (task == Task::Edit) {
+    p.option("--keep", &f.keeps, "SEL=ATTRS",
+             "keep attributes (type, size, position, rotation, box, all) of objects SEL (index, class or all); "
+             "repeatable");
+    p.flag("--add", &f.add, "let the type stage add objects in free slots");
+  }
+}
+
+void add_flags(ArgParser& p, Task task, Flags& f) {
   p.option("--models", &f.models, "DIR", "model set: the output folder of `caslayout train` (type/, property/, ...)");
   p.option("--room", &f.room, "PATH",
            "floor plan(s): polygon JSON, canonical room JSON, ATISS room folder or ATISS tree");
@@ -109,38 +128,14 @@ int run_task(Task task, const std::vector<std::string>& args) {
            "guide the box stage's estimates out of walls and other objects with weight W (0 = off, the networks "
            "alone; docs/inference.md)");
   p.flag("--quiet", &f.quiet, "no progress lines");
-  if (task == Task::Complete) {
-    p.option("--keep-objects", &f.keep_objects, "K", "keep the first K objects of each room (-1 = all)");
-    p.option("--guidance", &f.guidance, "W", "weight of the relation-latent gradient guidance (0 = off)");
-  }
-  if (task == Task::Graph) {
-    p.option("--graph", &f.graph, "FILE", "relation graph JSON (object_list, element_list, relationships)");
-    p.flag("--graph-from-room", &f.graph_from_room,
-           "use each room's own sparse relation graph (extracted), e.g. to measure compliance on real rooms");
-    p.flag("--no-complete", &f.no_complete, "do not add objects the graph does not list");
-    p.option("--compliance-json", &f.compliance_json, "FILE", "write the per-category compliance as JSON");
-    p.option("--refine-steps", &f.refine_steps, "N",
-             "relation refinement after sampling: at most N sweeps moving the graph's objects towards its edges "
-             "(0 = the model's layout as sampled; see docs/inference.md)");
-    p.option("--refine-restarts", &f.refine_restarts, "R",
-             "refinement runs per scene, each visiting the objects in another order; the one meeting the most "
-             "edges is kept (fewer = faster, lower compliance)");
-    p.flag("--no-symmetry-ties", &f.no_ties,
-           "do not give the two objects of a symmetry edge one size and one set of feature codes after the "
-           "property stage");
-  }
-  if (task == Task::Edit) {
-    p.option("--keep", &f.keeps, "SEL=ATTRS",
-             "keep attributes (type, size, position, rotation, box, all) of objects SEL (index, class or all); "
-             "repeatable");
-    p.flag("--add", &f.add, "let the type stage add objects in free slots");
-  }
+  add_task_flags(p, task, f);
   p.epilog("Examples:\n  caslayout sample " + std::string(infer::task_name(task)) +
            " --models runs/bedroom_cpu --room samples/ssr3dfront/bedroom --split test --limit 4 --n 2 --out out/\n"
            "Outputs: <uid>.json, <uid>.png, <uid>.obj per sample (uid \"<room uid>#<k>\", '#' written as '_'), "
            "contact_sheet.png. See docs/inference.md.");
-  if (!p.parse(args)) return 0;
+}
 
+void check_flags(Task task, Flags& f) {
   if (f.models.empty()) throw UsageError("--models DIR is required (the output folder of `caslayout train`)");
   if (f.n <= 0) throw UsageError("--n expects a positive number of samples");
   if (f.batch <= 0) throw UsageError("--batch expects a positive number");
@@ -162,18 +157,16 @@ int run_task(Task task, const std::vector<std::string>& args) {
     throw UsageError("--refine-restarts expects a number of runs from 1 to 100, found " +
                      std::to_string(f.refine_restarts));
   if (f.mesh == "none") f.mesh = "";
-  set_num_threads(f.threads);
+}
 
+infer::PipelineOptions pipeline_options(Task task, const Flags& f) {
   diffusion::SamplerConfig sc;
-  {
-    try {
-      sc = diffusion::sampler_preset(f.sampler);
-    } catch (const InputError& e) {
-      throw UsageError(std::string("--sampler: ") + e.what());
-    }
-    if (f.steps > 0) sc.num_steps = f.steps;
+  try {
+    sc = diffusion::sampler_preset(f.sampler);
+  } catch (const InputError& e) {
+    throw UsageError(std::string("--sampler: ") + e.what());
   }
-
+  if (f.steps > 0) sc.num_steps = f.steps;
   infer::PipelineOptions po;
   po.sampler = sc;
   po.seed = static_cast<uint64_t>(static_cast<uint32_t>(f.seed));
@@ -181,8 +174,7 @@ int run_task(Task task, const std::vector<std::string>& args) {
   po.clip_x0 = !f.no_clip;
   po.first = f.first_stage.empty() ? infer::task_first_stage(task) : parse_stage("--first-stage", f.first_stage);
   po.last = f.last_stage.empty() ? StageId::Box : parse_stage("--last-stage", f.last_stage);
-  if (static_cast<int>(po.first) > static_cast<int>(po.last))
-    throw UsageError("--first-stage comes after --last-stage");
+  if (!po.stage_order_ok()) throw UsageError("--first-stage comes after --last-stage");
   po.guidance_weight = task == Task::Complete ? f.guidance : 0.0;
   po.refine.steps = task == Task::Graph ? f.refine_steps : 0;
   po.refine.restarts = f.refine_restarts;
@@ -190,7 +182,10 @@ int run_task(Task task, const std::vector<std::string>& args) {
   if (po.guidance_weight < 0) throw UsageError("--guidance expects a weight >= 0");
   po.layout_guidance = f.layout_guidance;
   if (!(f.layout_guidance >= 0)) throw UsageError("--layout-guidance expects a weight >= 0");
+  return po;
+}
 
+infer::OutputOptions output_options(const Flags& f) {
   infer::OutputOptions oo;
   oo.out_dir = f.out;
   oo.format = f.format;
@@ -202,18 +197,59 @@ int run_task(Task task, const std::vector<std::string>& args) {
   oo.floor = !f.no_floor_plan;
   oo.progress = !f.quiet;
   infer::check_output_options(oo);  // bad output flags fail before any sampling
+  return oo;
+}
 
-  // Models: the stages the run needs must be there.
+// The models of the stages the run needs (and the VAE where the task reads it).
+std::unique_ptr<infer::ModelSet> load_models(Task task, const Flags& f, const infer::PipelineOptions& po) {
   infer::LoadModelsOptions lo;
   for (StageId id : diffusion::all_stages())
-    if (static_cast<int>(id) >= static_cast<int>(po.first) && static_cast<int>(id) <= static_cast<int>(po.last))
-      lo.required.push_back(id);
+    if (po.runs(id)) lo.required.push_back(id);
   lo.require_vae = task == Task::Graph || (task == Task::Complete && po.guidance_weight > 0);
   std::unique_ptr<infer::ModelSet> models = infer::ModelSet::load(f.models, lo);
   if (!f.quiet)
     for (const auto& line : models->describe()) std::cerr << "models: " << line << "\n";
+  return models;
+}
 
-  // Rooms.
+// The rooms of --room (or the one empty room of --no-floor-plan); rooms the slots
+// cannot hold are skipped (as training drops them), with a note.
+std::vector<data::Room> read_rooms(Task task, const Flags& f, const infer::ModelSet& models, bool floor_plan) {
+  std::vector<data::Room> rooms;
+  if (!f.room.empty()) {
+    infer::RoomInputOptions ri{models.room_type(), f.split, f.limit};
+    rooms = infer::read_room_input(f.room, ri);
+  } else {
+    data::Room r;
+    r.uid = "no_floor_plan";
+    r.room_type = models.room_type();
+    rooms.push_back(r);
+  }
+  if (task == Task::Generate) return rooms;
+  int skipped = 0;
+  std::vector<data::Room> fit = infer::rooms_that_fit(rooms, models.n_max(), models.m_max(), floor_plan, &skipped);
+  if (skipped && rooms.size() == 1)
+    throw InputError(SourceLoc{f.room, 0, 0, "room " + rooms[0].uid},
+                     std::to_string(rooms[0].objects.size()) + " objects do not fit the models' " +
+                         std::to_string(models.n_max()) + " slots");
+  if (skipped) std::cerr << "sample: " << skipped << " rooms skipped (more objects than the models' slots)\n";
+  return fit;
+}
+
+// The graphs of a graph task: each room's own (--graph-from-room) or the one --graph file.
+void read_graphs(const Flags& f, const infer::ModelSet& models, const relation::RelationExtractor& extractor,
+                 infer::TaskInput* ti) {
+  if (f.graph_from_room) {
+    ti->graphs = infer::graphs_from_rooms(ti->rooms, extractor);
+    return;
+  }
+  relation::GraphJsonResult gr = relation::read_graph_json(f.graph, extractor.rules());
+  for (const auto& w : gr.warnings) std::cerr << "warning: " << w << "\n";
+  gr.graph.room_type = models.room_type();
+  ti->graphs.push_back(std::make_shared<relation::RelationGraph>(std::move(gr.graph)));
+}
+
+infer::TaskInput task_input(Task task, const Flags& f, const infer::ModelSet& models) {
   infer::TaskInput ti;
   ti.task = task;
   ti.floor_plan = !f.no_floor_plan;
@@ -222,26 +258,23 @@ int run_task(Task task, const std::vector<std::string>& args) {
   ti.complete_graph = !f.no_complete;
   ti.add_objects = f.add;
   for (const auto& k : f.keeps) ti.keeps.push_back(infer::parse_edit_keep(k));
-  if (!f.room.empty()) {
-    infer::RoomInputOptions ri{models->room_type(), f.split, f.limit};
-    ti.rooms = infer::read_room_input(f.room, ri);
-  } else {
-    data::Room r;
-    r.uid = "no_floor_plan";
-    r.room_type = models->room_type();
-    ti.rooms.push_back(r);
-  }
-  // Rooms the slots cannot hold are skipped (as training drops them), with a note.
-  if (task != Task::Generate) {
-    int skipped = 0;
-    std::vector<data::Room> fit = infer::rooms_that_fit(ti.rooms, models->n_max(), models->m_max(), ti.floor_plan, &skipped);
-    if (skipped && ti.rooms.size() == 1)
-      throw InputError(SourceLoc{f.room, 0, 0, "room " + ti.rooms[0].uid},
-                       std::to_string(ti.rooms[0].objects.size()) + " objects do not fit the models' " +
-                           std::to_string(models->n_max()) + " slots");
-    if (skipped) std::cerr << "sample: " << skipped << " rooms skipped (more objects than the models' slots)\n";
-    ti.rooms = std::move(fit);
-  }
+  ti.rooms = read_rooms(task, f, models, ti.floor_plan);
+  return ti;
+}
+
+// Flags -> models and rooms -> pipeline -> reports and files. Everything is read and
+// sampled before anything is written.
+int run_task(Task task, const std::vector<std::string>& args) {
+  ArgParser p(std::string("sample ") + infer::task_name(task), task_help(task));
+  Flags f;
+  add_flags(p, task, f);
+  if (!p.parse(args)) return 0;
+  check_flags(task, f);
+  set_num_threads(f.threads);
+  infer::PipelineOptions po = pipeline_options(task, f);
+  const infer::OutputOptions oo = output_options(f);
+  std::unique_ptr<infer::ModelSet> models = load_models(task, f, po);
+  infer::TaskInput ti = task_input(task, f, *models);
 
   std::unique_ptr<relation::RelationExtractor> extractor;
   if (task == Task::Complete || task == Task::Graph) {
@@ -249,83 +282,20 @@ int run_task(Task task, const std::vector<std::string>& args) {
         relation::resolve_relation_config(models->room_type(), f.relations, config_search_dirs()));
     po.extractor = extractor.get();
   }
-  if (task == Task::Graph) {
-    if (f.graph_from_room) {
-      ti.graphs = infer::graphs_from_rooms(ti.rooms, *extractor);
-    } else {
-      relation::GraphJsonResult gr = relation::read_graph_json(f.graph, extractor->rules());
-      for (const auto& w : gr.warnings) std::cerr << "warning: " << w << "\n";
-      gr.graph.room_type = models->room_type();
-      ti.graphs.push_back(std::make_shared<relation::RelationGraph>(std::move(gr.graph)));
-    }
-  }
+  if (task == Task::Graph) read_graphs(f, *models, *extractor, &ti);
   std::vector<infer::SceneRequest> requests = infer::make_requests(ti);
   if (!f.quiet)
     std::cerr << "sample " << infer::task_name(task) << ": " << requests.size() << " scenes (" << ti.rooms.size()
-              << " rooms x " << f.n << "), " << diffusion::describe(sc) << ", batch " << f.batch << ", seed " << f.seed
-              << "\n";
+              << " rooms x " << f.n << "), " << diffusion::describe(po.sampler) << ", batch " << f.batch << ", seed "
+              << f.seed << "\n";
   if (!f.quiet) po.progress = &std::cerr;
 
   infer::PipelineResult res = infer::run_pipeline(*models, requests, po);
-
-  // Compliance of graph-conditioned samples with their input graphs.
   nlohmann::json compliance_json;
-  if (task == Task::Graph) {
-    relation::ComplianceReport total;
-    for (size_t k = 0; k < requests.size(); ++k)
-      total.add(relation::score_compliance(*requests[k].graph, res.rooms[k], *extractor));
-    std::cerr << "compliance with the input graphs (" << requests.size() << " samples):\n";
-    for (int r = 0; r < relation::kNumReportRows; ++r) {
-      const auto& rc = total.rows[static_cast<size_t>(r)];
-      std::cerr << "  " << std::left << std::setw(22) << relation::report_row_name(static_cast<relation::ReportRow>(r))
-                << std::right << std::setw(7) << rc.satisfied << " / " << std::setw(6) << rc.total << "  ";
-      // A category the input graphs never use has no rate (not 100%).
-      if (rc.total > 0)
-        std::cerr << std::fixed << std::setprecision(1) << 100.0 * rc.rate() << "%\n";
-      else
-        std::cerr << "n/a\n";
-      compliance_json[relation::report_row_name(static_cast<relation::ReportRow>(r))] = {
-          {"satisfied", rc.satisfied},
-          {"total", rc.total},
-          {"rate", rc.total > 0 ? nlohmann::json(rc.rate()) : nlohmann::json(nullptr)}};
-    }
-    const auto o = total.overall();
-    std::cerr << "  " << std::left << std::setw(22) << "overall" << std::right << std::setw(7) << o.satisfied << " / "
-              << std::setw(6) << o.total << "  " << std::fixed << std::setprecision(1) << 100.0 * o.rate() << "%\n";
-    compliance_json["overall"] = {{"satisfied", o.satisfied}, {"total", o.total}, {"rate", o.rate()}};
-  }
-
+  if (task == Task::Graph) compliance_json = report_compliance(requests, res, *extractor);
   infer::OutputReport rep = infer::write_samples(res.rooms, models->vocab(), oo);
   if (!f.compliance_json.empty()) write_json_atomic(f.compliance_json, compliance_json);
-
-  const double scenes = static_cast<double>(requests.size());
-  size_t objects = 0;
-  for (const auto& r : res.rooms) objects += r.objects.size();
-  std::cerr << "sample: " << std::fixed << std::setprecision(2) << objects / scenes << " objects per scene\n";
-  std::cerr << "sample " << infer::task_name(task) << ": " << requests.size() << " scenes in " << std::fixed
-            << std::setprecision(2) << res.seconds << " s (" << ms_text(res.seconds / scenes) << " per scene); "
-            << rep.files.size() << " files in " << f.out << "\n";
-  for (const auto& t : res.timings)
-    std::cerr << "  stage " << std::left << std::setw(16) << diffusion::stage_name(t.stage) << std::right
-              << std::setw(12) << ms_text(t.seconds) << " total, " << ms_text(t.seconds / std::max<int64_t>(1, t.scenes))
-              << " per scene, " << ms_text(t.seconds / std::max(1, t.runs)) << " per batch of up to " << f.batch
-              << "; network on " << std::setprecision(1)
-              << static_cast<double>(t.slots) / static_cast<double>(std::max<int64_t>(1, t.scenes))
-              << " slots per scene\n";
-  if (task == Task::Graph && po.symmetry_ties)
-    std::cerr << "  symmetry ties: " << res.symmetry_ties << " objects took their symmetric partner's size and codes\n";
-  if (res.refine.scenes > 0) {
-    const auto& rf = res.refine;
-    std::cerr << "  refine " << std::left << std::setw(16) << "" << std::right << std::setw(12) << ms_text(rf.seconds)
-              << " total, " << ms_text(rf.seconds / static_cast<double>(rf.scenes)) << " per scene; kept in "
-              << rf.applied << " of " << rf.scenes << " scenes; graph edges met " << rf.satisfied_before << " -> "
-              << rf.satisfied_after << " of " << rf.edges << "; " << std::setprecision(1)
-              << static_cast<double>(rf.sweeps) / static_cast<double>(rf.scenes) << " sweeps per scene (summed over up to "
-              << po.refine.restarts << (po.refine.restarts == 1 ? " run)\n" : " runs)\n");
-  }
-  if (task == Task::Complete && po.guidance_weight > 0 && res.guidance_loss_first > 0)
-    std::cerr << "  guidance: relation CE of the kept objects " << std::setprecision(4) << res.guidance_loss_first
-              << " (first step) -> " << res.guidance_loss_last << " (last step, last batch)\n";
+  report_timings(RunSummary{task, requests.size(), rep.files.size(), f.out}, po, res);
   return 0;
 }
 

@@ -26,6 +26,83 @@ namespace {
 namespace fs = std::filesystem;
 using infer::Task;
 
+// The flags of the run being checked that rebuild its requests.
+struct RunFlags {
+  Task task;
+  std::string room, split, graph, relations;
+  int limit, n, keep_objects;
+  bool no_floor_plan, add, graph_from_room, no_complete, quiet;
+  std::vector<std::string> keeps;
+};
+
+// The run's task input, rebuilt as `caslayout sample` builds it.
+infer::TaskInput run_task_input(const RunFlags& f, const infer::ModelSet& ms) {
+  infer::TaskInput ti;
+  ti.task = f.task;
+  ti.floor_plan = !f.no_floor_plan;
+  ti.samples_per_room = f.n;
+  ti.keep_objects = f.keep_objects;
+  ti.complete_graph = !f.no_complete;
+  ti.add_objects = f.add;
+  for (const auto& k : f.keeps) ti.keeps.push_back(infer::parse_edit_keep(k));
+  if (!f.room.empty()) {
+    ti.rooms = infer::read_room_input(f.room, infer::RoomInputOptions{ms.room_type(), f.split, f.limit});
+  } else {
+    data::Room r;
+    r.uid = "no_floor_plan";
+    r.room_type = ms.room_type();
+    ti.rooms.push_back(r);
+  }
+  if (f.task != Task::Generate) {
+    int skipped = 0;
+    ti.rooms = infer::rooms_that_fit(ti.rooms, ms.n_max(), ms.m_max(), ti.floor_plan, &skipped);
+    if (skipped && !f.quiet) std::cerr << "sample check: " << skipped << " rooms skipped (as the run skipped them)\n";
+  }
+  if (f.task == Task::Graph) {
+    relation::RelationExtractor extractor(relation::resolve_relation_config(ms.room_type(), f.relations, config_search_dirs()));
+    if (f.graph_from_room) {
+      ti.graphs = infer::graphs_from_rooms(ti.rooms, extractor);
+    } else {
+      relation::GraphJsonResult gr = relation::read_graph_json(f.graph, extractor.rules());
+      ti.graphs.push_back(std::make_shared<relation::RelationGraph>(std::move(gr.graph)));
+    }
+  }
+  return ti;
+}
+
+// Every *.json of the folder is a sample; one that does not read is a violation
+// (a NaN is written as null and fails here, as does an unknown class). Returns those.
+std::vector<std::string> read_samples(const std::string& samples, const data::Vocab& vocab,
+                                      std::vector<data::Room>* out) {
+  std::vector<std::string> unreadable;
+  if (!fs::is_directory(samples)) throw InputError(SourceLoc{samples, 0, 0, "--samples"}, "not a directory");
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(samples))
+    if (e.is_regular_file() && e.path().extension() == ".json") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    try {
+      std::vector<data::Room> rooms = data::read_rooms_file(f.string(), &vocab);
+      for (auto& r : rooms) out->push_back(std::move(r));
+    } catch (const InputError& e) {
+      unreadable.push_back(f.string() + ": does not read as a room: " + e.what());
+    }
+  }
+  return unreadable;
+}
+
+void print_report(Task task, const infer::SampleCheckReport& rep, int max_print, bool quiet) {
+  const size_t shown = std::min(rep.violations.size(), static_cast<size_t>(std::max(0, max_print)));
+  if (!quiet)
+    for (size_t i = 0; i < shown; ++i) std::cerr << "violation: " << rep.violations[i] << "\n";
+  if (shown < rep.violations.size()) std::cerr << "... " << rep.violations.size() - shown << " more\n";
+  std::cout << "sample check " << infer::task_name(task) << ": " << rep.samples << " samples, " << rep.objects
+            << " objects, " << rep.kept_values << " kept attributes compared: "
+            << (rep.ok() ? std::string("all invariants hold")
+                         : std::to_string(rep.violations.size()) + " violations")
+            << "\n";
+}
+
 int run_check(const std::vector<std::string>& args) {
   ArgParser p("sample check",
               "Check the samples a `caslayout sample <task>` run wrote (canonical room JSON, --format room): at most "
@@ -77,38 +154,9 @@ int run_check(const std::vector<std::string>& args) {
 
   // Only the headers matter here (vocabulary, slots); the networks are not run.
   const std::unique_ptr<infer::ModelSet> ms = infer::ModelSet::load(models, infer::LoadModelsOptions{});
-
-  infer::TaskInput ti;
-  ti.task = task;
-  ti.floor_plan = !no_floor_plan;
-  ti.samples_per_room = n;
-  ti.keep_objects = keep_objects;
-  ti.complete_graph = !no_complete;
-  ti.add_objects = add;
-  for (const auto& k : keeps) ti.keeps.push_back(infer::parse_edit_keep(k));
-  if (!room.empty()) {
-    ti.rooms = infer::read_room_input(room, infer::RoomInputOptions{ms->room_type(), split, limit});
-  } else {
-    data::Room r;
-    r.uid = "no_floor_plan";
-    r.room_type = ms->room_type();
-    ti.rooms.push_back(r);
-  }
-  if (task != Task::Generate) {
-    int skipped = 0;
-    ti.rooms = infer::rooms_that_fit(ti.rooms, ms->n_max(), ms->m_max(), ti.floor_plan, &skipped);
-    if (skipped && !quiet) std::cerr << "sample check: " << skipped << " rooms skipped (as the run skipped them)\n";
-  }
-  if (task == Task::Graph) {
-    relation::RelationExtractor extractor(relation::resolve_relation_config(ms->room_type(), relations, config_search_dirs()));
-    if (graph_from_room) {
-      ti.graphs = infer::graphs_from_rooms(ti.rooms, extractor);
-    } else {
-      relation::GraphJsonResult gr = relation::read_graph_json(graph, extractor.rules());
-      ti.graphs.push_back(std::make_shared<relation::RelationGraph>(std::move(gr.graph)));
-    }
-  }
-
+  RunFlags rf{task, room, split, graph, relations, limit, n, keep_objects, no_floor_plan, add, graph_from_room,
+              no_complete, quiet, keeps};
+  const infer::TaskInput ti = run_task_input(rf, *ms);
   infer::SampleCheckInput in;
   in.task = task;
   in.vocab = &ms->vocab();
@@ -117,35 +165,10 @@ int run_check(const std::vector<std::string>& args) {
   in.keep_objects = keep_objects;
   in.requests = infer::make_requests(ti);
   in.inputs = ti.rooms;
-
-  // Every *.json of the folder is a sample; one that does not read is a violation
-  // (a NaN is written as null and fails here, as does an unknown class).
-  std::vector<std::string> unreadable;
-  if (!fs::is_directory(samples)) throw InputError(SourceLoc{samples, 0, 0, "--samples"}, "not a directory");
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(samples))
-    if (e.is_regular_file() && e.path().extension() == ".json") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  for (const auto& f : files) {
-    try {
-      std::vector<data::Room> rooms = data::read_rooms_file(f.string(), &ms->vocab());
-      for (auto& r : rooms) in.samples.push_back(std::move(r));
-    } catch (const InputError& e) {
-      unreadable.push_back(f.string() + ": does not read as a room: " + e.what());
-    }
-  }
-
+  const std::vector<std::string> unreadable = read_samples(samples, ms->vocab(), &in.samples);
   infer::SampleCheckReport rep = infer::check_samples(in);
   rep.violations.insert(rep.violations.begin(), unreadable.begin(), unreadable.end());
-  const size_t shown = std::min(rep.violations.size(), static_cast<size_t>(std::max(0, max_print)));
-  if (!quiet)
-    for (size_t i = 0; i < shown; ++i) std::cerr << "violation: " << rep.violations[i] << "\n";
-  if (shown < rep.violations.size()) std::cerr << "... " << rep.violations.size() - shown << " more\n";
-  std::cout << "sample check " << infer::task_name(task) << ": " << rep.samples << " samples, " << rep.objects
-            << " objects, " << rep.kept_values << " kept attributes compared: "
-            << (rep.ok() ? std::string("all invariants hold")
-                         : std::to_string(rep.violations.size()) + " violations")
-            << "\n";
+  print_report(task, rep, max_print, quiet);
   if (!json.empty())
     write_json_atomic(json, nlohmann::json{{"task", infer::task_name(task)},
                                            {"samples", rep.samples},
