@@ -11,7 +11,7 @@
 
 #include "core/rng.h"
 #include "nn/attention.h"
-#include "nn/feed_forward.h"
+#include "nn/block.h"
 #include "nn/layer_norm.h"
 #include "nn/linear.h"
 #include "nn/module.h"
@@ -26,18 +26,9 @@ struct RefDenoiserConfig {
   int64_t serial_tokens = 0;
 };
 
-class RefBlock : public nn::Module {
- public:
-  RefBlock(const RefDenoiserConfig& c, Rng& rng);
-  nn::KvCache context_kv(const Var& ctx) const;
-  Var forward(const Var& x, const Var& ctx, const nn::KvCache* kv) const;
-  std::string type_name() const override { return "RefBlock"; }
-
- private:
-  nn::LayerNorm ln1_, ln2_, ln_ctx_, ln3_;
-  nn::MultiHeadAttention sa_, ca_;
-  nn::GeluFfn ffn_;
-};
+// The reference's block is nn::TransformerBlock in its reference form: LayerNorm,
+// fused QKV / KV with bias, LayerNorm on the context, GELU FFN of ffn_mult·d.
+nn::BlockConfig reference_block_config(const RefDenoiserConfig& c);
 
 class RefDenoiser : public nn::Module {
  public:
@@ -52,7 +43,7 @@ class RefDenoiser : public nn::Module {
  private:
   RefDenoiserConfig cfg_;
   nn::Linear inp_, temb1_, temb2_;
-  nn::ModuleList<RefBlock> blocks_;
+  nn::ModuleList<nn::TransformerBlock> blocks_;
   nn::LayerNorm ln_f_;
   nn::Linear outp_;
 };

@@ -10,17 +10,6 @@ namespace caslayout::diffusion {
 
 namespace {
 
-nn::AttentionConfig attn_cfg(const DenoiserConfig& c) {
-  nn::AttentionConfig a;
-  a.dim = c.d_model;
-  a.heads = c.heads;
-  a.kv_dim = c.d_model;
-  a.qkv_bias = false;  // docs/design/cascade.md §3: q/k/v bias-free, output projection with bias
-  a.out_bias = true;
-  a.fusion = nn::QkvFusion::None;
-  return a;
-}
-
 int64_t token_width(const StageSpec& s, const DenoiserConfig& c) {
   int64_t w = c.enc_category + c.enc_box;
   if (s.encoded.has(Field::Feat)) w += c.enc_feat;
@@ -40,42 +29,21 @@ Var field_or_zeros(const DenoiserInput& in, Field f, int64_t B, int64_t N, int v
 
 }  // namespace
 
-// ---- block --------------------------------------------------------------------
-
-StageBlock::StageBlock(const DenoiserConfig& c, int num_contexts, Rng& rng)
-    : dropout_(c.dropout), norm_self_(c.d_model, c.t_dim, rng), self_(attn_cfg(c), rng),
-      norm_ffn_(c.d_model, c.t_dim, rng), ffn_(c.d_model, c.ffn_hidden, rng) {
-  for (int k = 0; k < num_contexts; ++k) {
-    norm_cross_.emplace(c.d_model, c.t_dim, rng);
-    cross_.emplace(attn_cfg(c), rng);
-  }
-  register_module("norm_self", norm_self_);
-  register_module("self", self_);
-  register_module("norm_cross", norm_cross_);
-  register_module("cross", cross_);
-  register_module("norm_ffn", norm_ffn_);
-  register_module("ffn", ffn_);
-}
-
-Var StageBlock::drop(const Var& x, Rng* rng) const {
-  if (!rng || !training() || dropout_ <= 0) return x;
-  return dropout(x, static_cast<float>(dropout_), true, *rng);
-}
-
-Var StageBlock::forward(const Var& x, const Var& gelu_tau, const Tensor& slot_mask, const DenoiserContext& ctx,
-                        size_t block_index, Rng* dropout_rng) const {
-  Var h = add(x, drop(self_.forward_self(norm_self_.forward_activated(x, gelu_tau), slot_mask), dropout_rng));
-  for (size_t k = 0; k < cross_.size(); ++k) {
-    Var q = norm_cross_[k].forward_activated(h, gelu_tau);
-    Var c = ctx.kv.empty() ? cross_[k].forward(q, ctx.tokens[k], ctx.masks[k])
-                           : cross_[k].forward(q, ctx.kv[block_index][k], ctx.masks[k]);
-    h = add(h, drop(c, dropout_rng));
-  }
-  return add(h, drop(ffn_.forward(norm_ffn_.forward_activated(h, gelu_tau)), dropout_rng));
-}
-
-std::string StageBlock::type_name() const {
-  return "StageBlock(self + " + std::to_string(cross_.size()) + " cross + GEGLU)";
+nn::BlockConfig stage_block_config(const DenoiserConfig& c, int num_contexts) {
+  nn::BlockConfig b;
+  b.dim = c.d_model;
+  b.heads = c.heads;
+  b.num_cross = num_contexts;
+  b.ctx_dim = c.d_model;
+  b.t_dim = c.t_dim;
+  b.ffn_hidden = c.ffn_hidden;
+  b.norm = nn::NormKind::AdaLN;
+  b.ffn = nn::FfnKind::Geglu;
+  b.qkv_bias = false;  // docs/design/cascade.md §3: q/k/v bias-free, output projection with bias
+  b.self_fusion = nn::QkvFusion::None;
+  b.cross_fusion = nn::QkvFusion::None;
+  b.dropout = static_cast<float>(c.dropout);
+  return b;
 }
 
 // ---- denoiser -----------------------------------------------------------------
@@ -110,7 +78,7 @@ StageDenoiser::StageDenoiser(const StageSpec& spec, const DenoiserConfig& cfg, R
                                                nn::Activation::Gelu, rng);
       register_module("rel_context", *rel_context_);
     }
-  for (int b = 0; b < cfg.blocks; ++b) blocks_.emplace(cfg, static_cast<int>(spec.cross.size()), rng);
+  for (int b = 0; b < cfg.blocks; ++b) blocks_.emplace(stage_block_config(cfg, static_cast<int>(spec.cross.size())), rng);
   register_module("blocks", blocks_);
   register_module("norm_out", norm_out_);
   register_module("head_eps", head_eps_);
@@ -155,7 +123,7 @@ DenoiserContext StageDenoiser::encode_context(const DenoiserInput& in, bool cach
   if (cache_kv) {
     ctx.kv.resize(blocks_.size());
     for (size_t b = 0; b < blocks_.size(); ++b)
-      for (size_t k = 0; k < ctx.tokens.size(); ++k) ctx.kv[b].push_back(blocks_[b].context_kv(k, ctx.tokens[k]));
+      for (size_t k = 0; k < ctx.tokens.size(); ++k) ctx.kv[b].push_back(blocks_[b].compute_kv(static_cast<int>(k), ctx.tokens[k]));
   }
   return ctx;
 }
@@ -169,7 +137,12 @@ DenoiserOutput StageDenoiser::forward(const DenoiserInput& in, const DenoiserCon
   }
   Var x = encode_tokens(in);
   Var gelu_tau = nn::activate(time_.forward(in.t), nn::Activation::Gelu);  // shared by every AdaLN
-  for (size_t b = 0; b < blocks_.size(); ++b) x = blocks_[b].forward(x, gelu_tau, in.slot_mask, *ctx, b, dropout_rng);
+  std::vector<nn::CrossContext> contexts(ctx->tokens.size());
+  for (size_t b = 0; b < blocks_.size(); ++b) {
+    for (size_t k = 0; k < contexts.size(); ++k)
+      contexts[k] = {ctx->tokens[k], ctx->masks[k], ctx->kv.empty() ? nullptr : &ctx->kv[b][k]};
+    x = blocks_[b].forward_activated(x, gelu_tau, in.slot_mask, contexts, dropout_rng);
+  }
   Var h = norm_out_.forward(x);
   return {head_eps_.forward(h), head_arch_.forward(h)};
 }

@@ -25,6 +25,7 @@
 #include "diffusion/stage_spec.h"
 #include "nn/ada_ln.h"
 #include "nn/attention.h"
+#include "nn/block.h"
 #include "nn/feed_forward.h"
 #include "nn/layer_norm.h"
 #include "nn/linear.h"
@@ -55,25 +56,9 @@ struct DenoiserContext {
   std::vector<std::vector<nn::KvCache>> kv; // [block][entry], empty when not cached
 };
 
-class StageBlock : public nn::Module {
- public:
-  StageBlock(const DenoiserConfig& c, int num_contexts, Rng& rng);
-  // x: (B, N, d), gelu_tau: (B, t_dim)
-  Var forward(const Var& x, const Var& gelu_tau, const Tensor& slot_mask, const DenoiserContext& ctx,
-              size_t block_index, Rng* dropout_rng) const;
-  nn::KvCache context_kv(size_t k, const Var& tokens) const { return cross_[k].compute_kv(tokens); }
-  std::string type_name() const override;
-
- private:
-  Var drop(const Var& x, Rng* rng) const;
-  double dropout_;
-  nn::AdaLN norm_self_;
-  nn::MultiHeadAttention self_;
-  nn::ModuleList<nn::AdaLN> norm_cross_;
-  nn::ModuleList<nn::MultiHeadAttention> cross_;
-  nn::AdaLN norm_ffn_;
-  nn::GegluFfn ffn_;
-};
+// The block of the stage networks: nn::TransformerBlock with AdaLN(τ) before every
+// sub-layer, bias-free q/k/v, GEGLU, one cross-attention per context.
+nn::BlockConfig stage_block_config(const DenoiserConfig& c, int num_contexts);
 
 class StageDenoiser : public nn::Module {
  public:
@@ -108,7 +93,7 @@ class StageDenoiser : public nn::Module {
   // contexts
   FloorPlanEncoder floor_;
   std::unique_ptr<nn::Mlp> rel_context_;
-  nn::ModuleList<StageBlock> blocks_;
+  nn::ModuleList<nn::TransformerBlock> blocks_;
   nn::LayerNorm norm_out_;
   nn::Linear head_eps_, head_arch_;
 };

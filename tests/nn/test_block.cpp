@@ -99,8 +99,9 @@ TEST_CASE("TransformerBlock: dropout only in training; padded slots do not leak"
   Tensor a = blk.forward(x, tau, Tensor(), ctx, &d1).value();
   Tensor b = blk.forward(x, tau, Tensor(), ctx, &d2).value();
   CHECK_FALSE(same_bits(a, b));
-  CHECK_THROWS_AS(blk.forward(x, tau, Tensor(), ctx), InternalError);  // training dropout needs an Rng
+  const Tensor no_rng = blk.forward(x, tau, Tensor(), ctx).value();  // no Rng: no dropout, even in training
   blk.eval();
+  CHECK(same_bits(no_rng, blk.forward(x, tau, Tensor(), ctx).value()));
   Tensor km = mask_of({2, 3}, "110 111");
   Tensor e1 = blk.forward(x, tau, km, ctx).value();
   // Changing a padded slot's input leaves every valid slot's output unchanged.
