@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/error.h"
+#include "core/math_constants.h"
 #include "core/timer.h"
 #include "data/polygon.h"
 #include "relation/compliance.h"
@@ -80,8 +81,6 @@ int size_medoid(const std::vector<std::array<float, 3>>& sizes) {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-double deg2rad(double d) { return d * kPi / 180.0; }
 double hinge2(double v) { return v > 0 ? v * v : 0.0; }
 // std::hypot guards against overflow at ~1e154 m, which costs most of the refinement's
 // time; room coordinates are metres.
@@ -264,8 +263,28 @@ class Problem {
     has_centre_ = data::area_centroid(polygon_, &centre_);
     order_.resize(static_cast<size_t>(n));
     std::iota(order_.begin(), order_.end(), 0);
-    std::vector<std::vector<bool>> stacked(static_cast<size_t>(n), std::vector<bool>(static_cast<size_t>(n), false));
-    needs_z_.assign(static_cast<size_t>(n), false);
+    const std::vector<std::vector<bool>> stacked = add_edge_terms(g, layout, geo, cfg);
+    // Overlaps: every furniture pair not asked to stack; only growth past the
+    // sampled overlap is penalised, so the term never fights the model's own layout.
+    if (opt.overlap > 0) add_overlap_terms(stacked);
+    adj_.assign(static_cast<size_t>(n), {});
+    for (const auto* list : {&edges_, &overlaps_})
+      for (const Term& t : *list) {
+        adj_[static_cast<size_t>(t.i)].push_back(&t);
+        if (t.j >= 0) adj_[static_cast<size_t>(t.j)].push_back(&t);
+      }
+    floor_base_.assign(static_cast<size_t>(n), 0.0);
+    if (use_floor())
+      for (int k = 0; k < n; ++k) floor_base_[static_cast<size_t>(k)] = outside(box_[static_cast<size_t>(k)]);
+  }
+
+  // The terms of the graph's furniture edges (edges_) and which objects need their
+  // height free (needs_z_). Returns the pairs asked to stack (no overlap term).
+  std::vector<std::vector<bool>> add_edge_terms(const relation::RelationGraph& g, const data::Room& layout,
+                                                const relation::RoomGeometry& geo, const relation::RelationConfig& cfg) {
+    const size_t n = layout.objects.size();
+    std::vector<std::vector<bool>> stacked(n, std::vector<bool>(n, false));
+    needs_z_.assign(n, false);
     for (const relation::RelationEdge& e : g.edges) {
       const relation::Node& a = g.nodes[static_cast<size_t>(e.subj)];
       const relation::Node& b = g.nodes[static_cast<size_t>(e.ref)];
@@ -299,28 +318,21 @@ class Problem {
       }
       edges_.push_back(t);
     }
-    // Overlaps: every furniture pair not asked to stack; only growth past the
-    // sampled overlap is penalised, so the term never fights the model's own layout.
-    if (opt.overlap > 0)
-      for (int i = 0; i < n; ++i)
-        for (int j = i + 1; j < n; ++j) {
-          if (stacked[static_cast<size_t>(i)][static_cast<size_t>(j)]) continue;
-          Term t;
-          t.kind = Term::Overlap;
-          t.i = i;
-          t.j = j;
-          t.base = overlap(box_[static_cast<size_t>(i)], box_[static_cast<size_t>(j)]);
-          overlaps_.push_back(t);
-        }
-    adj_.assign(static_cast<size_t>(n), {});
-    for (const auto* list : {&edges_, &overlaps_})
-      for (const Term& t : *list) {
-        adj_[static_cast<size_t>(t.i)].push_back(&t);
-        if (t.j >= 0) adj_[static_cast<size_t>(t.j)].push_back(&t);
+    return stacked;
+  }
+
+  void add_overlap_terms(const std::vector<std::vector<bool>>& stacked) {
+    const int n = static_cast<int>(stacked.size());
+    for (int i = 0; i < n; ++i)
+      for (int j = i + 1; j < n; ++j) {
+        if (stacked[static_cast<size_t>(i)][static_cast<size_t>(j)]) continue;
+        Term t;
+        t.kind = Term::Overlap;
+        t.i = i;
+        t.j = j;
+        t.base = overlap(box_[static_cast<size_t>(i)], box_[static_cast<size_t>(j)]);
+        overlaps_.push_back(t);
       }
-    floor_base_.assign(static_cast<size_t>(n), 0.0);
-    if (use_floor())
-      for (int k = 0; k < n; ++k) floor_base_[static_cast<size_t>(k)] = outside(box_[static_cast<size_t>(k)]);
   }
 
   double edge_energy_total() const {
@@ -333,14 +345,8 @@ class Problem {
   // the others' latest poses) on the energy terms touching the object, gradients by
   // central differences, step by backtracking. Returns the sweeps run.
   int solve(const std::vector<uint8_t>& keep) {
-    const int n = static_cast<int>(pose_.size());
-    std::vector<std::array<bool, 4>> free(static_cast<size_t>(n));
-    for (int k = 0; k < n; ++k) {
-      const uint8_t kb = static_cast<size_t>(k) < keep.size() ? keep[static_cast<size_t>(k)] : 0;
-      const bool pos = !(kb & kKeepPosition), rot = !(kb & kKeepRotation);
-      free[static_cast<size_t>(k)] = {pos, pos, rot, pos && needs_z_[static_cast<size_t>(k)]};
-    }
-    std::vector<double> step(static_cast<size_t>(n), 0.5);
+    const std::vector<std::array<bool, 4>> free = free_variables(keep);
+    std::vector<double> step(pose_.size(), 0.5);
     int sweeps = 0;
     for (; sweeps < opt_.steps; ++sweeps) {
       double moved = 0;
@@ -349,39 +355,7 @@ class Problem {
         const auto& fr = free[static_cast<size_t>(k)];
         if (!fr[0] && !fr[2]) continue;
         if (jumps && jump(k, fr)) moved = 1;
-        const data::Obb start = pose_[static_cast<size_t>(k)];
-        const double e0 = local_energy(k, start);
-        // Every term is a squared hinge or a squared displacement: 0 means each is
-        // at its minimum, so the gradient is 0 too.
-        if (e0 <= 0) continue;
-        std::array<double, 4> grad{};
-        double gn = 0;
-        for (int v = 0; v < 4; ++v) {
-          if (!fr[static_cast<size_t>(v)]) continue;
-          constexpr double h = 1e-5;
-          data::Obb lo = start, hi = start;
-          var(lo, v) -= h;
-          var(hi, v) += h;
-          grad[static_cast<size_t>(v)] = (local_energy(k, hi) - local_energy(k, lo)) / (2 * h);
-          gn += grad[static_cast<size_t>(v)] * grad[static_cast<size_t>(v)];
-        }
-        if (!(gn > 1e-18)) continue;
-        double& a = step[static_cast<size_t>(k)];
-        for (int tries = 0; tries < 8; ++tries) {
-          data::Obb cand = start;
-          double d = 0;
-          for (int v = 0; v < 4; ++v) {
-            var(cand, v) -= a * grad[static_cast<size_t>(v)];
-            d = std::max(d, std::abs(a * grad[static_cast<size_t>(v)]));
-          }
-          if (local_energy(k, cand) < e0) {
-            set_pose(k, cand);
-            moved = std::max(moved, d);
-            a = std::min(a * 1.5, 4.0);
-            break;
-          }
-          a *= 0.5;
-        }
+        moved = std::max(moved, descend(k, fr, &step[static_cast<size_t>(k)]));
       }
       if (moved < 1e-6) {
         ++sweeps;
@@ -390,6 +364,58 @@ class Problem {
     }
     if (opt_.polish_rounds > 0) polish(free, opt_.polish_rounds);
     return sweeps;
+  }
+
+  // Per object, which of (x, y, yaw, z) the refinement may move: x, y and yaw unless
+  // kept, z only for objects of a stacking or symmetry edge.
+  std::vector<std::array<bool, 4>> free_variables(const std::vector<uint8_t>& keep) const {
+    const int n = static_cast<int>(pose_.size());
+    std::vector<std::array<bool, 4>> free(static_cast<size_t>(n));
+    for (int k = 0; k < n; ++k) {
+      const uint8_t kb = static_cast<size_t>(k) < keep.size() ? keep[static_cast<size_t>(k)] : 0;
+      const bool pos = !(kb & kKeepPosition), rot = !(kb & kKeepRotation);
+      free[static_cast<size_t>(k)] = {pos, pos, rot, pos && needs_z_[static_cast<size_t>(k)]};
+    }
+    return free;
+  }
+
+  // One backtracking gradient step of object k on its local energy (central
+  // differences); *step is k's step size, grown on success. Returns how far k moved
+  // (its largest coordinate change, 0 when it did not move).
+  double descend(int k, const std::array<bool, 4>& fr, double* step) {
+    const data::Obb start = pose_[static_cast<size_t>(k)];
+    const double e0 = local_energy(k, start);
+    // Every term is a squared hinge or a squared displacement: 0 means each is
+    // at its minimum, so the gradient is 0 too.
+    if (e0 <= 0) return 0;
+    std::array<double, 4> grad{};
+    double gn = 0;
+    for (int v = 0; v < 4; ++v) {
+      if (!fr[static_cast<size_t>(v)]) continue;
+      constexpr double h = 1e-5;
+      data::Obb lo = start, hi = start;
+      var(lo, v) -= h;
+      var(hi, v) += h;
+      grad[static_cast<size_t>(v)] = (local_energy(k, hi) - local_energy(k, lo)) / (2 * h);
+      gn += grad[static_cast<size_t>(v)] * grad[static_cast<size_t>(v)];
+    }
+    if (!(gn > 1e-18)) return 0;
+    double& a = *step;
+    for (int tries = 0; tries < 8; ++tries) {
+      data::Obb cand = start;
+      double d = 0;
+      for (int v = 0; v < 4; ++v) {
+        var(cand, v) -= a * grad[static_cast<size_t>(v)];
+        d = std::max(d, std::abs(a * grad[static_cast<size_t>(v)]));
+      }
+      if (local_energy(k, cand) < e0) {
+        set_pose(k, cand);
+        a = std::min(a * 1.5, 4.0);
+        return d;
+      }
+      a *= 0.5;
+    }
+    return 0;
   }
 
   const std::vector<data::Obb>& poses() const { return pose_; }
@@ -413,116 +439,130 @@ class Problem {
   // reference's, or the symmetric partner's floor height.
   void candidates(int k, const std::array<bool, 4>& fr, std::vector<data::Obb>* out) {
     out->clear();
-    const size_t kk = static_cast<size_t>(k);
-    const data::Obb start = pose_[kk];
-    std::vector<double> yaws{start.theta};
-    if (fr[2]) {
-      for (double t : {0.5 * kPi, kPi, -0.5 * kPi}) yaws.push_back(wrap_angle(start.theta + t));
-      for (const Term* t : adj_[kk]) {
-        if (t->kind != Term::Furniture) continue;
-        const int other = t->i == k ? t->j : t->i;
-        const data::Obb& po = pose_[static_cast<size_t>(other)];
-        for (int q = 0; q < 4; ++q) yaws.push_back(wrap_angle(po.theta + q * 0.5 * kPi));
-        if (t->cat == Category::Symmetry) {
-          const Box& b = box_[static_cast<size_t>(other)];
-          const double dx = b.cx - start.cx, dy = b.cy - start.cy, sep = std::hypot(dx, dy);
-          if (sep > 1e-9) {
-            const double nx = dx / sep, ny = dy / sep, vn = b.vx * nx + b.vy * ny;
-            yaws.push_back(std::atan2(b.vx - 2 * vn * nx, b.vy - 2 * vn * ny));  // v = (sin θ, cos θ)
-          }
-        }
-      }
-      std::sort(yaws.begin(), yaws.end());
-      std::vector<double> uniq;
-      for (double y : yaws)
-        if (uniq.empty() || y - uniq.back() > 1e-3) uniq.push_back(y);
-      if (uniq.size() > 1 && uniq.front() + 2 * kPi - uniq.back() <= 1e-3) uniq.pop_back();
-      yaws.swap(uniq);
-    }
-    auto consider = [&](const data::Obb& o) { out->push_back(o); };
+    const data::Obb start = pose_[static_cast<size_t>(k)];
+    const std::vector<double> yaws = fr[2] ? candidate_yaws(k) : std::vector<double>{start.theta};
     for (double yaw : yaws) {
       data::Obb turned = start;
       turned.theta = yaw;
-      if (yaw != start.theta) consider(turned);
+      if (yaw != start.theta) out->push_back(turned);
       if (!fr[0]) continue;
       const Box a = Box::from_obb(turned);
-      for (const Term* t : adj_[kk]) {
+      for (const Term* t : adj_[static_cast<size_t>(k)]) {
         if (term_energy(*t) <= 0) continue;
-        if (t->kind == Term::Wall || t->kind == Term::Element) {
-          // k slid along the element's inward normal to a distance inside the
-          // requested band (the nearest wall for wall edges).
-          const Box* el = nullptr;
-          const double d = element_gap(a, *t, &el);
-          if (!el || !std::isfinite(d)) continue;
-          const double target = band_target(t->sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
-          data::Obb o = turned;
-          o.cx += (target - d) * el->vx;
-          o.cy += (target - d) * el->vy;
-          consider(o);
-          if (t->kind == Term::Wall && t->sub == int(relation::Distance::Distant) && has_centre_)
-            // Far from every wall: towards the middle of the floor.
-            for (double f : {0.25, 0.5, 1.0}) {
-              data::Obb c = turned;
-              c.cx += f * (centre_[0] - c.cx);
-              c.cy += f * (centre_[1] - c.cy);
-              consider(c);
-            }
-          continue;
-        }
-        if (t->kind != Term::Furniture || t->i != k) continue;
-        const Box& b = box_[static_cast<size_t>(t->j)];
-        const auto p = b.to_local(a.cx, a.cy);
-        const double ra = radius_on(a, b.ux, b.uy), rb = radius_on(a, b.vx, b.vy);
-        const double gap = 0.5 * (cfg_.distance.attach_m + mg_.m);
-        auto place = [&](double lx, double ly) {
-          data::Obb o = turned;
-          o.cx = b.cx + lx * b.ux + ly * b.vx;
-          o.cy = b.cy + lx * b.uy + ly * b.vy;
-          consider(o);
-        };
-        const double px = std::clamp(p[0], -b.a, b.a), py = std::clamp(p[1], -b.b, b.b);
-        using relation::Direction;
-        if (t->cat == Category::Direction) {
-          switch (static_cast<Direction>(t->sub)) {
-            case Direction::Left: place(b.a + ra + gap, py); break;
-            case Direction::Right: place(-(b.a + ra + gap), py); break;
-            case Direction::Front: place(px, b.b + rb + gap); break;
-            case Direction::Behind: place(px, -(b.b + rb + gap)); break;
-            default: place(0, 0); break;
-          }
-        } else if (t->cat == Category::Alignment) {
-          if (t->sub == int(relation::Alignment::XCenter)) place(0, p[1]);
-          if (t->sub == int(relation::Alignment::YCenter)) place(p[0], 0);
-          if (t->sub == int(relation::Alignment::Edge)) {
-            // With the yaw on B's axes, the nearest x line of A onto the nearest x line of B.
-            const double rel = wrap_angle(yaw - b.theta);
-            const double q = std::round(rel / (0.5 * kPi)) * 0.5 * kPi;
-            if (std::abs(rel - q) > deg2rad(cfg_.align.yaw_tol_deg) - mg_.rad) continue;
-            const bool side_turned = std::abs(std::remainder(q, kPi)) > 0.25 * kPi;
-            const double ax = side_turned ? a.b : a.a, ay = side_turned ? a.a : a.b;
-            const double sx = p[0] >= 0 ? 1.0 : -1.0, sy = p[1] >= 0 ? 1.0 : -1.0;
-            // An x line of A on an x line of B, or a y line on a y line.
-            place(sx * (b.a + ax), p[1]);
-            place(sx * (b.a - ax), p[1]);
-            place(p[0], sy * (b.b + ay));
-            place(p[0], sy * (b.b - ay));
-          }
-        } else if (t->cat == Category::Distance) {
-          // Along the line between the centres to a distance inside the band.
-          const double d = signed_box_distance(a, b);
-          const double dx = a.cx - b.cx, dy = a.cy - b.cy, r = std::hypot(dx, dy);
-          if (r < 1e-9 || !std::isfinite(d)) continue;
-          const double target = band_target(t->sub, cfg_.distance.attach_m, cfg_.distance.adjacent_m);
-          data::Obb o = turned;
-          o.cx += (target - d) * dx / r;
-          o.cy += (target - d) * dy / r;
-          consider(o);
-        } else if (t->cat == Category::Symmetry && fr[3]) {
-          data::Obb o = turned;
-          o.cz = pose_[static_cast<size_t>(t->j)].cz - pose_[static_cast<size_t>(t->j)].hz + o.hz;
-          consider(o);
+        if (t->kind == Term::Wall || t->kind == Term::Element)
+          element_edge_poses(*t, turned, a, out);
+        else if (t->kind == Term::Furniture && t->i == k)
+          furniture_edge_poses(*t, turned, a, yaw, fr, out);
+      }
+    }
+  }
+
+  // k's yaw turned by 0/90/180/270 degrees, every furniture partner's axes and the
+  // mirrored front of each symmetric partner; sorted, without near-duplicates.
+  std::vector<double> candidate_yaws(int k) const {
+    const size_t kk = static_cast<size_t>(k);
+    const data::Obb& start = pose_[kk];
+    std::vector<double> yaws{start.theta};
+    for (double t : {0.5 * kPi, kPi, -0.5 * kPi}) yaws.push_back(wrap_angle(start.theta + t));
+    for (const Term* t : adj_[kk]) {
+      if (t->kind != Term::Furniture) continue;
+      const int other = t->i == k ? t->j : t->i;
+      const data::Obb& po = pose_[static_cast<size_t>(other)];
+      for (int q = 0; q < 4; ++q) yaws.push_back(wrap_angle(po.theta + q * 0.5 * kPi));
+      if (t->cat == Category::Symmetry) {
+        const Box& b = box_[static_cast<size_t>(other)];
+        const double dx = b.cx - start.cx, dy = b.cy - start.cy, sep = std::hypot(dx, dy);
+        if (sep > 1e-9) {
+          const double nx = dx / sep, ny = dy / sep, vn = b.vx * nx + b.vy * ny;
+          yaws.push_back(std::atan2(b.vx - 2 * vn * nx, b.vy - 2 * vn * ny));  // v = (sin θ, cos θ)
         }
       }
+    }
+    std::sort(yaws.begin(), yaws.end());
+    std::vector<double> uniq;
+    for (double y : yaws)
+      if (uniq.empty() || y - uniq.back() > 1e-3) uniq.push_back(y);
+    if (uniq.size() > 1 && uniq.front() + 2 * kPi - uniq.back() <= 1e-3) uniq.pop_back();
+    return uniq;
+  }
+
+  // For an unmet wall / door / window edge: k (at `turned`, box a) slid along the
+  // element's inward normal to a distance inside the requested band (the nearest
+  // wall for wall edges); far from every wall also towards the floor's middle.
+  void element_edge_poses(const Term& t, const data::Obb& turned, const Box& a, std::vector<data::Obb>* out) const {
+    const Box* el = nullptr;
+    const double d = element_gap(a, t, &el);
+    if (!el || !std::isfinite(d)) return;
+    const double target = band_target(t.sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
+    data::Obb o = turned;
+    o.cx += (target - d) * el->vx;
+    o.cy += (target - d) * el->vy;
+    out->push_back(o);
+    if (t.kind == Term::Wall && t.sub == int(relation::Distance::Distant) && has_centre_)
+      for (double f : {0.25, 0.5, 1.0}) {
+        data::Obb c = turned;
+        c.cx += f * (centre_[0] - c.cx);
+        c.cy += f * (centre_[1] - c.cy);
+        out->push_back(c);
+      }
+  }
+
+  // For an unmet furniture edge with k as subject: the point of the requested side
+  // or centre line nearest to k in the reference's frame, an edge line of k on one
+  // of the reference's, a distance inside the band, or the symmetric partner's floor height.
+  void furniture_edge_poses(const Term& t, const data::Obb& turned, const Box& a, double yaw,
+                            const std::array<bool, 4>& fr, std::vector<data::Obb>* out) const {
+    const Box& b = box_[static_cast<size_t>(t.j)];
+    const auto p = b.to_local(a.cx, a.cy);
+    const double ra = radius_on(a, b.ux, b.uy), rb = radius_on(a, b.vx, b.vy);
+    const double gap = 0.5 * (cfg_.distance.attach_m + mg_.m);
+    auto place = [&](double lx, double ly) {
+      data::Obb o = turned;
+      o.cx = b.cx + lx * b.ux + ly * b.vx;
+      o.cy = b.cy + lx * b.uy + ly * b.vy;
+      out->push_back(o);
+    };
+    const double px = std::clamp(p[0], -b.a, b.a), py = std::clamp(p[1], -b.b, b.b);
+    using relation::Direction;
+    if (t.cat == Category::Direction) {
+      switch (static_cast<Direction>(t.sub)) {
+        case Direction::Left: place(b.a + ra + gap, py); break;
+        case Direction::Right: place(-(b.a + ra + gap), py); break;
+        case Direction::Front: place(px, b.b + rb + gap); break;
+        case Direction::Behind: place(px, -(b.b + rb + gap)); break;
+        default: place(0, 0); break;
+      }
+    } else if (t.cat == Category::Alignment) {
+      if (t.sub == int(relation::Alignment::XCenter)) place(0, p[1]);
+      if (t.sub == int(relation::Alignment::YCenter)) place(p[0], 0);
+      if (t.sub == int(relation::Alignment::Edge)) {
+        // With the yaw on B's axes, the nearest x line of A onto the nearest x line of B.
+        const double rel = wrap_angle(yaw - b.theta);
+        const double q = std::round(rel / (0.5 * kPi)) * 0.5 * kPi;
+        if (std::abs(rel - q) > deg2rad(cfg_.align.yaw_tol_deg) - mg_.rad) return;
+        const bool side_turned = std::abs(std::remainder(q, kPi)) > 0.25 * kPi;
+        const double ax = side_turned ? a.b : a.a, ay = side_turned ? a.a : a.b;
+        const double sx = p[0] >= 0 ? 1.0 : -1.0, sy = p[1] >= 0 ? 1.0 : -1.0;
+        // An x line of A on an x line of B, or a y line on a y line.
+        place(sx * (b.a + ax), p[1]);
+        place(sx * (b.a - ax), p[1]);
+        place(p[0], sy * (b.b + ay));
+        place(p[0], sy * (b.b - ay));
+      }
+    } else if (t.cat == Category::Distance) {
+      // Along the line between the centres to a distance inside the band.
+      const double d = signed_box_distance(a, b);
+      const double dx = a.cx - b.cx, dy = a.cy - b.cy, r = std::hypot(dx, dy);
+      if (r < 1e-9 || !std::isfinite(d)) return;
+      const double target = band_target(t.sub, cfg_.distance.attach_m, cfg_.distance.adjacent_m);
+      data::Obb o = turned;
+      o.cx += (target - d) * dx / r;
+      o.cy += (target - d) * dy / r;
+      out->push_back(o);
+    } else if (t.cat == Category::Symmetry && fr[3]) {
+      data::Obb o = turned;
+      o.cz = pose_[static_cast<size_t>(t.j)].cz - pose_[static_cast<size_t>(t.j)].hz + o.hz;
+      out->push_back(o);
     }
   }
 
@@ -554,65 +594,77 @@ class Problem {
       for (const int k : order_) {
         const auto& fr = free[static_cast<size_t>(k)];
         if (!fr[0] && !fr[2]) continue;
-        const size_t kk = static_cast<size_t>(k);
-        int best_met = exact_met(k, pose_[kk]);
-        if (best_met == exact_total(k)) continue;
-        double best_e = local_energy(k, pose_[kk]);
-        const data::Obb start = pose_[kk];
-        data::Obb pick = start;
-        bool found = false;
-        // Level 1: the candidates from k's pose. Level 2: the candidates from each
-        // of the best `second` level-1 poses, so that one move can meet two edges
-        // (a side of the table, then the band to the wall).
-        struct Scored {
-          data::Obb o;
-          int met;
-          double e;
-        };
-        std::vector<Scored> level1;
-        candidates(k, fr, &cand_);
-        for (const data::Obb& o : cand_) level1.push_back({o, exact_met(k, o), INFINITY});
-        // Energies only where they can matter (the expensive part): candidates that
-        // tie the best count so far or beat it, and the level-1 poses that may be
-        // among the `second` expanded.
-        const size_t second = std::min(level1.size(), static_cast<size_t>(opt_.polish_branch));
-        int cut = best_met;
-        if (second > 0) {
-          std::vector<int> mets;
-          for (const Scored& c : level1) mets.push_back(c.met);
-          std::nth_element(mets.begin(), mets.begin() + static_cast<std::ptrdiff_t>(second - 1), mets.end(),
-                           std::greater<int>());
-          cut = std::min(cut, mets[second - 1]);
-        }
-        for (Scored& c : level1)
-          if (c.met >= cut) c.e = local_energy(k, c.o);
-        // With the floor term on, the floor is a hard limit here: a move judged on
-        // labels alone would walk through a wall for an edge.
-        const double out0 = floor_excess(k, start);
-        auto take = [&](const Scored& c) {
-          if (c.met < best_met || (c.met == best_met && !(c.e < best_e))) return;
-          if (use_floor() && floor_excess(k, c.o) > out0 + 1e-9) return;
-          best_met = c.met, best_e = c.e, pick = c.o, found = true;
-        };
-        for (const Scored& c : level1) take(c);
-        std::partial_sort(level1.begin(), level1.begin() + static_cast<std::ptrdiff_t>(second), level1.end(),
-                          [](const Scored& x, const Scored& y) { return x.met != y.met ? x.met > y.met : x.e < y.e; });
-        for (size_t c = 0; c < second; ++c) {
-          set_pose(k, level1[c].o);
-          candidates(k, fr, &cand_);
-          set_pose(k, start);
-          for (const data::Obb& o : cand_) {
-            const int met = exact_met(k, o);
-            if (met >= best_met) take({o, met, local_energy(k, o)});
-          }
-        }
-        if (found) set_pose(k, pick), ++moved;
+        if (polish_object(k, fr)) ++moved;
       }
       if (opt_.group_moves) moved += group_moves(free);
       moves += moved;
       if (!moved) break;
     }
     return moves;
+  }
+
+  // One polish move of object k; true when k moved.
+  bool polish_object(int k, const std::array<bool, 4>& fr) {
+    const size_t kk = static_cast<size_t>(k);
+    int best_met = exact_met(k, pose_[kk]);
+    if (best_met == exact_total(k)) return false;
+    double best_e = local_energy(k, pose_[kk]);
+    const data::Obb start = pose_[kk];
+    data::Obb pick = start;
+    bool found = false;
+    // Level 1: the candidates from k's pose. Level 2: the candidates from each
+    // of the best `second` level-1 poses, so that one move can meet two edges
+    // (a side of the table, then the band to the wall).
+    std::vector<Scored> level1;
+    candidates(k, fr, &cand_);
+    for (const data::Obb& o : cand_) level1.push_back({o, exact_met(k, o), INFINITY});
+    const size_t second = std::min(level1.size(), static_cast<size_t>(opt_.polish_branch));
+    score_energies(k, best_met, second, &level1);
+    // With the floor term on, the floor is a hard limit here: a move judged on
+    // labels alone would walk through a wall for an edge.
+    const double out0 = floor_excess(k, start);
+    auto take = [&](const Scored& c) {
+      if (c.met < best_met || (c.met == best_met && !(c.e < best_e))) return;
+      if (use_floor() && floor_excess(k, c.o) > out0 + 1e-9) return;
+      best_met = c.met, best_e = c.e, pick = c.o, found = true;
+    };
+    for (const Scored& c : level1) take(c);
+    std::partial_sort(level1.begin(), level1.begin() + static_cast<std::ptrdiff_t>(second), level1.end(),
+                      [](const Scored& x, const Scored& y) { return x.met != y.met ? x.met > y.met : x.e < y.e; });
+    for (size_t c = 0; c < second; ++c) {
+      set_pose(k, level1[c].o);
+      candidates(k, fr, &cand_);
+      set_pose(k, start);
+      for (const data::Obb& o : cand_) {
+        const int met = exact_met(k, o);
+        if (met >= best_met) take({o, met, local_energy(k, o)});
+      }
+    }
+    if (found) set_pose(k, pick);
+    return found;
+  }
+
+  // A candidate pose, the edges of its object it meets exactly and its local energy.
+  struct Scored {
+    data::Obb o;
+    int met;
+    double e;
+  };
+
+  // Energies only where they can matter (the expensive part): candidates that tie
+  // the best count so far or beat it, and the level-1 poses that may be among the
+  // `second` expanded.
+  void score_energies(int k, int best_met, size_t second, std::vector<Scored>* level1) {
+    int cut = best_met;
+    if (second > 0) {
+      std::vector<int> mets;
+      for (const Scored& c : *level1) mets.push_back(c.met);
+      std::nth_element(mets.begin(), mets.begin() + static_cast<std::ptrdiff_t>(second - 1), mets.end(),
+                       std::greater<int>());
+      cut = std::min(cut, mets[second - 1]);
+    }
+    for (Scored& c : *level1)
+      if (c.met >= cut) c.e = local_energy(k, c.o);
   }
 
   // Rigid motions of a reference with every object that refers to it (a table
@@ -628,74 +680,88 @@ class Problem {
     int moved = 0;
     for (int k = 0; k < n; ++k) {
       if (!free[static_cast<size_t>(k)][0]) continue;
-      std::vector<int> members{k};
-      for (const Term* t : adj_[static_cast<size_t>(k)])
-        if (t->kind == Term::Furniture && t->j == k && free[static_cast<size_t>(t->i)][0] &&
-            std::find(members.begin(), members.end(), t->i) == members.end())
-          members.push_back(t->i);
+      const std::vector<int> members = group_of(k, free);
       if (members.size() < 2) continue;
-      // A turn needs every member's yaw free.
-      bool can_turn = opt_.group_turns;
-      for (int m : members) can_turn = can_turn && free[static_cast<size_t>(m)][2];
-      std::vector<const Term*> terms;
-      for (int m : members)
-        for (const Term* t : adj_[static_cast<size_t>(m)])
-          if (t->kind != Term::Overlap && std::find(terms.begin(), terms.end(), t) == terms.end())
-            terms.push_back(t);
-      auto met = [&]() { return holding(terms); };
-      std::vector<data::Obb> saved;
-      for (int m : members) saved.push_back(pose_[static_cast<size_t>(m)]);
-      const double ox = saved[0].cx, oy = saved[0].cy;
-      // The saved group turned by `turn` about the reference's centre, then shifted.
-      auto place = [&](double turn, double dx, double dy) {
-        for (size_t i = 0; i < members.size(); ++i) {
-          data::Obb o = turned_about(saved[i], ox, oy, turn);
-          o.cx += dx, o.cy += dy;
-          set_pose(members[i], o);
-        }
-      };
-      auto outside_sum = [&]() { return floor_excess_sum(members); };
-      // The shifts the members' unmet element edges ask for, at the current poses.
-      auto shifts = [&]() {
-        std::vector<std::array<double, 2>> out;
-        for (int m : members)
-          for (const Term* t : adj_[static_cast<size_t>(m)]) {
-            if ((t->kind != Term::Wall && t->kind != Term::Element) || t->i != m || exact_holds(*t)) continue;
-            const Box* el = nullptr;
-            const double d = element_gap(box_[static_cast<size_t>(m)], *t, &el);
-            if (!el || !std::isfinite(d)) continue;
-            const double target = band_target(t->sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
-            out.push_back({(target - d) * el->vx, (target - d) * el->vy});
-            if (t->kind == Term::Wall && has_centre_) {
-              // Towards the middle of the floor, e.g. a table and its chairs that
-              // should all be clear of the walls.
-              for (double f : {0.25, 0.5, 1.0}) out.push_back({f * (centre_[0] - ox), f * (centre_[1] - oy)});
-            }
-          }
-        return out;
-      };
-      const int base = met();
-      if (base == static_cast<int>(terms.size())) continue;
-      const double out0 = outside_sum();
-      int best = base;
-      std::array<double, 3> pick{0, 0, 0};
-      auto score = [&](double turn, double dx, double dy) {
-        place(turn, dx, dy);
-        const int c = met();
-        if (c > best && outside_sum() <= out0 + 1e-9) best = c, pick = {turn, dx, dy};
-      };
-      for (int q = 0; q < (can_turn ? 4 : 1); ++q) {
-        const double turn = q * 0.5 * kPi;
-        place(turn, 0, 0);
-        const auto sh = shifts();
-        if (q > 0) score(turn, 0, 0);
-        for (const auto& s : sh) score(turn, s[0], s[1]);
-      }
-      place(0, 0, 0);
-      for (size_t i = 0; i < members.size(); ++i) set_pose(members[i], saved[i]);  // bit for bit
-      if (best > base) place(pick[0], pick[1], pick[2]), ++moved;
+      if (group_move(members, free)) ++moved;
     }
     return moved;
+  }
+
+  // Reference k (first) and the movable objects with a furniture edge to it.
+  std::vector<int> group_of(int k, const std::vector<std::array<bool, 4>>& free) const {
+    std::vector<int> members{k};
+    for (const Term* t : adj_[static_cast<size_t>(k)])
+      if (t->kind == Term::Furniture && t->j == k && free[static_cast<size_t>(t->i)][0] &&
+          std::find(members.begin(), members.end(), t->i) == members.end())
+        members.push_back(t->i);
+    return members;
+  }
+
+  // The group at `saved` turned by `turn` about (ox, oy), then shifted by (dx, dy).
+  void place_group(const std::vector<int>& members, const std::vector<data::Obb>& saved, double ox, double oy,
+                   double turn, double dx, double dy) {
+    for (size_t i = 0; i < members.size(); ++i) {
+      data::Obb o = turned_about(saved[i], ox, oy, turn);
+      o.cx += dx, o.cy += dy;
+      set_pose(members[i], o);
+    }
+  }
+
+  // The shifts the members' unmet element edges ask for, at the current poses.
+  std::vector<std::array<double, 2>> group_shifts(const std::vector<int>& members, double ox, double oy) const {
+    std::vector<std::array<double, 2>> out;
+    for (int m : members)
+      for (const Term* t : adj_[static_cast<size_t>(m)]) {
+        if ((t->kind != Term::Wall && t->kind != Term::Element) || t->i != m || exact_holds(*t)) continue;
+        const Box* el = nullptr;
+        const double d = element_gap(box_[static_cast<size_t>(m)], *t, &el);
+        if (!el || !std::isfinite(d)) continue;
+        const double target = band_target(t->sub, cfg_.arch_distance.attach_m, cfg_.arch_distance.adjacent_m);
+        out.push_back({(target - d) * el->vx, (target - d) * el->vy});
+        if (t->kind == Term::Wall && has_centre_) {
+          // Towards the middle of the floor, e.g. a table and its chairs that
+          // should all be clear of the walls.
+          for (double f : {0.25, 0.5, 1.0}) out.push_back({f * (centre_[0] - ox), f * (centre_[1] - oy)});
+        }
+      }
+    return out;
+  }
+
+  // The best rigid motion of one group, taken when it meets more of the group's edges.
+  bool group_move(const std::vector<int>& members, const std::vector<std::array<bool, 4>>& free) {
+    // A turn needs every member's yaw free.
+    bool can_turn = opt_.group_turns;
+    for (int m : members) can_turn = can_turn && free[static_cast<size_t>(m)][2];
+    std::vector<const Term*> terms;
+    for (int m : members)
+      for (const Term* t : adj_[static_cast<size_t>(m)])
+        if (t->kind != Term::Overlap && std::find(terms.begin(), terms.end(), t) == terms.end()) terms.push_back(t);
+    std::vector<data::Obb> saved;
+    for (int m : members) saved.push_back(pose_[static_cast<size_t>(m)]);
+    const double ox = saved[0].cx, oy = saved[0].cy;
+    auto place = [&](double turn, double dx, double dy) { place_group(members, saved, ox, oy, turn, dx, dy); };
+    const int base = holding(terms);
+    if (base == static_cast<int>(terms.size())) return false;
+    const double out0 = floor_excess_sum(members);
+    int best = base;
+    std::array<double, 3> pick{0, 0, 0};
+    auto score = [&](double turn, double dx, double dy) {
+      place(turn, dx, dy);
+      const int c = holding(terms);
+      if (c > best && floor_excess_sum(members) <= out0 + 1e-9) best = c, pick = {turn, dx, dy};
+    };
+    for (int q = 0; q < (can_turn ? 4 : 1); ++q) {
+      const double turn = q * 0.5 * kPi;
+      place(turn, 0, 0);
+      const auto sh = group_shifts(members, ox, oy);
+      if (q > 0) score(turn, 0, 0);
+      for (const auto& s : sh) score(turn, s[0], s[1]);
+    }
+    place(0, 0, 0);
+    for (size_t i = 0; i < members.size(); ++i) set_pose(members[i], saved[i]);  // bit for bit
+    if (best <= base) return false;
+    place(pick[0], pick[1], pick[2]);
+    return true;
   }
 
   // The whole furniture layout turned by 0/90/180/270 degrees about the floor's
