@@ -19,6 +19,22 @@ namespace {
 
 using namespace caslayout::data;
 
+// The table's checks (docs/featcodes.md): self-retrieval, code usage, reconstruction.
+void print_checks(const FeatCodeTable& t) {
+  FeatCodeChecks ck = check_featcodes(t);
+  std::printf("models %zu, %d x %d codes, embedding %d dims\n", ck.models, t.codes_per_object, t.code_size,
+              t.embed_dim());
+  std::printf("self-retrieval top-1 %.2f%% (models with a unique descriptor: %.2f%%)\n", 100 * ck.self_retrieval_top1,
+              100 * ck.self_retrieval_unique);
+  std::printf("from the codes alone (cell ties) %.2f%%; cosine rule without the cell match %.2f%%\n",
+              100 * ck.codes_only_top1, 100 * ck.cosine_top1);
+  std::printf("code-usage perplexity per chunk:");
+  for (double x : ck.perplexity) std::printf(" %.1f", x);
+  std::printf(" (of %d)\n", t.code_size);
+  std::printf("reconstruction MSE %.5f (embedding variance per dim %.5f, %.2f%% unexplained)\n", ck.recon_mse,
+              ck.embed_var, ck.embed_var > 0 ? 100 * ck.recon_mse / ck.embed_var : 0.0);
+}
+
 int run_featcodes(const std::vector<std::string>& args) {
   ArgParser p("data featcodes",
               "Compute the feature codes of every 3D-FUTURE model of a room type: a descriptor from the model\n"
@@ -95,18 +111,7 @@ int run_featcodes(const std::vector<std::string>& args) {
     if (objs) std::cerr << "; " << coded << " of " << objs << " room objects have a code";
     std::cerr << " (" << secs << " s) -> " << out << "\n";
   }
-  FeatCodeChecks ck = check_featcodes(t);
-  std::printf("models %zu, %d x %d codes, embedding %d dims\n", ck.models, t.codes_per_object, t.code_size,
-              t.embed_dim());
-  std::printf("self-retrieval top-1 %.2f%% (models with a unique descriptor: %.2f%%)\n", 100 * ck.self_retrieval_top1,
-              100 * ck.self_retrieval_unique);
-  std::printf("from the codes alone (cell ties) %.2f%%; cosine rule without the cell match %.2f%%\n",
-              100 * ck.codes_only_top1, 100 * ck.cosine_top1);
-  std::printf("code-usage perplexity per chunk:");
-  for (double x : ck.perplexity) std::printf(" %.1f", x);
-  std::printf(" (of %d)\n", t.code_size);
-  std::printf("reconstruction MSE %.5f (embedding variance per dim %.5f, %.2f%% unexplained)\n", ck.recon_mse,
-              ck.embed_var, ck.embed_var > 0 ? 100 * ck.recon_mse / ck.embed_var : 0.0);
+  print_checks(t);
   return 0;
 }
 

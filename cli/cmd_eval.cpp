@@ -25,6 +25,53 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// The input graphs of the generated rooms for compliance: "self" (their own
+// extraction), "real" (the real room each sample came from, by source uid) or a
+// caslayout-relations file (by uid or source uid). records and by_uid hold the graphs.
+void attach_input_graphs(const std::string& graphs, const std::string& sep, const eval::RoomSet& real,
+                         const eval::RoomSet& gen, const eval::RoomSetSpec& real_spec,
+                         const relation::RelationExtractor* extractor, relation::RelationRecordsFile* records_out,
+                         std::map<std::string, const relation::RelationGraph*>* by_uid_out, eval::EvalInputs* in_out) {
+  relation::RelationRecordsFile& records = *records_out;
+  std::map<std::string, const relation::RelationGraph*>& by_uid = *by_uid_out;
+  eval::EvalInputs& in = *in_out;
+  if (graphs == "self") {
+    in.gen_graphs_self = true;
+  } else if (graphs == "real" && extractor) {
+    // Input graphs = the relations of the real room each sample came from.
+    std::map<std::string, const data::Room*> real_by_uid;
+    for (const auto& r : real.rooms) real_by_uid[r.uid] = &r;
+    std::vector<const data::Room*> src;
+    for (const auto& r : gen.rooms) {
+      auto it = real_by_uid.find(eval::source_uid(r.uid, sep));
+      src.push_back(it == real_by_uid.end() ? nullptr : it->second);
+      if (src.back()) records.records.push_back({src.back()->split, extractor->extract(*src.back(), relation::GraphKind::Sparse)});
+    }
+    // Pointers into records are taken once it no longer grows.
+    size_t k = 0;
+    for (const auto* s : src) in.gen_graphs.push_back(s ? &records.records[k++].graph : nullptr);
+    if (k == 0)
+      throw InputError(SourceLoc{real_spec.path, 0, 0, "--graphs"},
+                       "expected real rooms whose uid is the source uid of a generated room (\"<uid>" + sep +
+                           "<k>\"), found none");
+    in.graphs_source = "the real rooms of " + real_spec.text();
+  } else if (!graphs.empty() && extractor) {
+    records = relation::read_relation_records(graphs, extractor->rules());
+    for (const auto& r : records.records) by_uid[r.graph.room_uid] = &r.graph;
+    long matched = 0;
+    for (const auto& r : gen.rooms) {
+      auto it = by_uid.find(r.uid);
+      if (it == by_uid.end()) it = by_uid.find(eval::source_uid(r.uid, sep));
+      in.gen_graphs.push_back(it == by_uid.end() ? nullptr : it->second);
+      matched += it != by_uid.end();
+    }
+    if (!matched)
+      throw InputError(SourceLoc{graphs, 0, 0, "--graphs"},
+                       "expected graphs for the generated rooms (by uid or source uid), found none of their uids");
+    in.graphs_source = graphs;
+  }
+}
+
 int run_eval(const std::vector<std::string>& args) {
   std::string real_text, gen_text, metrics_text = "all", json_path, room_type, graphs, rel_config;
   std::string sep = "#", models_csv, categories_csv;
@@ -135,41 +182,7 @@ int run_eval(const std::vector<std::string>& args) {
     }
     if (!path.empty()) extractor = std::make_unique<relation::RelationExtractor>(relation::load_relation_config(path));
     in.extractor = extractor.get();
-    if (graphs == "self") {
-      in.gen_graphs_self = true;
-    } else if (graphs == "real" && extractor) {
-      // Input graphs = the relations of the real room each sample came from.
-      std::map<std::string, const data::Room*> real_by_uid;
-      for (const auto& r : real.rooms) real_by_uid[r.uid] = &r;
-      std::vector<const data::Room*> src;
-      for (const auto& r : gen.rooms) {
-        auto it = real_by_uid.find(eval::source_uid(r.uid, sep));
-        src.push_back(it == real_by_uid.end() ? nullptr : it->second);
-        if (src.back()) records.records.push_back({src.back()->split, extractor->extract(*src.back(), relation::GraphKind::Sparse)});
-      }
-      // Pointers into records are taken once it no longer grows.
-      size_t k = 0;
-      for (const auto* s : src) in.gen_graphs.push_back(s ? &records.records[k++].graph : nullptr);
-      if (k == 0)
-        throw InputError(SourceLoc{real_spec.path, 0, 0, "--graphs"},
-                         "expected real rooms whose uid is the source uid of a generated room (\"<uid>" + sep +
-                             "<k>\"), found none");
-      in.graphs_source = "the real rooms of " + real_spec.text();
-    } else if (!graphs.empty() && extractor) {
-      records = relation::read_relation_records(graphs, extractor->rules());
-      for (const auto& r : records.records) by_uid[r.graph.room_uid] = &r.graph;
-      long matched = 0;
-      for (const auto& r : gen.rooms) {
-        auto it = by_uid.find(r.uid);
-        if (it == by_uid.end()) it = by_uid.find(eval::source_uid(r.uid, sep));
-        in.gen_graphs.push_back(it == by_uid.end() ? nullptr : it->second);
-        matched += it != by_uid.end();
-      }
-      if (!matched)
-        throw InputError(SourceLoc{graphs, 0, 0, "--graphs"},
-                         "expected graphs for the generated rooms (by uid or source uid), found none of their uids");
-      in.graphs_source = graphs;
-    }
+    attach_input_graphs(graphs, sep, real, gen, real_spec, extractor.get(), &records, &by_uid, &in);
   } else if (!graphs.empty()) {
     progress("eval: warning: --graphs ignored, relations not in --metrics");
   }

@@ -58,6 +58,59 @@ std::string default_out(const std::string& config) {
   return "runs/" + std::filesystem::path(config).stem().string();
 }
 
+// The recipe with Ctrl-C / SIGTERM (and SIGUSR1 under mpirun) turned into a stop
+// with a checkpoint; an error on one rank of a data-parallel job ends the job.
+std::vector<train::TaskSummary> run_recipe_with_signals(const train::TrainConfig& cfg, const train::RecipeOptions& ro,
+                                                        train::Communicator& comm) {
+  auto prev = std::signal(SIGINT, on_sigint);
+  // SIGTERM (kill, timeout(1), a scheduler's time limit) stops at the next step
+  // with a checkpoint, like Ctrl-C. Under mpirun, Ctrl-C kills the job; mpirun
+  // forwards SIGUSR1, which does the same.
+  auto prev_term = std::signal(SIGTERM, on_sigint);
+  if (comm.distributed()) std::signal(SIGUSR1, on_sigint);
+  std::vector<train::TaskSummary> sums;
+  try {
+    sums = train::run_recipe(cfg, ro);
+  } catch (const std::exception& e) {
+    std::signal(SIGINT, prev);
+    std::signal(SIGTERM, prev_term);
+    if (!comm.distributed()) throw;
+    // An error on one rank must end the job: the others would wait in a collective forever.
+    std::cerr << "error (rank " << comm.rank() << " of " << comm.size() << "): " << e.what() << "\n";
+    comm.abort(dynamic_cast<const InputError*>(&e) ? 2 : 3);
+  }
+  std::signal(SIGINT, prev);
+  std::signal(SIGTERM, prev_term);
+  return sums;
+}
+
+// One line per stage (rank 0); the exit code: 130 when interrupted, 1 on a non-finite loss.
+int print_summary(const std::vector<train::TaskSummary>& sums, const train::RecipeOptions& ro,
+                  const train::Communicator& comm) {
+  const bool lead = comm.rank() == 0;
+  if (lead)
+    std::cerr << "\nsummary (" << ro.out_dir << ", " << num_threads() << " threads"
+              << (comm.distributed() ? " x " + std::to_string(comm.size()) + " ranks" : "") << "):\n";
+  int code = 0;
+  for (const auto& s : sums) {
+    const auto& r = s.result;
+    if (r.status == train::RunStatus::Interrupted) code = 130;
+    if (r.status == train::RunStatus::NonFinite) code = 1;
+    if (!lead) continue;
+    std::ostringstream val;
+    if (r.val_loss) val << std::setprecision(4) << *r.val_loss;
+    else val << "-";
+    std::cerr << "  " << std::left << std::setw(16) << s.task << std::right << " " << train::run_status_name(r.status)
+              << "  step " << r.step << "  train loss " << std::setprecision(4) << r.last_loss << "  val loss "
+              << val.str() << "  " << std::fixed << std::setprecision(2) << r.it_per_s << " it/s  wall "
+              << train::format_duration(s.wall_seconds) << std::defaultfloat << "\n";
+    if (r.status == train::RunStatus::NonFinite) std::cerr << "error: " << r.message << "\n";
+    if (r.status == train::RunStatus::TimeLimit)
+      std::cerr << "  time limit reached; continue with --resume\n";
+  }
+  return code;
+}
+
 int run_train(const std::vector<std::string>& args) {
   std::string config, stage = "all", out, data, featcodes;
   bool resume = false, overfit = false;
@@ -119,47 +172,8 @@ int run_train(const std::vector<std::string>& args) {
     return monitor::make_sampled_validator(task, cfg, d, out_dir);
   };
   std::filesystem::create_directories(ro.out_dir);
-  auto prev = std::signal(SIGINT, on_sigint);
-  // SIGTERM (kill, timeout(1), a scheduler's time limit) stops at the next step
-  // with a checkpoint, like Ctrl-C. Under mpirun, Ctrl-C kills the job; mpirun
-  // forwards SIGUSR1, which does the same.
-  auto prev_term = std::signal(SIGTERM, on_sigint);
-  if (comm.distributed()) std::signal(SIGUSR1, on_sigint);
-  std::vector<train::TaskSummary> sums;
-  try {
-    sums = train::run_recipe(cfg, ro);
-  } catch (const std::exception& e) {
-    std::signal(SIGINT, prev);
-    std::signal(SIGTERM, prev_term);
-    if (!comm.distributed()) throw;
-    // An error on one rank must end the job: the others would wait in a collective forever.
-    std::cerr << "error (rank " << comm.rank() << " of " << comm.size() << "): " << e.what() << "\n";
-    comm.abort(dynamic_cast<const InputError*>(&e) ? 2 : 3);
-  }
-  std::signal(SIGINT, prev);
-  std::signal(SIGTERM, prev_term);
-
-  if (lead)
-    std::cerr << "\nsummary (" << ro.out_dir << ", " << num_threads() << " threads"
-              << (comm.distributed() ? " x " + std::to_string(comm.size()) + " ranks" : "") << "):\n";
-  int code = 0;
-  for (const auto& s : sums) {
-    const auto& r = s.result;
-    if (r.status == train::RunStatus::Interrupted) code = 130;
-    if (r.status == train::RunStatus::NonFinite) code = 1;
-    if (!lead) continue;
-    std::ostringstream val;
-    if (r.val_loss) val << std::setprecision(4) << *r.val_loss;
-    else val << "-";
-    std::cerr << "  " << std::left << std::setw(16) << s.task << std::right << " " << train::run_status_name(r.status)
-              << "  step " << r.step << "  train loss " << std::setprecision(4) << r.last_loss << "  val loss "
-              << val.str() << "  " << std::fixed << std::setprecision(2) << r.it_per_s << " it/s  wall "
-              << train::format_duration(s.wall_seconds) << std::defaultfloat << "\n";
-    if (r.status == train::RunStatus::NonFinite) std::cerr << "error: " << r.message << "\n";
-    if (r.status == train::RunStatus::TimeLimit)
-      std::cerr << "  time limit reached; continue with --resume\n";
-  }
-  return code;
+  const std::vector<train::TaskSummary> sums = run_recipe_with_signals(cfg, ro, comm);
+  return print_summary(sums, ro, comm);
 }
 
 int run_export(const std::vector<std::string>& args) {

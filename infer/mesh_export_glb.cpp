@@ -41,6 +41,9 @@ double srgb_to_linear(uint8_t c) {
 
 }  // namespace
 
+// Over 80 lines on purpose: the GLB container in file order (binary buffer, then the
+// glTF JSON of accessors, buffer views, meshes and nodes that index it, then the header
+// and the two chunks).
 std::vector<uint8_t> mesh_to_glb(const SceneMesh& m) {
   std::vector<uint8_t> bin;
   for (const auto& p : m.parts)

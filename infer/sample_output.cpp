@@ -122,61 +122,87 @@ void check_output_options(const OutputOptions& opt) {
   }
 }
 
+namespace {
+
+// Each sample's 3D-FUTURE model id (--model-table, or the tables the caller gave).
+void assign_models(const data::Vocab& vocab, const OutputOptions& opt, std::vector<data::Room>* samples,
+                   OutputReport* rep) {
+  ModelLibrary lib;
+  if (opt.featcodes) lib.featcodes = opt.featcodes;
+  else if (opt.models) lib.sizes = opt.models;
+  else load_model_library(opt.model_table, vocab, &lib);
+  const std::string rt = lib.featcodes ? lib.featcodes->room_type : lib.sizes->room_type;
+  if (rt != vocab.room_type)
+    throw InputError(SourceLoc{"", 0, 0, "--model-table"},
+                     "the model table is for " + rt + ", the samples are " + vocab.room_type);
+  if (opt.feat_codes && opt.feat_codes->size() != samples->size())
+    throw InputError(SourceLoc{"", 0, 0, "feat_codes"},
+                     detail::cat("feature codes for ", opt.feat_codes->size(), " samples, expected ", samples->size()));
+  RetrievalCounts n = assign_model_ids(samples, lib, opt.feat_codes);
+  rep->models_missing = n.missing;
+  rep->models_by_code = n.by_code;
+  rep->models_by_size = n.by_size;
+}
+
+// One sample's files: its room (canonical JSON or an ATISS folder), PNG and mesh;
+// its render joins `renders` for the contact sheet.
+void stage_sample(const data::Room& r, const std::string& s, const data::Vocab& vocab, const OutputOptions& opt,
+                  data::AtissWriteOptions& ao, StagedFiles* staged, std::vector<data::Image>* renders) {
+  const bool atiss = opt.format == "atiss";
+  const std::string prefix = atiss ? s + "/" : "";
+  if (atiss) {
+    ao.scene_id = s;  // file-safe, so the split CSV stays one field per column
+    data::AtissRoomFiles f = data::atiss_room_files(r, ao);
+    staged->add(prefix + "boxes.npz", std::move(f.boxes_npz));
+    staged->add(prefix + "room_mask.png", std::move(f.room_mask_png));
+  } else {
+    staged->add(s + ".json", single_room_json(r));
+  }
+  if (opt.png || opt.contact_sheet) {
+    data::RenderOptions ro;
+    ro.size = opt.render_px;
+    ro.floor = opt.floor;
+    data::Image img = data::render_room(r, vocab, ro);
+    if (opt.png)
+      staged->add(atiss ? prefix + "rendered_scene_" + std::to_string(opt.render_px) + ".png" : s + ".png",
+                  data::encode_png(img));
+    if (opt.contact_sheet) renders->push_back(std::move(img));
+  }
+  stage_mesh(r, vocab, opt, prefix, s, staged);
+}
+
+// contact_sheet.png (or contact_sheet_NNN.png, sheet_max renders each), captioned with the uids.
+void stage_contact_sheets(const std::vector<data::Image>& renders, const std::vector<data::Room>& samples,
+                          const OutputOptions& opt, StagedFiles* staged) {
+  const size_t per = static_cast<size_t>(opt.sheet_max);
+  const size_t sheets = (renders.size() + per - 1) / per;
+  for (size_t k = 0; k < sheets; ++k) {
+    std::vector<data::Image> tiles(renders.begin() + k * per, renders.begin() + std::min(renders.size(), (k + 1) * per));
+    std::vector<std::string> caps;
+    for (size_t i = k * per; i < k * per + tiles.size(); ++i) caps.push_back(samples[i].uid);
+    char name[40];
+    std::snprintf(name, sizeof name, "contact_sheet_%03zu.png", k);
+    staged->add(sheets == 1 ? std::string("contact_sheet.png") : std::string(name),
+                data::encode_png(contact_sheet(tiles, caps)));
+  }
+}
+
+}  // namespace
+
 OutputReport write_samples(const std::vector<data::Room>& samples_in, const data::Vocab& vocab,
                            const OutputOptions& opt) {
   check_output_options(opt);
   for (size_t i = 0; i < samples_in.size(); ++i) check_sample(samples_in[i], i, vocab);
   OutputReport rep;
-
   std::vector<data::Room> samples = samples_in;
-  if (opt.featcodes || opt.models || !opt.model_table.empty()) {
-    ModelLibrary lib;
-    if (opt.featcodes) lib.featcodes = opt.featcodes;
-    else if (opt.models) lib.sizes = opt.models;
-    else load_model_library(opt.model_table, vocab, &lib);
-    const std::string rt = lib.featcodes ? lib.featcodes->room_type : lib.sizes->room_type;
-    if (rt != vocab.room_type)
-      throw InputError(SourceLoc{"", 0, 0, "--model-table"},
-                       "the model table is for " + rt + ", the samples are " + vocab.room_type);
-    if (opt.feat_codes && opt.feat_codes->size() != samples.size())
-      throw InputError(SourceLoc{"", 0, 0, "feat_codes"},
-                       detail::cat("feature codes for ", opt.feat_codes->size(), " samples, expected ", samples.size()));
-    RetrievalCounts n = assign_model_ids(&samples, lib, opt.feat_codes);
-    rep.models_missing = n.missing;
-    rep.models_by_code = n.by_code;
-    rep.models_by_size = n.by_size;
-  }
+  if (opt.featcodes || opt.models || !opt.model_table.empty()) assign_models(vocab, opt, &samples, &rep);
 
   const auto stems = sample_stems(samples);
   StagedFiles staged;
   std::vector<data::Image> renders;
-  data::RenderOptions ro;
-  ro.size = opt.render_px;
-  ro.floor = opt.floor;
   data::AtissWriteOptions ao;
   ao.vocab = &vocab;
-  for (size_t i = 0; i < samples.size(); ++i) {
-    const data::Room& r = samples[i];
-    const std::string& s = stems[i];
-    const bool atiss = opt.format == "atiss";
-    const std::string prefix = atiss ? s + "/" : "";
-    if (atiss) {
-      ao.scene_id = s;  // file-safe, so the split CSV stays one field per column
-      data::AtissRoomFiles f = data::atiss_room_files(r, ao);
-      staged.add(prefix + "boxes.npz", std::move(f.boxes_npz));
-      staged.add(prefix + "room_mask.png", std::move(f.room_mask_png));
-    } else {
-      staged.add(s + ".json", single_room_json(r));
-    }
-    if (opt.png || opt.contact_sheet) {
-      data::Image img = data::render_room(r, vocab, ro);
-      if (opt.png)
-        staged.add(atiss ? prefix + "rendered_scene_" + std::to_string(opt.render_px) + ".png" : s + ".png",
-                   data::encode_png(img));
-      if (opt.contact_sheet) renders.push_back(std::move(img));
-    }
-    stage_mesh(r, vocab, opt, prefix, s, &staged);
-  }
+  for (size_t i = 0; i < samples.size(); ++i) stage_sample(samples[i], stems[i], vocab, opt, ao, &staged, &renders);
   if (opt.format == "atiss" && !samples.empty()) {
     staged.add("dataset_stats.txt", data::atiss_dataset_stats(samples, ao));
     // A split CSV names the tree's room type for `data import` (and ATISS's loaders).
@@ -184,19 +210,7 @@ OutputReport write_samples(const std::vector<data::Room>& samples_in, const data
     for (const auto& s : stems) csv += s + ",test\n";
     staged.add(vocab.room_type + "_threed_front_splits.csv", csv);
   }
-  if (opt.contact_sheet && !renders.empty()) {
-    const size_t per = static_cast<size_t>(opt.sheet_max);
-    const size_t sheets = (renders.size() + per - 1) / per;
-    for (size_t k = 0; k < sheets; ++k) {
-      std::vector<data::Image> tiles(renders.begin() + k * per, renders.begin() + std::min(renders.size(), (k + 1) * per));
-      std::vector<std::string> caps;
-      for (size_t i = k * per; i < k * per + tiles.size(); ++i) caps.push_back(samples[i].uid);
-      char name[40];
-      std::snprintf(name, sizeof name, "contact_sheet_%03zu.png", k);
-      staged.add(sheets == 1 ? std::string("contact_sheet.png") : std::string(name),
-                 data::encode_png(contact_sheet(tiles, caps)));
-    }
-  }
+  if (opt.contact_sheet && !renders.empty()) stage_contact_sheets(renders, samples, opt, &staged);
   if (opt.progress)
     std::cerr << "writing " << staged.size() << " files (" << staged.total_bytes() / 1024 << " KiB) to "
               << opt.out_dir << "\n";

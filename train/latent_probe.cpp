@@ -95,6 +95,90 @@ LatentProbeReport probe_latent_use(const TrainConfig& cfg_in, const std::string&
   return probe_latents(vae, box, cfg, *data, opt);
 }
 
+namespace {
+
+// Sums over the rooms' latents (posterior σ, μ², per channel μ and μ²) and nodes.
+struct LatentSums {
+  double sigma = 0, mu2 = 0;
+  int64_t latents = 0, nodes = 0;
+  std::vector<double> ch1 = std::vector<double>(32, 0.0), ch2 = std::vector<double>(32, 0.0);
+};
+
+// Node k+1's latent at node k, within each room (a cyclic shift of its nodes); adds
+// the batch to `sums` and counts the furniture nodes whose slot holds another type.
+Tensor shifted_latents(const relation::VaeBatch& vb, const relation::VaePosterior& post, const data::NodeBatch& nb,
+                       int V, LatentSums* sums, int64_t* misplaced) {
+  const Tensor& mu = post.mu.value();
+  const Tensor& lv = post.logvar.value();
+  const int64_t L = mu.size(2), N = nb.N;
+  Tensor shifted = Tensor::zeros(mu.shape());
+  for (int64_t b = 0; b < vb.B; ++b) {
+    const int n = vb.num_nodes[static_cast<size_t>(b)];
+    for (int i = 0; i < n; ++i)
+      for (int64_t l = 0; l < L; ++l) shifted[(b * vb.N + i) * L + l] = mu[(b * vb.N + (i + 1) % n) * L + l];
+    for (int i = 0; i < n; ++i) {
+      for (int64_t l = 0; l < L; ++l) {
+        const double m = mu[(b * vb.N + i) * L + l];
+        sums->sigma += std::exp(0.5 * lv[(b * vb.N + i) * L + l]);
+        sums->mu2 += m * m;
+        sums->ch1[static_cast<size_t>(l)] += m, sums->ch2[static_cast<size_t>(l)] += m * m;
+        ++sums->latents;
+      }
+      ++sums->nodes;
+      // Slot alignment: a furniture node's slot must hold that node's type.
+      const int32_t slot = vb.slot[b * vb.N + i];
+      if (vb.kind[b * vb.N + i] == static_cast<int32_t>(relation::NodeKind::Furniture)) {
+        int node_type = -1, slot_type = nb.type_index[b * N + slot];
+        for (int v = 0; v < V; ++v)
+          if (vb.nodes.type_onehot[(b * vb.N + i) * V + v] > 0.5f) node_type = v;
+        if (node_type != slot_type) ++*misplaced;
+      }
+    }
+  }
+  return shifted;
+}
+
+// Σ over the batch's furniture slots of the box stage's x̂0 error (translation,
+// rotation) with `latents` as its relation latents, at timestep t.
+void add_x0_errors(StageTask& box, const StageTaskOptions& sopt, const StageObjective& obj,
+                   const data::NodeBatch& nb, int V, const Tensor& latents, int t, uint64_t seed, double* tr,
+                   double* rot, int64_t* slots) {
+  const diffusion::Level lvl = box.schedule().level(t);
+  FixedTime noise(t, seed);
+  StageTargets st = make_stage_targets(box.spec(), nb, V, obj, Var(latents), noise);
+  diffusion::DenoiserOutput out = box.denoiser().forward(st.input, nullptr, nullptr);
+  const Tensor& pred = out.eps.value();
+  const Tensor& xt_tr = st.input.field(Field::Translation).value();
+  const Tensor& xt_rot = st.input.field(Field::Rotation).value();
+  const int64_t W = pred.size(2);
+  CL_CHECK(W == diffusion::kTranslationDims + diffusion::kRotationDims, "box stage noises ", W, " channels");
+  auto x0_hat = [&](float xt, float p) {
+    switch (sopt.objective.prediction) {
+      case diffusion::PredictionType::Epsilon: return (xt - lvl.sigma * p) / lvl.alpha;
+      case diffusion::PredictionType::X0: return static_cast<double>(p);
+      case diffusion::PredictionType::V: return lvl.alpha * xt - lvl.sigma * p;
+    }
+    return 0.0;
+  };
+  for (int64_t s = 0; s < nb.B * nb.N; ++s) {
+    if (nb.furniture_mask[static_cast<size_t>(s)] <= 0.5f) continue;
+    if (slots) ++*slots;
+    double e2 = 0, r2 = 0;
+    for (int q = 0; q < 3; ++q) {
+      const double d = x0_hat(xt_tr[s * 3 + q], pred[s * W + q]) - nb.translation[static_cast<size_t>(s) * 3 + q];
+      e2 += d * d;
+    }
+    for (int q = 0; q < 2; ++q) {
+      const double d = x0_hat(xt_rot[s * 2 + q], pred[s * W + 3 + q]) - nb.rotation[static_cast<size_t>(s) * 2 + q];
+      r2 += d * d;
+    }
+    *tr += std::sqrt(e2);
+    *rot += std::sqrt(r2);
+  }
+}
+
+}  // namespace
+
 LatentProbeReport probe_latents(RelationVaeTask& vae, StageTask& box, const TrainConfig& cfg, const TrainData& data,
                                 const LatentProbeOptions& opt) {
   const StageTaskOptions sopt = stage_task_options(cfg);
@@ -104,15 +188,10 @@ LatentProbeReport probe_latents(RelationVaeTask& vae, StageTask& box, const Trai
   const size_t M = rep.modes.size();
   std::vector<std::vector<double>> tr(opt.timesteps.size(), std::vector<double>(M, 0.0)),
       rot(opt.timesteps.size(), std::vector<double>(M, 0.0));
-  double sigma_sum = 0, mu_sum2 = 0;
-  int64_t latent_count = 0;
-  std::vector<double> ch1(32, 0.0), ch2(32, 0.0);
-  int64_t node_count = 0;
-
+  LatentSums sums;
   size_t rooms = data.num_rooms(Split::Train);
   if (opt.max_rooms > 0) rooms = std::min(rooms, static_cast<size_t>(opt.max_rooms));
   const StageObjective obj{&box.schedule(), sopt.objective, sopt.time_input};
-  const diffusion::StageSpec& spec = box.spec();
   const int V = cfg.model.denoiser.vocab_size;
   NoGradGuard ng;
   for (size_t start = 0, k = 0; start < rooms; start += static_cast<size_t>(opt.batch_size), ++k) {
@@ -132,77 +211,19 @@ LatentProbeReport probe_latents(RelationVaeTask& vae, StageTask& box, const Trai
       for (int64_t q = 0; q < sampled.numel(); ++q)
         sampled[q] += static_cast<float>(std::exp(0.5 * lv[q]) * r.normal());
     }
-    // Node k+1's latent at node k, within each room (a cyclic shift of its nodes).
-    Tensor shifted = Tensor::zeros(mu.shape());
-    for (int64_t b = 0; b < vb.B; ++b) {
-      const int n = vb.num_nodes[static_cast<size_t>(b)];
-      for (int i = 0; i < n; ++i)
-        for (int64_t l = 0; l < L; ++l)
-          shifted[(b * vb.N + i) * L + l] = mu[(b * vb.N + (i + 1) % n) * L + l];
-      for (int i = 0; i < n; ++i) {
-        for (int64_t l = 0; l < L; ++l) {
-          const double m = mu[(b * vb.N + i) * L + l];
-          sigma_sum += std::exp(0.5 * lv[(b * vb.N + i) * L + l]);
-          mu_sum2 += m * m;
-          ch1[static_cast<size_t>(l)] += m, ch2[static_cast<size_t>(l)] += m * m;
-          ++latent_count;
-        }
-        ++node_count;
-        // Slot alignment: a furniture node's slot must hold that node's type.
-        const int32_t slot = vb.slot[b * vb.N + i];
-        if (vb.kind[b * vb.N + i] == static_cast<int32_t>(relation::NodeKind::Furniture)) {
-          int node_type = -1, slot_type = nb.type_index[b * N + slot];
-          for (int v = 0; v < V; ++v)
-            if (vb.nodes.type_onehot[(b * vb.N + i) * V + v] > 0.5f) node_type = v;
-          if (node_type != slot_type) ++rep.misplaced_nodes;
-        }
-      }
-    }
+    const Tensor shifted = shifted_latents(vb, post, nb, V, &sums, &rep.misplaced_nodes);
     std::vector<Tensor> modes = {relation::latents_to_slots(Var(mu), vb, N).value(),
                                  relation::latents_to_slots(Var(sampled), vb, N).value(),
                                  Tensor::zeros({B, N, L}),
                                  relation::latents_to_slots(Var(shifted), vb, N).value()};
     modes.resize(M);
-    for (size_t ti = 0; ti < opt.timesteps.size(); ++ti) {
-      const int t = opt.timesteps[ti];
-      const diffusion::Level lvl = box.schedule().level(t);
-      for (size_t m = 0; m < M; ++m) {
-        FixedTime noise(t, opt.seed * 1000003 + k * 101 + ti);
-        StageTargets st = make_stage_targets(spec, nb, V, obj, Var(modes[m]), noise);
-        diffusion::DenoiserOutput out = box.denoiser().forward(st.input, nullptr, nullptr);
-        const Tensor& pred = out.eps.value();
-        const Tensor& xt_tr = st.input.field(Field::Translation).value();
-        const Tensor& xt_rot = st.input.field(Field::Rotation).value();
-        const int64_t W = pred.size(2);
-        CL_CHECK(W == diffusion::kTranslationDims + diffusion::kRotationDims, "box stage noises ", W, " channels");
-        for (int64_t s = 0; s < B * N; ++s) {
-          if (nb.furniture_mask[static_cast<size_t>(s)] <= 0.5f) continue;
-          if (m == 0 && ti == 0) ++rep.furniture_slots;
-          auto x0_hat = [&](float xt, float p) {
-            switch (sopt.objective.prediction) {
-              case diffusion::PredictionType::Epsilon: return (xt - lvl.sigma * p) / lvl.alpha;
-              case diffusion::PredictionType::X0: return static_cast<double>(p);
-              case diffusion::PredictionType::V: return lvl.alpha * xt - lvl.sigma * p;
-            }
-            return 0.0;
-          };
-          double e2 = 0, r2 = 0;
-          for (int q = 0; q < 3; ++q) {
-            const double d = x0_hat(xt_tr[s * 3 + q], pred[s * W + q]) - nb.translation[static_cast<size_t>(s) * 3 + q];
-            e2 += d * d;
-          }
-          for (int q = 0; q < 2; ++q) {
-            const double d = x0_hat(xt_rot[s * 2 + q], pred[s * W + 3 + q]) - nb.rotation[static_cast<size_t>(s) * 2 + q];
-            r2 += d * d;
-          }
-          tr[ti][m] += std::sqrt(e2);
-          rot[ti][m] += std::sqrt(r2);
-        }
-      }
-    }
+    for (size_t ti = 0; ti < opt.timesteps.size(); ++ti)
+      for (size_t m = 0; m < M; ++m)
+        add_x0_errors(box, sopt, obj, nb, V, modes[m], opt.timesteps[ti], opt.seed * 1000003 + k * 101 + ti,
+                      &tr[ti][m], &rot[ti][m], m == 0 && ti == 0 ? &rep.furniture_slots : nullptr);
     rep.rooms += B;
   }
-  CL_CHECK(rep.furniture_slots > 0 && latent_count > 0, "no furniture to probe in split ", opt.split);
+  CL_CHECK(rep.furniture_slots > 0 && sums.latents > 0, "no furniture to probe in split ", opt.split);
   for (size_t ti = 0; ti < opt.timesteps.size(); ++ti) {
     LatentProbeRow row;
     row.t = opt.timesteps[ti];
@@ -212,14 +233,14 @@ LatentProbeReport probe_latents(RelationVaeTask& vae, StageTask& box, const Trai
     }
     rep.rows.push_back(row);
   }
-  rep.mean_sigma = sigma_sum / static_cast<double>(latent_count);
-  rep.mu_rms = std::sqrt(mu_sum2 / static_cast<double>(latent_count));
+  rep.mean_sigma = sums.sigma / static_cast<double>(sums.latents);
+  rep.mu_rms = std::sqrt(sums.mu2 / static_cast<double>(sums.latents));
   double spread = 0;
-  for (size_t l = 0; l < ch1.size(); ++l) {
-    const double m = ch1[l] / static_cast<double>(node_count);
-    spread += std::sqrt(std::max(0.0, ch2[l] / static_cast<double>(node_count) - m * m));
+  for (size_t l = 0; l < sums.ch1.size(); ++l) {
+    const double m = sums.ch1[l] / static_cast<double>(sums.nodes);
+    spread += std::sqrt(std::max(0.0, sums.ch2[l] / static_cast<double>(sums.nodes) - m * m));
   }
-  rep.mu_spread = spread / static_cast<double>(ch1.size());
+  rep.mu_spread = spread / static_cast<double>(sums.ch1.size());
   return rep;
 }
 

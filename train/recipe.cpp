@@ -81,6 +81,94 @@ std::string vae_weights(const std::string& out_dir, const std::string& task, std
 
 }  // namespace
 
+namespace {
+
+// The task of one recipe stage and what it owns: the stage network, the VAE (its
+// own stage, co-trained, or frozen as the latent source of S3/S4), the co-training pair.
+struct RecipeTask {
+  std::unique_ptr<StageTask> stage;
+  std::unique_ptr<RelationVaeTask> vae, frozen_vae;
+  std::unique_ptr<CoTrainTask> cotrain;
+  std::unique_ptr<EncoderLatents> latents;
+  TrainTask* task = nullptr;
+};
+
+// cotrain warm-starts its VAE from the vae stage's weights; a --resume then
+// overwrites them with cotrain's own checkpoint.
+void warm_start_vae(const TrainConfig& cfg, const RecipeOptions& opt, RelationVaeTask& vae) {
+  const std::string path = opt.out_dir + "/vae/model.ckpt";
+  if (!fs::exists(path))
+    throw InputError(SourceLoc{cfg.source, 0, 0, "/stages/cotrain/init_vae"},
+                     "cotrain starts from the vae stage's weights, but " + path +
+                         " does not exist: run --stage vae first (or --stage all)");
+  vae.load_model(CheckpointReader(path), "model");
+  if (opt.progress) *opt.progress << "[cotrain] relation VAE initialised from " << path << "\n";
+}
+
+// A stage that reads relation latents gets them from the trained VAE, frozen.
+void attach_frozen_latents(const TrainConfig& cfg, const RecipeOptions& opt, const std::string& name,
+                           const TrainData& data, RecipeTask* t) {
+  std::string which;
+  const std::string path = vae_weights(opt.out_dir, name, &which);
+  Rng unused(0);
+  t->frozen_vae = std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, unused);
+  t->frozen_vae->load_model(CheckpointReader(path), "model");
+  t->frozen_vae->set_training(false);
+  // S3 targets are standardised latents (docs/design/cascade.md §4); the box stage alone reads raw means.
+  const bool standardise = t->stage->spec().noised.has(diffusion::Field::RelLatent);
+  t->latents = std::make_unique<EncoderLatents>(*t->frozen_vae, path, standardise);
+  t->latents->fit(data, cfg.batch_size_for(name), derive_seed(cfg.seed, SeedStream::Init, 100 + task_id(name)));
+  t->stage->set_latent_source(t->latents.get());
+  if (opt.progress) *opt.progress << "[" << name << "] relation latents from " << path << " (" << which << ")\n";
+}
+
+RecipeTask make_recipe_task(const TrainConfig& cfg, const RecipeOptions& opt, const std::string& name,
+                            const TrainData& data) {
+  const StageRun& run = cfg.stage(name);
+  Rng init(derive_seed(cfg.seed, SeedStream::Init, task_id(name)));
+  RecipeTask t;
+  if (name == "vae" || name == "cotrain") {
+    t.vae = std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, init);
+    t.task = t.vae.get();
+  }
+  if (name != "vae") {
+    StageTaskOptions so = stage_task_options(cfg);
+    so.furniture = data.normalizer().furniture;
+    t.stage = std::make_unique<StageTask>(diffusion::stage_spec_by_name(name == "cotrain" ? "box" : name), cfg.model,
+                                          so, init);
+    t.task = t.stage.get();
+  }
+  if (name == "cotrain" && run.init_vae == "vae") warm_start_vae(cfg, opt, *t.vae);
+  if (name == "cotrain") {
+    t.cotrain = std::make_unique<CoTrainTask>(*t.vae, *t.stage, cfg.cotrain_vae_weight, cfg.cotrain_box_weight,
+                                              cfg.cotrain_latent, cfg.cotrain_noisy_vae_weight);
+    t.task = t.cotrain.get();
+  } else if (t.stage && t.stage->reads_latents()) {
+    attach_frozen_latents(cfg, opt, name, data, &t);
+  }
+  return t;
+}
+
+RunOptions recipe_run_options(const TrainConfig& cfg, const RecipeOptions& opt, const std::string& name,
+                              const nlohmann::json& dheader) {
+  const StageRun& run = cfg.stage(name);
+  RunOptions ro;
+  ro.dir = opt.out_dir + "/" + name;
+  ro.steps = run.steps;
+  ro.cosine_restarts = run.cosine_restarts;
+  ro.batch_size = cfg.batch_size_for(name);
+  ro.resume = opt.resume;
+  ro.overfit_one_batch = opt.overfit_one_batch;
+  ro.deadline = opt.deadline;
+  ro.stop = opt.stop;
+  ro.progress = opt.progress;
+  ro.progress_tty = opt.progress_tty;
+  ro.header = dheader;
+  return ro;
+}
+
+}  // namespace
+
 std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions& opt) {
   std::vector<TaskSummary> out;
   bool graphs = false;
@@ -95,66 +183,8 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
 
   for (const std::string& name : opt.tasks) {
     Stopwatch wall;
-    const StageRun& run = cfg.stage(name);
-    Rng init(derive_seed(cfg.seed, SeedStream::Init, task_id(name)));
-    std::unique_ptr<StageTask> stage;
-    std::unique_ptr<RelationVaeTask> vae, frozen_vae;
-    std::unique_ptr<CoTrainTask> cotrain;
-    std::unique_ptr<EncoderLatents> latents;
-    TrainTask* task = nullptr;
-    if (name == "vae" || name == "cotrain") {
-      vae = std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, init);
-      task = vae.get();
-    }
-    if (name != "vae") {
-      StageTaskOptions so = stage_task_options(cfg);
-      so.furniture = data.normalizer().furniture;
-      stage = std::make_unique<StageTask>(diffusion::stage_spec_by_name(name == "cotrain" ? "box" : name), cfg.model,
-                                          so, init);
-      task = stage.get();
-    }
-    if (name == "cotrain" && run.init_vae == "vae") {
-      // Warm start; a --resume then overwrites it with cotrain's own checkpoint.
-      const std::string path = opt.out_dir + "/vae/model.ckpt";
-      if (!fs::exists(path))
-        throw InputError(SourceLoc{cfg.source, 0, 0, "/stages/cotrain/init_vae"},
-                         "cotrain starts from the vae stage's weights, but " + path +
-                             " does not exist: run --stage vae first (or --stage all)");
-      vae->load_model(CheckpointReader(path), "model");
-      if (opt.progress) *opt.progress << "[cotrain] relation VAE initialised from " << path << "\n";
-    }
-    if (name == "cotrain") {
-      cotrain = std::make_unique<CoTrainTask>(*vae, *stage, cfg.cotrain_vae_weight, cfg.cotrain_box_weight,
-                                              cfg.cotrain_latent, cfg.cotrain_noisy_vae_weight);
-      task = cotrain.get();
-    } else if (stage && stage->reads_latents()) {
-      std::string which;
-      const std::string path = vae_weights(opt.out_dir, name, &which);
-      Rng unused(0);
-      frozen_vae =
-          std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, unused);
-      frozen_vae->load_model(CheckpointReader(path), "model");
-      frozen_vae->set_training(false);
-      // S3 targets are standardised latents (docs/design/cascade.md §4); the box stage alone reads raw means.
-      const bool standardise = stage->spec().noised.has(diffusion::Field::RelLatent);
-      latents = std::make_unique<EncoderLatents>(*frozen_vae, path, standardise);
-      latents->fit(data, cfg.batch_size_for(name), derive_seed(cfg.seed, SeedStream::Init, 100 + task_id(name)));
-      stage->set_latent_source(latents.get());
-      if (opt.progress) *opt.progress << "[" << name << "] relation latents from " << path << " (" << which << ")\n";
-    }
-
-    RunOptions ro;
-    ro.dir = opt.out_dir + "/" + name;
-    ro.steps = run.steps;
-    ro.cosine_restarts = run.cosine_restarts;
-    ro.batch_size = cfg.batch_size_for(name);
-    ro.resume = opt.resume;
-    ro.overfit_one_batch = opt.overfit_one_batch;
-    ro.deadline = opt.deadline;
-    ro.stop = opt.stop;
-    ro.progress = opt.progress;
-    ro.progress_tty = opt.progress_tty;
-    ro.header = dheader;
+    RecipeTask rt = make_recipe_task(cfg, opt, name, data);
+    RunOptions ro = recipe_run_options(cfg, opt, name, dheader);
     std::unique_ptr<SampledValidator> sampler;
     if (cfg.sample_metrics && opt.make_sampler && !opt.overfit_one_batch) sampler = opt.make_sampler(name, data, opt.out_dir);
     ro.sampler = sampler.get();
@@ -164,11 +194,11 @@ std::vector<TaskSummary> run_recipe(const TrainConfig& cfg, const RecipeOptions&
     data.set_noisy_graph_copies(name == "cotrain" && cfg.cotrain_noisy_vae_weight > 0);
     TaskSummary sum;
     sum.task = name;
-    for (const auto& p : task->parameters()) sum.parameters += p.second.numel();
+    for (const auto& p : rt.task->parameters()) sum.parameters += p.second.numel();
     if (opt.progress)
-      *opt.progress << "[" << name << "] " << sum.parameters << " parameters, " << run.steps << " steps, batch "
+      *opt.progress << "[" << name << "] " << sum.parameters << " parameters, " << ro.steps << " steps, batch "
                     << ro.batch_size << " -> " << ro.dir << "\n";
-    Trainer trainer(*task, data, cfg, ro);
+    Trainer trainer(*rt.task, data, cfg, ro);
     sum.result = trainer.run();
     sum.wall_seconds = wall.seconds();
     out.push_back(sum);

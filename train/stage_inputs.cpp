@@ -56,38 +56,29 @@ bool has_feat_code(const data::NodeBatch& nb, size_t s) {
 
 }  // namespace
 
-StageTargets make_stage_targets(const diffusion::StageSpec& spec, const data::NodeBatch& nb, int vocab_size,
-                                const StageObjective& obj, const Var& rel_latent, diffusion::RandomSource& noise) {
-  CL_CHECK(obj.schedule != nullptr, "make_stage_targets: no schedule");
-  CL_CHECK(nb.V == vocab_size, "batch has ", nb.V, " node types, the network ", vocab_size);
-  CL_CHECK(nb.feat_dim == 0 || nb.feat_dim == diffusion::kFeatDims, "feature codes of width ", nb.feat_dim,
-           ", the networks read ", diffusion::kFeatDims);
-  const int64_t B = nb.B, N = nb.N;
-  const size_t BN = static_cast<size_t>(B * N);
-  const Tensor* latent = nullptr;
-  if (spec.encoded.has(Field::RelLatent)) {
-    CL_CHECK(rel_latent.defined(), "stage ", spec.name, " reads relation latents and none were given");
-    CL_CHECK(rel_latent.value().ndim() == 3 && rel_latent.size(0) == B && rel_latent.size(1) == N &&
-                 rel_latent.size(2) == diffusion::kRelLatentDims,
-             "relation latents ", rel_latent.shape().str(), " for a batch of (", B, ", ", N, ")");
-    latent = &rel_latent.value();
-  }
+namespace {
 
-  // Channel layout of the noised block, in Field order (as the denoiser's eps head).
-  std::array<int, kNumFields> offset{};
+// Channel offsets of the noised block, in Field order (as the denoiser's eps head), and its width W.
+int noised_offsets(const diffusion::StageSpec& spec, int vocab_size, std::array<int, kNumFields>* offset) {
   int W = 0;
   for (int i = 0; i < kNumFields; ++i) {
     Field f = static_cast<Field>(i);
-    offset[i] = W;
+    (*offset)[i] = W;
     if (spec.noised.has(f)) W += diffusion::field_width(f, vocab_size);
   }
   CL_CHECK(W == diffusion::noised_width(spec, vocab_size), "noised width");
+  return W;
+}
 
-  std::vector<float> x0(BN * W);
-  diffusion::ObjectiveMasks masks;
-  masks.noised.assign(BN * W, 0);
-  masks.valid.assign(BN * W, 0);
-  masks.kept.assign(BN * W, 0);
+// The clean values x0 of the noised block and which of them are valid, noised and kept.
+void clean_block(const diffusion::StageSpec& spec, const data::NodeBatch& nb, int vocab_size, const Tensor* latent,
+                 const std::array<int, kNumFields>& offset, int W, std::vector<float>* x0,
+                 diffusion::ObjectiveMasks* masks) {
+  const size_t BN = static_cast<size_t>(nb.B * nb.N);
+  x0->assign(BN * W, 0.f);
+  masks->noised.assign(BN * W, 0);
+  masks->valid.assign(BN * W, 0);
+  masks->kept.assign(BN * W, 0);
   std::vector<float> tmp(std::max(vocab_size, diffusion::kFeatDims));
   for (size_t s = 0; s < BN; ++s) {
     const bool element = nb.element_mask[s] > 0.5f, furniture = nb.furniture_mask[s] > 0.5f;
@@ -101,35 +92,24 @@ StageTargets make_stage_targets(const diffusion::StageSpec& spec, const data::No
       bool noised = !(element && element_attribute(f)) && (f != Field::Feat || has_feat_code(nb, s));
       for (int q = 0; q < w; ++q) {
         size_t j = s * W + offset[i] + q;
-        x0[j] = tmp[q];
-        masks.valid[j] = valid;
-        masks.noised[j] = noised;
-        masks.kept[j] = kept;
+        (*x0)[j] = tmp[q];
+        masks->valid[j] = valid;
+        masks->noised[j] = noised;
+        masks->kept[j] = kept;
       }
     }
   }
-  diffusion::ObjectiveBatch<float> ob;
-  diffusion::make_training_batch(*obj.schedule, obj.objective, x0.data(), static_cast<size_t>(B), N * W, masks, noise,
-                                 &ob);
+}
 
-  if (obj.size_weight != 1.f && spec.noised.has(Field::Size)) {
-    const int o = offset[static_cast<int>(Field::Size)];
-    for (size_t s = 0; s < BN; ++s)
-      for (int q = 0; q < diffusion::field_width(Field::Size, vocab_size); ++q) ob.weight[s * W + o + q] *= obj.size_weight;
-  }
-  StageTargets st;
-  st.t = ob.t;
-  st.target = Tensor::from({B, N, W}, ob.target);
-  st.weight = Tensor::from({B, N, W}, ob.weight);
-  st.x_t = Tensor::from({B, N, W}, ob.x_t);
-  for (size_t s = 0; s < BN; ++s)
-    for (int c = 0; c < W; ++c)
-      if (ob.weight[s * W + c] != 0.f) {
-        ++st.valid_slots;
-        break;
-      }
-
-  diffusion::DenoiserInput& in = st.input;
+// The network's input: x_t for the noised fields, the truth for the given ones, zero
+// placeholders elsewhere (but where the value is known), the masks and the time.
+diffusion::DenoiserInput stage_input(const diffusion::StageSpec& spec, const data::NodeBatch& nb, int vocab_size,
+                                     const StageObjective& obj, const Var& rel_latent, const Tensor* latent,
+                                     const std::array<int, kNumFields>& offset, int W,
+                                     const diffusion::ObjectiveBatch<float>& ob) {
+  const int64_t B = nb.B, N = nb.N;
+  const size_t BN = static_cast<size_t>(B * N);
+  diffusion::DenoiserInput in;
   for (int i = 0; i < kNumFields; ++i) {
     Field f = static_cast<Field>(i);
     if (!spec.encoded.has(f)) continue;
@@ -164,16 +144,67 @@ StageTargets make_stage_targets(const diffusion::StageSpec& spec, const data::No
     in.t[b] = static_cast<float>(diffusion::network_time(obj.time_input, ob.t[static_cast<size_t>(b)],
                                                          obj.schedule->num_train_steps()));
   in.floor_mask = Tensor::from({B, static_cast<int64_t>(nb.M), static_cast<int64_t>(nb.M)}, nb.floor_mask);
+  return in;
+}
 
-  st.arch_target = Tensor::zeros({B, N, diffusion::kArchObbDims});
-  st.arch_mask = Tensor::from({B, N}, nb.element_mask);
-  float* at = st.arch_target.data();
-  for (size_t s = 0; s < BN; ++s) {
+// The building elements' boxes, the target of the arch head.
+void arch_targets(const data::NodeBatch& nb, StageTargets* st) {
+  const int64_t B = nb.B, N = nb.N;
+  st->arch_target = Tensor::zeros({B, N, diffusion::kArchObbDims});
+  st->arch_mask = Tensor::from({B, N}, nb.element_mask);
+  float* at = st->arch_target.data();
+  for (size_t s = 0; s < static_cast<size_t>(B * N); ++s) {
     if (nb.element_mask[s] <= 0.5f) continue;
-    ++st.arch_count;
+    ++st->arch_count;
     for (int q = 0; q < 3; ++q) at[s * 8 + q] = nb.size[s * 3 + q], at[s * 8 + 3 + q] = nb.translation[s * 3 + q];
     at[s * 8 + 6] = nb.rotation[s * 2], at[s * 8 + 7] = nb.rotation[s * 2 + 1];
   }
+}
+
+}  // namespace
+
+StageTargets make_stage_targets(const diffusion::StageSpec& spec, const data::NodeBatch& nb, int vocab_size,
+                                const StageObjective& obj, const Var& rel_latent, diffusion::RandomSource& noise) {
+  CL_CHECK(obj.schedule != nullptr, "make_stage_targets: no schedule");
+  CL_CHECK(nb.V == vocab_size, "batch has ", nb.V, " node types, the network ", vocab_size);
+  CL_CHECK(nb.feat_dim == 0 || nb.feat_dim == diffusion::kFeatDims, "feature codes of width ", nb.feat_dim,
+           ", the networks read ", diffusion::kFeatDims);
+  const int64_t B = nb.B, N = nb.N;
+  const size_t BN = static_cast<size_t>(B * N);
+  const Tensor* latent = nullptr;
+  if (spec.encoded.has(Field::RelLatent)) {
+    CL_CHECK(rel_latent.defined(), "stage ", spec.name, " reads relation latents and none were given");
+    CL_CHECK(rel_latent.value().ndim() == 3 && rel_latent.size(0) == B && rel_latent.size(1) == N &&
+                 rel_latent.size(2) == diffusion::kRelLatentDims,
+             "relation latents ", rel_latent.shape().str(), " for a batch of (", B, ", ", N, ")");
+    latent = &rel_latent.value();
+  }
+  std::array<int, kNumFields> offset{};
+  const int W = noised_offsets(spec, vocab_size, &offset);
+  std::vector<float> x0;
+  diffusion::ObjectiveMasks masks;
+  clean_block(spec, nb, vocab_size, latent, offset, W, &x0, &masks);
+  diffusion::ObjectiveBatch<float> ob;
+  diffusion::make_training_batch(*obj.schedule, obj.objective, x0.data(), static_cast<size_t>(B), N * W, masks, noise,
+                                 &ob);
+  if (obj.size_weight != 1.f && spec.noised.has(Field::Size)) {
+    const int o = offset[static_cast<int>(Field::Size)];
+    for (size_t s = 0; s < BN; ++s)
+      for (int q = 0; q < diffusion::field_width(Field::Size, vocab_size); ++q) ob.weight[s * W + o + q] *= obj.size_weight;
+  }
+  StageTargets st;
+  st.t = ob.t;
+  st.target = Tensor::from({B, N, W}, ob.target);
+  st.weight = Tensor::from({B, N, W}, ob.weight);
+  st.x_t = Tensor::from({B, N, W}, ob.x_t);
+  for (size_t s = 0; s < BN; ++s)
+    for (int c = 0; c < W; ++c)
+      if (ob.weight[s * W + c] != 0.f) {
+        ++st.valid_slots;
+        break;
+      }
+  st.input = stage_input(spec, nb, vocab_size, obj, rel_latent, latent, offset, W, ob);
+  arch_targets(nb, &st);
   return st;
 }
 

@@ -353,6 +353,8 @@ TrainConfig load_train_config(const std::string& path) {
   return c;
 }
 
+// Over 80 lines on purpose: one assignment per config field, in the order of the config
+// schema (docs/training.md), so the resolved JSON reads against the parser above.
 nlohmann::json train_config_to_json(const TrainConfig& c) {
   using nlohmann::json;
   json stages = json::object();

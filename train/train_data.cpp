@@ -1,6 +1,7 @@
 #include "train/train_data.h"
 
 #include <algorithm>
+#include <array>
 #include <deque>
 #include <memory>
 #include <numeric>
@@ -67,16 +68,11 @@ data::Room mirror_room(const data::Room& room) {
 
 }  // namespace
 
-TrainData::TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptions& opt, std::ostream* log)
-    : cfg_(cfg) {
-  if (opt.quiet) log = nullptr;
-  if (cfg.data_config_path.empty()) {
-    data_cfg_ = &data::builtin_data_config(cfg.room_type);
-  } else {
-    owned_cfg_ = std::make_unique<data::DataConfig>(data::load_data_config(cfg.data_config_path));
-    data_cfg_ = owned_cfg_.get();
-  }
-  const data::DataConfig& dc = *data_cfg_;
+namespace {
+
+// The model reads what the data config makes (node types, floor masks); returns
+// the element slots n_max leaves after the furniture slots.
+int element_slots(const TrainConfig& cfg, const data::DataConfig& dc, int64_t n_max) {
   const int V = dc.vocab.num_node_types();
   if (V != cfg.model.denoiser.vocab_size)
     throw InputError(SourceLoc{cfg.model_path, 0, 0, "vocab_size"},
@@ -91,40 +87,73 @@ TrainData::TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptio
     throw InputError(SourceLoc{cfg.model_path, 0, 0, "n_max"},
                      detail::cat("n_max = ", n_max, " leaves no slot for building elements after ", dc.max_furniture,
                                  " furniture slots (", dc.source, ")"));
+  return m_max;
+}
 
+// The rooms of the train and val splits that fit the slots (too many objects:
+// dropped; too many elements: reduced), and the counts the log line reports.
+struct SplitRooms {
+  std::array<std::vector<data::Room>, 2> rooms;  // train, val
+  std::vector<data::Room> fit;                   // both, for the normaliser
+  size_t read = 0, skipped = 0;
+  int too_many = 0, reduced = 0, removed = 0;
+};
+
+SplitRooms split_rooms(const TrainConfig& cfg, const data::DataConfig& dc, int m_max, const std::string& train_split,
+                       const std::string& val_split) {
   data::LoadOptions lo;
   lo.room_type = cfg.room_type;
   lo.filter = cfg.filter;
-  lo.config = data_cfg_;
+  lo.config = &dc;
   data::LoadReport rep;
   std::vector<data::Room> all = data::load_rooms(cfg.data_path, lo, &rep);
-  const std::string train_split = opt.split_train.empty() ? cfg.train_split : opt.split_train;
-  const std::string val_split = opt.split_val.empty() ? cfg.val_split : opt.split_val;
-  int too_many = 0, reduced = 0, removed = 0;
-  std::vector<data::Room> fit_rooms;
+  SplitRooms out;
+  out.read = all.size();
+  out.skipped = rep.skipped.size();
   for (auto& r : all) {
     const bool tr = split_in(train_split, r.split), va = split_in(val_split, r.split);
     if (!tr && !va) continue;
     if (static_cast<int>(r.objects.size()) > dc.max_furniture) {
-      ++too_many;
+      ++out.too_many;
       continue;
     }
-    fit_rooms.push_back(r);
+    out.fit.push_back(r);
     if (static_cast<int>(r.elements.size()) > m_max) {
-      ++reduced;
-      removed += data::reduce_elements(r, m_max);
+      ++out.reduced;
+      out.removed += data::reduce_elements(r, m_max);
     }
-    if (tr) rooms_[0].push_back(r);
-    if (va) rooms_[1].push_back(std::move(r));
+    if (tr) out.rooms[0].push_back(r);
+    if (va) out.rooms[1].push_back(std::move(r));
   }
-  if (rooms_[0].empty())
+  if (out.rooms[0].empty())
     throw InputError(SourceLoc{cfg.data_path, 0, 0, "split"},
                      detail::cat("no ", cfg.room_type, " rooms of split \"", train_split, "\" in ", cfg.data_path, " (",
-                                 all.size(), " rooms read, ", rep.skipped.size(), " skipped)"));
+                                 out.read, " rooms read, ", out.skipped, " skipped)"));
+  return out;
+}
+
+}  // namespace
+
+TrainData::TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptions& opt, std::ostream* log)
+    : cfg_(cfg) {
+  if (opt.quiet) log = nullptr;
+  if (cfg.data_config_path.empty()) {
+    data_cfg_ = &data::builtin_data_config(cfg.room_type);
+  } else {
+    owned_cfg_ = std::make_unique<data::DataConfig>(data::load_data_config(cfg.data_config_path));
+    data_cfg_ = owned_cfg_.get();
+  }
+  const data::DataConfig& dc = *data_cfg_;
+  const int m_max = element_slots(cfg, dc, n_max);
+  const std::string train_split = opt.split_train.empty() ? cfg.train_split : opt.split_train;
+  const std::string val_split = opt.split_val.empty() ? cfg.val_split : opt.split_val;
+  SplitRooms sr = split_rooms(cfg, dc, m_max, train_split, val_split);
+  rooms_[0] = std::move(sr.rooms[0]);
+  rooms_[1] = std::move(sr.rooms[1]);
   norm_ = opt.normalizer ? *opt.normalizer
-                         : data::fit_normalizer(fit_rooms, cfg.room_type + " " + train_split + "+" + val_split + ", " +
-                                                               std::to_string(fit_rooms.size()) + " rooms of " +
-                                                               cfg.data_path);
+                         : data::fit_normalizer(sr.fit, cfg.room_type + " " + train_split + "+" + val_split + ", " +
+                                                            std::to_string(sr.fit.size()) + " rooms of " +
+                                                            cfg.data_path);
   spec_ = data::make_batch_spec(dc, norm_, rooms_[0]);
   spec_.m_max = m_max;
   spec_.augment = cfg.augment;
@@ -148,9 +177,9 @@ TrainData::TrainData(const TrainConfig& cfg, int64_t n_max, const TrainDataOptio
     *log << "data: " << cfg.data_path << ": " << rooms_[0].size() << " train, " << rooms_[1].size() << " val rooms ("
          << train_split << " / " << val_split << "); n_max " << n_max << " = " << dc.max_furniture << " furniture + "
          << m_max << " elements";
-    if (too_many) *log << "; " << too_many << " rooms with more than " << dc.max_furniture << " objects dropped";
-    if (reduced) *log << "; " << reduced << " rooms reduced to " << m_max << " elements (" << removed << " removed)";
-    if (!rep.skipped.empty()) *log << "; " << rep.skipped.size() << " bad rooms skipped by the loader";
+    if (sr.too_many) *log << "; " << sr.too_many << " rooms with more than " << dc.max_furniture << " objects dropped";
+    if (sr.reduced) *log << "; " << sr.reduced << " rooms reduced to " << m_max << " elements (" << sr.removed << " removed)";
+    if (sr.skipped) *log << "; " << sr.skipped << " bad rooms skipped by the loader";
     *log << "\n";
   }
 }
