@@ -176,6 +176,64 @@ void print_values(const RelationStats& st, ReportRow row, std::ostream& os) {
   os << "  (" << total << ")\n";
 }
 
+// docs/design/relations.md §1.4: the front axis' sign must be right before any label
+// means anything. Prints the checks; false when one failed.
+bool print_frame_checks(const FrameChecks& checks, std::ostream& os) {
+  bool frame_ok = true;
+  os << "frame checks:\n";
+  if (checks.chair_table_pairs) {
+    const bool ok = checks.facing_rate() > 0.9;
+    frame_ok = frame_ok && ok;
+    os << "  dining chairs facing a table within 1.5 m: " << pct(checks.facing_rate()) << " of "
+       << checks.chair_table_pairs << " pairs (need > 90%) " << (ok ? "ok" : "FAILED") << "\n";
+  }
+  const long ns = checks.nightstands_left + checks.nightstands_right;
+  if (ns) {
+    const bool ok = checks.left_share() > 0.3 && checks.left_share() < 0.7;
+    frame_ok = frame_ok && ok;
+    os << "  nightstands left / right of a bed: " << pct(checks.left_share()) << " / "
+       << pct(1 - checks.left_share()) << " of " << ns << " (need roughly 50/50) "
+       << (ok ? "ok" : "FAILED") << "\n";
+  }
+  if (!checks.chair_table_pairs && !ns)
+    os << "  (no dining chair-table or nightstand-bed pairs to check)\n";
+  return frame_ok;
+}
+
+void print_zone_instances(const RelationExtractor& ex, const std::vector<long>& instances,
+                          const std::vector<long>& anchored, std::ostream& os) {
+  os << "\nzone instances (sparse graph):\n";
+  for (int z = 0; z < ex.rules().num_zones(); ++z) {
+    if (ex.rules().zone(z).role != ZoneRole::Primary) continue;
+    const long n = instances[size_t(z)];
+    os << "  " << std::left << std::setw(10) << ex.rules().zone(z).name << std::right << " " << n
+       << " instances, " << (n ? pct(double(anchored[size_t(z)]) / double(n)) : std::string("-"))
+       << " with an anchor\n";
+  }
+}
+
+// Mean and count-weighted entropies per category, dense against sparse.
+void print_entropies(const RelationStats& dense, const RelationStats& sparse, int min_count, std::ostream& os) {
+  os << "\nentropy in bits (n = class pairs"
+     << (min_count > 1 ? " seen at least " + std::to_string(min_count) + " times" : "") << "):\n"
+     << "  row                         dense H  sparse H   dense Hw  sparse Hw   dense n  sparse "
+        "n\n";
+  for (int k = 0; k < kNumReportRows; ++k) {
+    const ReportRow row = ReportRow(k);
+    const bool has_none = row == ReportRow::Alignment || row == ReportRow::Symmetry;
+    for (bool none : {false, true}) {
+      if (none && !has_none) continue;
+      const EntropyResult d = dense.entropy(row, none, min_count);
+      const EntropyResult s = sparse.entropy(row, none, min_count);
+      std::string name = std::string(report_row_name(row)) + (none ? " (+none)" : "");
+      os << "  " << std::left << std::setw(26) << name << std::right << std::setw(9)
+         << fixed(d.mean_bits, 3) << std::setw(10) << fixed(s.mean_bits, 3) << std::setw(11)
+         << fixed(d.weighted_bits, 3) << std::setw(11) << fixed(s.weighted_bits, 3) << std::setw(10)
+         << d.class_pairs << std::setw(10) << s.class_pairs << "\n";
+    }
+  }
+}
+
 int run_stats(const std::vector<std::string>& args) {
   ArgParser p("relations stats",
               "Relation frequencies and entropies of real rooms, dense against sparse.");
@@ -235,63 +293,18 @@ int run_stats(const std::vector<std::string>& args) {
      << (both ? ", both directions" : "") << "\nextraction: dense " << fixed(t_dense, 3)
      << " s, sparse " << fixed(t_sparse, 3) << " s (loading " << fixed(lr.seconds, 2) << " s)\n\n";
 
-  // docs/design/relations.md §1.4: the front axis' sign must be right before any label means anything.
-  bool frame_ok = true;
-  os << "frame checks:\n";
-  if (checks.chair_table_pairs) {
-    const bool ok = checks.facing_rate() > 0.9;
-    frame_ok = frame_ok && ok;
-    os << "  dining chairs facing a table within 1.5 m: " << pct(checks.facing_rate()) << " of "
-       << checks.chair_table_pairs << " pairs (need > 90%) " << (ok ? "ok" : "FAILED") << "\n";
-  }
-  const long ns = checks.nightstands_left + checks.nightstands_right;
-  if (ns) {
-    const bool ok = checks.left_share() > 0.3 && checks.left_share() < 0.7;
-    frame_ok = frame_ok && ok;
-    os << "  nightstands left / right of a bed: " << pct(checks.left_share()) << " / "
-       << pct(1 - checks.left_share()) << " of " << ns << " (need roughly 50/50) "
-       << (ok ? "ok" : "FAILED") << "\n";
-  }
-  if (!checks.chair_table_pairs && !ns)
-    os << "  (no dining chair-table or nightstand-bed pairs to check)\n";
-
-  os << "\nzone instances (sparse graph):\n";
-  for (int z = 0; z < ex.rules().num_zones(); ++z) {
-    if (ex.rules().zone(z).role != ZoneRole::Primary) continue;
-    const long n = instances[size_t(z)];
-    os << "  " << std::left << std::setw(10) << ex.rules().zone(z).name << std::right << " " << n
-       << " instances, " << (n ? pct(double(anchored[size_t(z)]) / double(n)) : std::string("-"))
-       << " with an anchor\n";
-  }
-
-  os << "\nentropy in bits (n = class pairs"
-     << (min_count > 1 ? " seen at least " + std::to_string(min_count) + " times" : "") << "):\n"
-     << "  row                         dense H  sparse H   dense Hw  sparse Hw   dense n  sparse "
-        "n\n";
-  for (int k = 0; k < kNumReportRows; ++k) {
-    const ReportRow row = ReportRow(k);
-    const bool has_none = row == ReportRow::Alignment || row == ReportRow::Symmetry;
-    for (bool none : {false, true}) {
-      if (none && !has_none) continue;
-      const EntropyResult d = dense.entropy(row, none, min_count);
-      const EntropyResult s = sparse.entropy(row, none, min_count);
-      std::string name = std::string(report_row_name(row)) + (none ? " (+none)" : "");
-      os << "  " << std::left << std::setw(26) << name << std::right << std::setw(9)
-         << fixed(d.mean_bits, 3) << std::setw(10) << fixed(s.mean_bits, 3) << std::setw(11)
-         << fixed(d.weighted_bits, 3) << std::setw(11) << fixed(s.weighted_bits, 3) << std::setw(10)
-         << d.class_pairs << std::setw(10) << s.class_pairs << "\n";
-    }
-  }
+  const bool frame_ok = print_frame_checks(checks, os);
+  print_zone_instances(ex, instances, anchored, os);
+  print_entropies(dense, sparse, min_count, os);
   os << "\nvalue frequencies, dense:\n";
   for (int k = 0; k < kNumReportRows; ++k) print_values(dense, ReportRow(k), os);
   os << "value frequencies, sparse:\n";
   for (int k = 0; k < kNumReportRows; ++k) print_values(sparse, ReportRow(k), os);
-  if (!frame_ok) {
-    std::cerr << "relations stats: frame checks FAILED: the data's front axis or left/right "
-                 "convention does not "
-                 "match docs/design/relations.md §1.2, so direction labels are wrong\n";
-    return 1;
-  }
+  // The report above says which check failed; the data is what is wrong (exit 2).
+  if (!frame_ok)
+    throw InputError(SourceLoc{src, 0, 0, ""},
+                     "frame checks FAILED: the data's front axis or left/right convention does not match "
+                     "docs/design/relations.md §1.2, so direction labels are wrong");
   return 0;
 }
 

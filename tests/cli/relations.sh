@@ -25,6 +25,16 @@ grep -q "^  direction " "$tmp/stats.txt" || fail "stats prints the direction ent
 grep -q "door_window_distance" "$tmp/stats.txt" || fail "stats prints the door/window row"
 grep -q "dining chairs facing a table" "$tmp/stats.txt" || fail "stats runs the frame checks"
 
+# Every object turned by 180 degrees: the chairs face away from the tables, so the
+# frame checks fail; that is bad input (exit 2, naming the rooms), not exit 1.
+python3 -c "import json,math,sys; d=json.load(open(sys.argv[1]))
+for r in d['rooms']:
+    for o in r['objects']: o['angle'] += math.pi
+json.dump(d, open(sys.argv[2], 'w'))" "$rooms" "$tmp/turned.json"
+(cd "$src" && "$bin" relations stats "$tmp/turned.json" >/dev/null 2>"$tmp/turned.err"); rc=$?
+[[ $rc -eq 2 ]] || fail "stats with failed frame checks exits 2 (got $rc)"
+grep -q "turned.json" "$tmp/turned.err" || fail "the frame-check error names the rooms: $(cat "$tmp/turned.err")"
+
 uid="0a8d471a-2587-458a-9214-586e003e9cf9_LivingDiningRoom-4017"
 "$bin" relations graph "$rooms" --uid "$uid" --config "$cfg" --out "$tmp/g.json" >/dev/null || fail "graph exits 0"
 grep -q '"object_list"' "$tmp/g.json" || fail "graph JSON has object_list"
