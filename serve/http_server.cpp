@@ -130,7 +130,10 @@ struct HttpServer::Impl {
     http.set_error_handler([this](const httplib::Request& req, httplib::Response& res) {
       if (!res.body.empty()) return;  // our own JSON error
       std::string msg;
-      if (res.status == 413)
+      if (res.status == 413 && req.get_header_value("Content-Type") == "application/x-www-form-urlencoded")
+        msg = "a form-encoded body is limited to 8192 bytes: send the JSON with Content-Type: application/json "
+              "(curl -H 'Content-Type: application/json' ...)";
+      else if (res.status == 413)
         msg = "request body larger than the limit of " + std::to_string(svc.max_upload_bytes()) +
               " bytes (serve --max-upload-mb)";
       else if (res.status == 404)

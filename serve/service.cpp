@@ -129,6 +129,37 @@ struct Prepared {
   int seed = 0;
 };
 
+// Request bodies and uploaded JSON nest at most this deep: the JSON readers and
+// writers recurse, so a body of 10^5 brackets would overflow a thread's stack.
+constexpr int kMaxJsonDepth = 64;
+
+// Throws InputError when text (JSON, possibly malformed) nests brackets deeper than
+// kMaxJsonDepth, counting outside strings.
+void check_json_depth(const std::string& text, const std::string& source) {
+  int depth = 0;
+  bool in_string = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char ch = text[i];
+    if (in_string) {
+      if (ch == '\\') ++i;
+      else if (ch == '"') in_string = false;
+    } else if (ch == '"') {
+      in_string = true;
+    } else if (ch == '[' || ch == '{') {
+      if (++depth > kMaxJsonDepth)
+        throw InputError(SourceLoc{source, 0, 0, ""}, "JSON nested deeper than " + std::to_string(kMaxJsonDepth) +
+                                                          " levels (at byte " + std::to_string(i) + ")");
+    } else if (ch == ']' || ch == '}') {
+      --depth;
+    }
+  }
+}
+
+data::JsonCursor parse_request(const std::string& body) {
+  check_json_depth(body, kRequest);
+  return data::JsonCursor::parse(body, kRequest);
+}
+
 int get_int(const data::JsonCursor& c, const std::string& key, int dflt) {
   if (!c.has(key)) return dflt;
   int64_t v = c.at(key).as_int();
@@ -278,7 +309,7 @@ struct Service::Impl {
   }
 
   Prepared prepare(const std::string& body) const {
-    data::JsonCursor c = data::JsonCursor::parse(body, kRequest);
+    data::JsonCursor c = parse_request(body);
     if (!c.is_object()) c.fail("expected a JSON object (docs/serve.md, POST /api/sample)");
     c.reject_unknown_keys({"task", "models", "room", "no_floor_plan", "n", "sampler", "steps", "seed", "batch",
                            "keep_objects", "guidance", "graph", "graph_from_room", "no_complete", "refine_steps",
@@ -681,6 +712,8 @@ Reply Service::upload(const std::string& name_in, const std::string& models_name
                              "the zip unpacks to more than 4x the upload limit of " +
                                  std::to_string(s.opt.max_upload_bytes) + " bytes");
           std::vector<uint8_t> content = za.extract(mem, 4 * s.opt.max_upload_bytes);
+          if (n.size() > 5 && (n.compare(n.size() - 5, 5, ".json") == 0 || n.compare(n.size() - 6, 6, ".jsonl") == 0))
+            check_json_depth(std::string(content.begin(), content.end()), shown + n);
           const fs::path out = dir / n;
           fs::create_directories(out.parent_path());
           data::write_file_atomic(out.string(), content);
@@ -692,6 +725,7 @@ Reply Service::upload(const std::string& name_in, const std::string& models_name
         for (const auto& t : tops) one_top = one_top && t == tops[0];
         target = one_top && fs::is_directory(dir / tops[0]) ? dir / tops[0] : dir;
       } else {
+        check_json_depth(bytes, shown + name);
         std::string fname = name;
         if (fname.find('.') == std::string::npos) fname += ".json";
         target = dir / fname;
@@ -851,7 +885,7 @@ Reply Service::sample(const std::string& body) {
 
 Reply Service::relations(const std::string& body) const {
   return guarded([&] {
-    data::JsonCursor c = data::JsonCursor::parse(body, kRequest);
+    data::JsonCursor c = parse_request(body);
     if (!c.is_object()) c.fail("expected a JSON object {\"models\", \"room\"}");
     c.reject_unknown_keys({"models", "room"});
     const ModelEntry& m = impl_->find_models(c.get_string("models", ""), "/models");
@@ -866,7 +900,7 @@ Reply Service::relations(const std::string& body) const {
 
 Reply Service::check_graph(const std::string& body) const {
   return guarded([&] {
-    data::JsonCursor c = data::JsonCursor::parse(body, kRequest);
+    data::JsonCursor c = parse_request(body);
     if (!c.is_object()) c.fail("expected a JSON object {\"models\", \"graph\"}");
     c.reject_unknown_keys({"models", "graph"});
     const ModelEntry& m = impl_->find_models(c.get_string("models", ""), "/models");
@@ -883,7 +917,7 @@ Reply Service::check_graph(const std::string& body) const {
 
 Reply Service::export_file(const std::string& body) const {
   return guarded([&] {
-    data::JsonCursor c = data::JsonCursor::parse(body, kRequest);
+    data::JsonCursor c = parse_request(body);
     if (!c.is_object()) c.fail("expected a JSON object {\"models\", \"room\", \"format\"}");
     c.reject_unknown_keys({"models", "room", "format", "px", "floor"});
     const ModelEntry& m = impl_->find_models(c.get_string("models", ""), "/models");

@@ -438,6 +438,27 @@ TEST_CASE("serve: bad requests get 400 with the CLI's messages, and the server k
     CHECK(post_json("/api/sample", req, &st)["error"].get<std::string>().find("/n") != std::string::npos);
     CHECK(st == 400);
   }
+  SECTION("JSON nested too deep (the readers recurse): 400, in a request and in an upload") {
+    const std::string deep = std::string(100000, '[') + std::string(100000, ']');
+    json req = fast_request("graph");
+    req["room"] = first_room_id();
+    std::string body = req.dump();
+    body.insert(body.size() - 1, ", \"graph\": " + deep);
+    auto r = c.Post("/api/sample", body, "application/json");
+    REQUIRE(r);
+    CHECK(r->status == 400);
+    CHECK(json::parse(r->body)["error"].get<std::string>().find("nested deeper") != std::string::npos);
+    r = c.Post("/api/upload?name=deep.json&models=bedroom", "{\"a\": " + deep + "}", "application/json");
+    REQUIRE(r);
+    CHECK(r->status == 400);
+    CHECK(json::parse(r->body)["error"].get<std::string>().find("upload:deep.json") != std::string::npos);
+  }
+  SECTION("a form-encoded body over 8 KiB says to send JSON") {
+    auto r = c.Post("/api/sample", std::string(20000, 'x'), "application/x-www-form-urlencoded");
+    REQUIRE(r);
+    CHECK(r->status == 413);
+    CHECK(json::parse(r->body)["error"].get<std::string>().find("application/json") != std::string::npos);
+  }
   SECTION("an oversized upload is 413 with a JSON message") {
     auto r = c.Post("/api/upload?name=big.json&models=bedroom", std::string(300 * 1024, ' '), "application/json");
     REQUIRE(r);
