@@ -215,16 +215,7 @@ std::unique_ptr<infer::ModelSet> load_models(Task task, const Flags& f, const in
 // The rooms of --room (or the one empty room of --no-floor-plan); rooms the slots
 // cannot hold are skipped (as training drops them), with a note.
 std::vector<data::Room> read_rooms(Task task, const Flags& f, const infer::ModelSet& models, bool floor_plan) {
-  std::vector<data::Room> rooms;
-  if (!f.room.empty()) {
-    infer::RoomInputOptions ri{models.room_type(), f.split, f.limit};
-    rooms = infer::read_room_input(f.room, ri);
-  } else {
-    data::Room r;
-    r.uid = "no_floor_plan";
-    r.room_type = models.room_type();
-    rooms.push_back(r);
-  }
+  std::vector<data::Room> rooms = infer::read_task_rooms(f.room, {models.room_type(), f.split, f.limit});
   if (task == Task::Generate) return rooms;
   int skipped = 0;
   std::vector<data::Room> fit = infer::rooms_that_fit(rooms, models.n_max(), models.m_max(), floor_plan, &skipped);

@@ -45,14 +45,7 @@ infer::TaskInput run_task_input(const RunFlags& f, const infer::ModelSet& ms) {
   ti.complete_graph = !f.no_complete;
   ti.add_objects = f.add;
   for (const auto& k : f.keeps) ti.keeps.push_back(infer::parse_edit_keep(k));
-  if (!f.room.empty()) {
-    ti.rooms = infer::read_room_input(f.room, infer::RoomInputOptions{ms.room_type(), f.split, f.limit});
-  } else {
-    data::Room r;
-    r.uid = "no_floor_plan";
-    r.room_type = ms.room_type();
-    ti.rooms.push_back(r);
-  }
+  ti.rooms = infer::read_task_rooms(f.room, {ms.room_type(), f.split, f.limit});
   if (f.task != Task::Generate) {
     int skipped = 0;
     ti.rooms = infer::rooms_that_fit(ti.rooms, ms.n_max(), ms.m_max(), ti.floor_plan, &skipped);

@@ -141,4 +141,12 @@ std::vector<data::Room> read_room_input(const std::string& path, const RoomInput
   return rooms;
 }
 
+std::vector<data::Room> read_task_rooms(const std::string& path, const RoomInputOptions& opt) {
+  if (!path.empty()) return read_room_input(path, opt);
+  data::Room r;
+  r.uid = "no_floor_plan";
+  r.room_type = opt.room_type;
+  return {r};
+}
+
 }  // namespace caslayout::infer

@@ -31,5 +31,8 @@ struct RoomInputOptions {
 };
 // Any --room argument: a floor-plan file, or whatever data::load_rooms reads.
 std::vector<data::Room> read_room_input(const std::string& path, const RoomInputOptions& opt);
+// The rooms of a sampling run: read_room_input(path), or with no path the one room
+// of --no-floor-plan (uid "no_floor_plan", the models' room type, nothing in it).
+std::vector<data::Room> read_task_rooms(const std::string& path, const RoomInputOptions& opt);
 
 }  // namespace caslayout::infer
