@@ -9,6 +9,7 @@
 #include <limits>
 #include <memory>
 #include <sstream>
+#include <type_traits>
 
 #include "core/checkpoint_io.h"
 #include "core/error.h"
@@ -105,6 +106,46 @@ class EvalMode {
  private:
   TrainTask& task_;
 };
+
+// The header fields a resume reads back (TrainRun::header writes them). A field of
+// the wrong type is bad input naming it; a missing one takes the value of a fresh run.
+struct ResumePoint {
+  std::string task;
+  uint64_t seed = 0;
+  int64_t step = 0, log_bytes = -1;
+  bool completed = false, reference_logged = false;
+  nlohmann::json best;  // null when absent
+};
+
+template <typename T>
+T header_field(const nlohmann::json& m, const char* key, T dflt, const std::string& file) {
+  if (!m.contains(key)) return dflt;
+  const nlohmann::json& v = m.at(key);
+  bool ok = false;
+  const char* expected = "";
+  if constexpr (std::is_same_v<T, std::string>) ok = v.is_string(), expected = "a string";
+  else if constexpr (std::is_same_v<T, bool>) ok = v.is_boolean(), expected = "true or false";
+  else if constexpr (std::is_unsigned_v<T>) ok = v.is_number_unsigned(), expected = "a whole number >= 0";
+  else ok = v.is_number_integer(), expected = "a whole number";
+  if (!ok)
+    throw InputError(SourceLoc{file, 0, 0, std::string("meta/") + key},
+                     std::string("expected ") + expected + ", found " + v.type_name() + " " + v.dump());
+  return v.get<T>();
+}
+
+ResumePoint read_resume_point(const nlohmann::json& m, const std::string& file) {
+  if (!m.is_object() || header_field<std::string>(m, "format", "", file) != kTrainCheckpointFormat)
+    throw InputError(SourceLoc{file, 0, 0, "meta/format"}, "not a caslayout training checkpoint");
+  ResumePoint rp;
+  rp.task = header_field<std::string>(m, "task", "", file);
+  rp.seed = header_field<uint64_t>(m, "seed", 0, file);
+  rp.step = header_field<int64_t>(m, "step", 0, file);
+  rp.log_bytes = header_field<int64_t>(m, "log_bytes", -1, file);
+  rp.completed = header_field<bool>(m, "completed", false, file);
+  rp.reference_logged = header_field<bool>(m, "sample_reference_logged", false, file);
+  if (m.contains("best")) rp.best = m.at("best");
+  return rp;
+}
 
 // What a checkpoint holds: the full state to resume from, or the inference file
 // (the EMA weights as the model, no optimiser state).
@@ -228,25 +269,23 @@ bool TrainRun::resume() {
   }
   if (!opt_.resume) return false;
   CheckpointReader r(latest);
-  const auto& m = r.meta();
-  if (!m.contains("format") || m["format"] != kTrainCheckpointFormat)
-    throw InputError(SourceLoc{latest, 0, 0, "meta/format"}, "not a caslayout training checkpoint");
-  if (m.value("task", std::string()) != task_.name())
+  const ResumePoint rp = read_resume_point(r.meta(), latest);
+  if (rp.task != task_.name())
     throw InputError(SourceLoc{latest, 0, 0, "meta/task"},
-                     "checkpoint of task \"" + m.value("task", std::string()) + "\", resuming \"" + task_.name() + "\"");
-  if (m.value("seed", uint64_t{0}) != cfg_.seed)
+                     "checkpoint of task \"" + rp.task + "\", resuming \"" + task_.name() + "\"");
+  if (rp.seed != cfg_.seed)
     throw InputError(SourceLoc{latest, 0, 0, "meta/seed"},
-                     "the checkpoint was trained with seed " + std::to_string(m.value("seed", uint64_t{0})) +
-                         ", the config says " + std::to_string(cfg_.seed) + " (resuming would not be exact)");
+                     "the checkpoint was trained with seed " + std::to_string(rp.seed) + ", the config says " +
+                         std::to_string(cfg_.seed) + " (resuming would not be exact)");
   task_.load_model(r, "model");
   adamw_.load_state(r, "adamw");
   ema_.load_state(r, "ema");
-  step_ = m.value("step", int64_t{0});
-  log_keep_ = m.value("log_bytes", int64_t{-1});
-  if (m.contains("best")) best_.restore(m["best"]);
-  reference_logged_ = m.value("sample_reference_logged", false);
+  step_ = rp.step;
+  log_keep_ = rp.log_bytes;
+  if (!rp.best.is_null()) best_.restore(rp.best);
+  reference_logged_ = rp.reference_logged;
   res_.checkpoint = latest;
-  if (m.value("completed", false) && step_ >= opt_.steps) {
+  if (rp.completed && step_ >= opt_.steps) {
     note("already complete at step " + std::to_string(step_) + " (" + latest + ")");
     res_.step = step_;
     return true;

@@ -181,6 +181,31 @@ TEST_CASE("trainer: checkpoints rebuild the network from the file alone", "[trai
   Run again = run_task("property", cfg, data, dir, 12, true, 0);
   REQUIRE(again.steps.empty());
   REQUIRE(again.result.status == RunStatus::Completed);
+  // The model config reads from the header in memory as from the file.
+  const diffusion::ModelConfig mj =
+      diffusion::model_config_from_json(m["task_header"]["model_config"], dir + "/model.ckpt /task_header/model_config");
+  REQUIRE(mj.denoiser.d_model == mc.denoiser.d_model);
+  REQUIRE(mj.denoiser.blocks == mc.denoiser.blocks);
+  REQUIRE(mj.denoiser.ffn_hidden == mc.denoiser.ffn_hidden);
+  // A header field of the wrong type is bad input naming the field and what was expected.
+  const std::string latest = Trainer::latest_checkpoint(dir);
+  {
+    CheckpointWriter w;
+    std::vector<Tensor> keep;  // the writer holds handles; the data must live until write()
+    {
+      CheckpointReader rd(latest);
+      w.meta() = rd.meta();
+      for (const auto& e : rd.entries()) {
+        keep.push_back(rd.read(e.name));
+        w.add(e.name, keep.back());
+      }
+    }
+    w.meta()["step"] = "12";
+    w.write(latest);
+  }
+  REQUIRE_THROWS_AS(run_task("property", cfg, data, dir, 12, true, 0), InputError);
+  REQUIRE_THROWS_WITH(run_task("property", cfg, data, dir, 12, true, 0),
+                      Catch::Contains("meta/step") && Catch::Contains("expected a whole number"));
 }
 
 namespace {
