@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -109,8 +110,7 @@ void print_accuracy(const VaeAccuracy& acc, std::ostream& os) {
      << pct(acc.graphs ? double(acc.graphs_exact) / double(acc.graphs) : 0.0) << ")\n";
 }
 
-int run_fit(const std::vector<std::string>& args) {
-  ArgParser p("vae fit", "Train the relation VAE alone on the sparse graphs of a split (a small, time-boxed loop).");
+struct FitFlags {
   std::string src, out, room_type = "bedroom", split = "train", eval_split = "val", rel_config;
   int steps = 3000, batch = 32, d_model = 128, heads = 4, enc_blocks = 4, dec_blocks = 4, seed = 1, threads = 0;
   int n_max = 0, log_every = 25, eval_every = 500, ffn_hidden = 0, head_hidden = 0, slot_code_dim = 32;
@@ -118,136 +118,150 @@ int run_fit(const std::vector<std::string>& args) {
   bool no_rotate = false, edge_mlp = false;
   int bilinear_rank = 0;
   std::string slot_code = "geometric";
-  p.positional("DATA", &src, "rooms: an ATISS tree (e.g. ssr3dfront/bedroom) or canonical room JSON");
-  p.option("--out", &out, "FILE", "checkpoint to write (atomically) at the end");
-  p.option("--room-type", &room_type, "TYPE", "bedroom, livingroom or diningroom");
-  p.option("--split", &split, "SPLIT", "training split");
-  p.option("--eval-split", &eval_split, "SPLIT", "split evaluated every --eval-every steps and at the end");
-  p.option("--relations", &rel_config, "FILE", "relation config (default: configs/relations/<type>.json)");
-  p.option("--steps", &steps, "N", "optimizer steps (the cosine schedule spans them)");
-  p.option("--max-minutes", &max_minutes, "M", "stop earlier after M minutes of training (0 = no limit)");
-  p.option("--batch", &batch, "B", "rooms per step");
-  p.option("--lr", &lr, "LR", "peak learning rate (AdamW, cosine to 5% after 100 warm-up steps)");
-  p.option("--weight-decay", &weight_decay, "W", "AdamW weight decay");
-  p.option("--d-model", &d_model, "D", "width (paper: 512)");
-  p.option("--heads", &heads, "H", "attention heads (paper: 8)");
-  p.option("--enc-blocks", &enc_blocks, "K", "in-out blocks of the encoder");
-  p.option("--dec-blocks", &dec_blocks, "K", "self-attention blocks of the decoder");
-  p.option("--ffn-hidden", &ffn_hidden, "W", "GEGLU hidden width (0 = 4 d)");
-  p.option("--head-hidden", &head_hidden, "W", "hidden width of each per-category pair MLP (0 = d)");
-  p.option("--slot-code-dim", &slot_code_dim, "P", "width of the slot code");
-  p.option("--n-max", &n_max, "N", "slots (slot-code period); 0 = max furniture + m_max of the data config");
-  p.option("--dropout", &dropout, "P", "dropout on every residual sub-layer (training only)");
-  p.option("--kl-weight", &kl_weight, "W", "weight of the KL term");
-  p.option("--none-weight", &none_weight, "W", "class weight of None in the relation cross-entropy");
-  p.flag("--edge-mlp", &edge_mlp, "embed each edge token with a small MLP before the in-out attentions");
-  p.option("--pair-bilinear-rank", &bilinear_rank, "R", "rank of the bilinear term of the pair heads (0 = off)");
-  p.option("--slot-code", &slot_code, "KIND", "slot-code frequencies: geometric (the stage networks') or harmonic");
-  p.flag("--no-rotate", &no_rotate, "do not turn rooms by random quarter turns (element OBBs turn, relations do not)");
-  p.option("--seed", &seed, "S", "seed of initialisation, data order and draws");
-  p.option("--threads", &threads, "T", "worker threads (0 = the default)");
-  p.option("--log-every", &log_every, "N", "progress line every N steps");
-  p.option("--eval-every", &eval_every, "N", "evaluate every N steps (0 = only at the end)");
+};
+
+void add_fit_flags(ArgParser& p, FitFlags& f) {
+  p.positional("DATA", &f.src, "rooms: an ATISS tree (e.g. ssr3dfront/bedroom) or canonical room JSON");
+  p.option("--out", &f.out, "FILE", "checkpoint to write (atomically) at the end");
+  p.option("--room-type", &f.room_type, "TYPE", "bedroom, livingroom or diningroom");
+  p.option("--split", &f.split, "SPLIT", "training split");
+  p.option("--eval-split", &f.eval_split, "SPLIT", "split evaluated every --eval-every steps and at the end");
+  p.option("--relations", &f.rel_config, "FILE", "relation config (default: configs/relations/<type>.json)");
+  p.option("--steps", &f.steps, "N", "optimizer steps (the cosine schedule spans them)");
+  p.option("--max-minutes", &f.max_minutes, "M", "stop earlier after M minutes of training (0 = no limit)");
+  p.option("--batch", &f.batch, "B", "rooms per step");
+  p.option("--lr", &f.lr, "LR", "peak learning rate (AdamW, cosine to 5% after 100 warm-up steps)");
+  p.option("--weight-decay", &f.weight_decay, "W", "AdamW weight decay");
+  p.option("--d-model", &f.d_model, "D", "width (paper: 512)");
+  p.option("--heads", &f.heads, "H", "attention heads (paper: 8)");
+  p.option("--enc-blocks", &f.enc_blocks, "K", "in-out blocks of the encoder");
+  p.option("--dec-blocks", &f.dec_blocks, "K", "self-attention blocks of the decoder");
+  p.option("--ffn-hidden", &f.ffn_hidden, "W", "GEGLU hidden width (0 = 4 d)");
+  p.option("--head-hidden", &f.head_hidden, "W", "hidden width of each per-category pair MLP (0 = d)");
+  p.option("--slot-code-dim", &f.slot_code_dim, "P", "width of the slot code");
+  p.option("--n-max", &f.n_max, "N", "slots (slot-code period); 0 = max furniture + m_max of the data config");
+  p.option("--dropout", &f.dropout, "P", "dropout on every residual sub-layer (training only)");
+  p.option("--kl-weight", &f.kl_weight, "W", "weight of the KL term");
+  p.option("--none-weight", &f.none_weight, "W", "class weight of None in the relation cross-entropy");
+  p.flag("--edge-mlp", &f.edge_mlp, "embed each edge token with a small MLP before the in-out attentions");
+  p.option("--pair-bilinear-rank", &f.bilinear_rank, "R", "rank of the bilinear term of the pair heads (0 = off)");
+  p.option("--slot-code", &f.slot_code, "KIND", "slot-code frequencies: geometric (the stage networks') or harmonic");
+  p.flag("--no-rotate", &f.no_rotate, "do not turn rooms by random quarter turns (element OBBs turn, relations do not)");
+  p.option("--seed", &f.seed, "S", "seed of initialisation, data order and draws");
+  p.option("--threads", &f.threads, "T", "worker threads (0 = the default)");
+  p.option("--log-every", &f.log_every, "N", "progress line every N steps");
+  p.option("--eval-every", &f.eval_every, "N", "evaluate every N steps (0 = only at the end)");
   p.epilog("Example:\n  caslayout vae fit data/bedroom --steps 2000 --max-minutes 10 --out vae_bedroom.ckpt");
-  if (!p.parse(args)) return 0;
-  if (out.empty()) throw UsageError("caslayout vae fit: --out FILE is required");
-  if (steps <= 0 || batch <= 0 || log_every <= 0 || eval_every < 0 || !(lr > 0) || max_minutes < 0)
+}
+
+void check_fit_flags(FitFlags& f) {
+  if (f.out.empty()) throw UsageError("caslayout vae fit: --out FILE is required");
+  if (f.steps <= 0 || f.batch <= 0 || f.log_every <= 0 || f.eval_every < 0 || !(f.lr > 0) || f.max_minutes < 0)
     throw UsageError("caslayout vae fit: --steps, --batch, --log-every and --lr must be positive, "
                      "--eval-every and --max-minutes at least 0");
-  if (threads > 0) set_num_threads(threads);
-  room_type = data::canonical_room_type(room_type);
+  if (f.threads > 0) set_num_threads(f.threads);
+  f.room_type = data::canonical_room_type(f.room_type);
+}
 
-  const data::DataConfig& dc = data::builtin_data_config(room_type);
-  const data::Vocab& vocab = data::builtin_vocab(room_type);
-  const RelationExtractor ex(resolve_relation_config(room_type, rel_config, config_search_dirs()));
-
-  // Slots as the stage networks: m_max from the data config or its percentile of the training rooms.
-  data::LoadOptions lo;
-  lo.room_type = room_type;
-  lo.split = split;
-  const std::vector<data::Room> raw_train = data::load_rooms(src, lo);
-  int m_max = dc.max_elements > 0 ? dc.max_elements : data::derive_m_max(raw_train, dc.max_elements_percentile);
-  if (n_max <= 0) n_max = dc.max_furniture + m_max;
-  m_max = std::min(m_max, n_max);
-  const data::Normalizer norm = data::fit_normalizer(raw_train, room_type + " " + split);
-  const GraphSet train = load_graphs(src, room_type, split, ex, dc.max_furniture, m_max, n_max);
-  const GraphSet held = load_graphs(src, room_type, eval_split, ex, dc.max_furniture, m_max, n_max);
-
+VaeConfig fit_vae_config(const FitFlags& f, const data::Vocab& vocab, int n_max) {
   VaeConfig cfg;
   cfg.vocab_size = vocab.num_node_types();
   cfg.n_max = n_max;
-  cfg.d_model = d_model;
-  cfg.heads = heads;
-  cfg.enc_blocks = enc_blocks;
-  cfg.dec_blocks = dec_blocks;
-  cfg.ffn_hidden = ffn_hidden;
-  cfg.head_hidden = head_hidden;
-  cfg.slot_code_dim = slot_code_dim;
-  cfg.kl_weight = kl_weight;
-  cfg.dropout = dropout;
-  cfg.none_weight = none_weight;
-  cfg.edge_mlp = edge_mlp;
-  cfg.slot_code = slot_code;
-  cfg.pair_bilinear_rank = bilinear_rank;
+  cfg.d_model = f.d_model;
+  cfg.heads = f.heads;
+  cfg.enc_blocks = f.enc_blocks;
+  cfg.dec_blocks = f.dec_blocks;
+  cfg.ffn_hidden = f.ffn_hidden;
+  cfg.head_hidden = f.head_hidden;
+  cfg.slot_code_dim = f.slot_code_dim;
+  cfg.kl_weight = f.kl_weight;
+  cfg.dropout = f.dropout;
+  cfg.none_weight = f.none_weight;
+  cfg.edge_mlp = f.edge_mlp;
+  cfg.slot_code = f.slot_code;
+  cfg.pair_bilinear_rank = f.bilinear_rank;
   validate(cfg, "vae fit flags");
-  Rng rng(static_cast<uint64_t>(seed));
-  RelationVae vae(cfg, rng);
-  VaeBatchSpec spec = vae_batch_spec(cfg, vocab, norm.elements);
-  spec.random_slots = true;
-  // Few distinct shapes (full batches, N rounded up to a multiple of 4), so the
-  // tensor pool soon reuses its blocks instead of touching fresh pages every
-  // step (docs/design/performance.md §1); padding every batch to n_max would waste half the work.
-  VaeBatchSpec train_spec = spec;
-  train_spec.pad_multiple = 4;
+  return cfg;
+}
 
-  nn::ParamBuffer params(vae.named_parameters());
-  nn::AdamWConfig oc;
-  oc.lr = lr;
-  oc.weight_decay = weight_decay;
-  nn::AdamW opt(params, oc);
+// AdamW on a cosine schedule to 5% after (at most) 100 warm-up steps.
+nn::LrSchedule fit_schedule(const FitFlags& f) {
   nn::LrSchedule sched;
   sched.shape = nn::LrShape::Cosine;
-  sched.base_lr = lr;
-  sched.warmup_steps = std::min<int64_t>(100, steps / 10);
-  sched.total_steps = steps;
-  sched.min_lr = 0.05 * lr;
+  sched.base_lr = f.lr;
+  sched.warmup_steps = std::min<int64_t>(100, f.steps / 10);
+  sched.total_steps = f.steps;
+  sched.min_lr = 0.05 * f.lr;
   sched.validate();
-  std::cerr << "vae: " << vae.num_parameters() << " parameters (d " << d_model << ", " << heads << " heads, "
-            << enc_blocks << " in-out + " << dec_blocks << " decoder blocks), n_max " << n_max << ", batch "
-            << batch << ", " << num_threads() << " threads\n";
+  return sched;
+}
 
-  nlohmann::json evals = nlohmann::json::array();
-  auto evaluate = [&](int step) {
-    vae.eval();
-    const VaeAccuracy acc = evaluate_vae(vae, held.view(), spec, VaeEvalOptions{64, true, 1});
-    vae.train();
-    std::cerr << "vae: step " << step << ": " << eval_split << " pair accuracy " << pct(acc.overall())
-              << ", edge accuracy " << pct(acc.edge_overall()) << "\n";
-    evals.push_back({{"step", step}, {"accuracy", accuracy_to_json(acc)}});
-    return acc;
-  };
+// The rooms of one step, each turned by a random quarter turn unless --no-rotate, as a VAE batch.
+VaeBatch fit_batch(const std::vector<size_t>& ids, const GraphSet& train, bool no_rotate, const VaeBatchSpec& train_spec,
+                   Rng& rng) {
+  std::vector<data::Room> turned;
+  turned.reserve(ids.size());
+  std::vector<VaeRoom> in;
+  for (size_t id : ids) {
+    const int k = no_rotate ? 0 : int(rng.randint(4));
+    turned.push_back(k ? data::rotate_room(train.rooms[id], k) : train.rooms[id]);
+  }
+  for (size_t j = 0; j < ids.size(); ++j) in.push_back({&turned[j], &train.graphs[ids[j]], {}});
+  return make_vae_batch(in, train_spec, &rng);
+}
 
-  const Stopwatch clock;
+VaeCheckpoint fit_checkpoint(const FitFlags& f, const VaeConfig& cfg, const data::Normalizer& norm, int max_furniture,
+                             int m_max, size_t rooms, int step, double train_s, double ce_avg, double kl_avg,
+                             const nlohmann::json& evals) {
+  VaeCheckpoint meta;
+  meta.config = cfg;
+  meta.room_type = f.room_type;
+  meta.normalizer = norm;
+  meta.max_furniture = max_furniture;
+  meta.m_max = m_max;
+  meta.info = {{"data", f.src},
+               {"split", f.split},
+               {"rooms", rooms},
+               {"steps", step},
+               {"batch", f.batch},
+               {"lr", f.lr},
+               {"weight_decay", f.weight_decay},
+               {"rotate", !f.no_rotate},
+               {"seed", f.seed},
+               {"threads", num_threads()},
+               {"train_seconds", train_s},
+               {"loss_rel_ce_ema", ce_avg},
+               {"loss_kl_ema", kl_avg},
+               {"evaluations", evals}};
+  return meta;
+}
+
+// How far the loop got: the steps run and the running means of the two losses.
+struct FitProgress {
+  int step = 0;
   double ce_avg = 0, kl_avg = 0;
-  int step = 0, epoch = 0;
+};
+
+// The optimisation loop: full batches in seeded epoch order until --steps or
+// --max-minutes, a progress line every --log-every steps, `evaluate` every --eval-every.
+FitProgress fit_steps(const FitFlags& f, RelationVae& vae, nn::ParamBuffer& params, nn::AdamW& opt,
+                      const nn::LrSchedule& sched, const GraphSet& train, const VaeBatchSpec& train_spec, Rng& rng,
+                      const std::function<void(int)>& evaluate, const Stopwatch& clock) {
+  FitProgress fp;
+  double& ce_avg = fp.ce_avg;
+  double& kl_avg = fp.kl_avg;
+  int& step = fp.step;
+  int epoch = 0;
   std::vector<std::vector<size_t>> order;
   size_t next = 0;
-  while (step < steps && (max_minutes <= 0 || clock.seconds() < 60 * max_minutes)) {
+  while (step < f.steps && (f.max_minutes <= 0 || clock.seconds() < 60 * f.max_minutes)) {
     if (next == order.size()) {
-      order = data::epoch_batches(train.rooms.size(), batch, uint64_t(seed), uint64_t(epoch++));
-      if (order.size() > 1 && order.back().size() < size_t(batch)) order.pop_back();  // full batches only
+      order = data::epoch_batches(train.rooms.size(), f.batch, uint64_t(f.seed), uint64_t(epoch++));
+      if (order.size() > 1 && order.back().size() < size_t(f.batch)) order.pop_back();  // full batches only
       next = 0;
     }
     const auto& ids = order[next++];
-    std::vector<data::Room> turned;
-    turned.reserve(ids.size());
-    std::vector<VaeRoom> in;
-    for (size_t id : ids) {
-      const int k = no_rotate ? 0 : int(rng.randint(4));
-      turned.push_back(k ? data::rotate_room(train.rooms[id], k) : train.rooms[id]);
-    }
-    for (size_t j = 0; j < ids.size(); ++j) in.push_back({&turned[j], &train.graphs[ids[j]], {}});
-    const VaeBatch vb = make_vae_batch(in, train_spec, &rng);
+    const VaeBatch vb = fit_batch(ids, train, f.no_rotate, train_spec, rng);
     params.zero_grad();
     VaeLossTerms t = vae_loss(vae, vb, rng, true);
     t.total.backward();
@@ -259,42 +273,85 @@ int run_fit(const std::vector<std::string>& args) {
     const double a = step == 1 ? 1.0 : 0.05;
     ce_avg += a * (t.rel_ce.value()[0] - ce_avg);
     kl_avg += a * (t.kl.value()[0] - kl_avg);
-    if (step % log_every == 0 || step == steps) {
+    if (step % f.log_every == 0 || step == f.steps) {
       const double s = clock.seconds();
-      std::cerr << "vae: step " << step << "/" << steps << "  loss_rel_ce " << std::setprecision(4) << ce_avg
+      std::cerr << "vae: step " << step << "/" << f.steps << "  loss_rel_ce " << std::setprecision(4) << ce_avg
                 << "  loss_kl " << kl_avg << "  lr " << sched.lr(step - 1) << "  " << std::setprecision(3)
                 << step / s << " it/s  " << std::fixed << std::setprecision(0) << s << " s" << std::defaultfloat
                 << "\n";
     }
-    if (eval_every > 0 && step % eval_every == 0 && step < steps) evaluate(step);
+    if (f.eval_every > 0 && step % f.eval_every == 0 && step < f.steps) evaluate(step);
   }
+  return fp;
+}
+
+int run_fit(const std::vector<std::string>& args) {
+  ArgParser p("vae fit", "Train the relation VAE alone on the sparse graphs of a split (a small, time-boxed loop).");
+  FitFlags f;
+  add_fit_flags(p, f);
+  if (!p.parse(args)) return 0;
+  check_fit_flags(f);
+  const data::DataConfig& dc = data::builtin_data_config(f.room_type);
+  const data::Vocab& vocab = data::builtin_vocab(f.room_type);
+  const RelationExtractor ex(resolve_relation_config(f.room_type, f.rel_config, config_search_dirs()));
+
+  // Slots as the stage networks: m_max from the data config or its percentile of the training rooms.
+  data::LoadOptions lo;
+  lo.room_type = f.room_type;
+  lo.split = f.split;
+  const std::vector<data::Room> raw_train = data::load_rooms(f.src, lo);
+  int m_max = dc.max_elements > 0 ? dc.max_elements : data::derive_m_max(raw_train, dc.max_elements_percentile);
+  const int n_max = f.n_max > 0 ? f.n_max : dc.max_furniture + m_max;
+  m_max = std::min(m_max, n_max);
+  const data::Normalizer norm = data::fit_normalizer(raw_train, f.room_type + " " + f.split);
+  const GraphSet train = load_graphs(f.src, f.room_type, f.split, ex, dc.max_furniture, m_max, n_max);
+  const GraphSet held = load_graphs(f.src, f.room_type, f.eval_split, ex, dc.max_furniture, m_max, n_max);
+
+  const VaeConfig cfg = fit_vae_config(f, vocab, n_max);
+  Rng rng(static_cast<uint64_t>(f.seed));
+  RelationVae vae(cfg, rng);
+  VaeBatchSpec spec = vae_batch_spec(cfg, vocab, norm.elements);
+  spec.random_slots = true;
+  // Few distinct shapes (full batches, N rounded up to a multiple of 4), so the
+  // tensor pool soon reuses its blocks instead of touching fresh pages every
+  // step (docs/design/performance.md §1); padding every batch to n_max would waste half the work.
+  VaeBatchSpec train_spec = spec;
+  train_spec.pad_multiple = 4;
+
+  nn::ParamBuffer params(vae.named_parameters());
+  nn::AdamWConfig oc;
+  oc.lr = f.lr;
+  oc.weight_decay = f.weight_decay;
+  nn::AdamW opt(params, oc);
+  const nn::LrSchedule sched = fit_schedule(f);
+  std::cerr << "vae: " << vae.num_parameters() << " parameters (d " << f.d_model << ", " << f.heads << " heads, "
+            << f.enc_blocks << " in-out + " << f.dec_blocks << " decoder blocks), n_max " << n_max << ", batch "
+            << f.batch << ", " << num_threads() << " threads\n";
+
+  nlohmann::json evals = nlohmann::json::array();
+  auto evaluate = [&](int step) {
+    vae.eval();
+    const VaeAccuracy acc = evaluate_vae(vae, held.view(), spec, VaeEvalOptions{64, true, 1});
+    vae.train();
+    std::cerr << "vae: step " << step << ": " << f.eval_split << " pair accuracy " << pct(acc.overall())
+              << ", edge accuracy " << pct(acc.edge_overall()) << "\n";
+    evals.push_back({{"step", step}, {"accuracy", accuracy_to_json(acc)}});
+    return acc;
+  };
+
+  const Stopwatch clock;
+  const FitProgress fp = fit_steps(f, vae, params, opt, sched, train, train_spec, rng, evaluate, clock);
+  const int step = fp.step;
+  const double ce_avg = fp.ce_avg, kl_avg = fp.kl_avg;
   const double train_s = clock.seconds();
   const VaeAccuracy acc = evaluate(step);
   print_accuracy(acc, std::cout);
 
-  VaeCheckpoint meta;
-  meta.config = cfg;
-  meta.room_type = room_type;
-  meta.normalizer = norm;
-  meta.max_furniture = dc.max_furniture;
-  meta.m_max = m_max;
-  meta.info = {{"data", src},
-               {"split", split},
-               {"rooms", train.rooms.size()},
-               {"steps", step},
-               {"batch", batch},
-               {"lr", lr},
-               {"weight_decay", weight_decay},
-               {"rotate", !no_rotate},
-               {"seed", seed},
-               {"threads", num_threads()},
-               {"train_seconds", train_s},
-               {"loss_rel_ce_ema", ce_avg},
-               {"loss_kl_ema", kl_avg},
-               {"evaluations", evals}};
-  save_vae_checkpoint(out, vae, meta);
+  const VaeCheckpoint meta = fit_checkpoint(f, cfg, norm, dc.max_furniture, m_max, train.rooms.size(), step, train_s,
+                                            ce_avg, kl_avg, evals);
+  save_vae_checkpoint(f.out, vae, meta);
   std::cout << "trained " << step << " steps in " << std::fixed << std::setprecision(0) << train_s << " s -> "
-            << out << "\n";
+            << f.out << "\n";
   return 0;
 }
 
