@@ -72,92 +72,121 @@ void attach_input_graphs(const std::string& graphs, const std::string& sep, cons
   }
 }
 
-int run_eval(const std::vector<std::string>& args) {
+// The flags of `caslayout eval`.
+struct EvalFlags {
   std::string real_text, gen_text, metrics_text = "all", json_path, room_type, graphs, rel_config;
   std::string sep = "#", models_csv, categories_csv;
   int seed = 1, sca_seeds = 10, sca_epochs = 20, kid_subsets = 100, fd_dims = 64;
   bool no_reference = false, quiet = false;
-  ArgParser p("eval", "Metrics of generated rooms against real rooms (docs/design/metrics.md), as a table and metrics.json.");
-  p.option("--real", &real_text, "PATH[:SPLITS]",
+};
+
+void add_eval_flags(ArgParser& p, EvalFlags& f) {
+  p.option("--real", &f.real_text, "PATH[:SPLITS]",
            "real rooms: an ATISS tree, room folder or canonical JSON; splits joined by '+', e.g. DIR:train+test");
-  p.option("--gen", &gen_text, "PATH[:SPLITS]", "generated rooms (same forms); a real split gives the real-vs-real floor");
-  p.option("--metrics", &metrics_text, "LIST",
+  p.option("--gen", &f.gen_text, "PATH[:SPLITS]", "generated rooms (same forms); a real split gives the real-vs-real floor");
+  p.option("--metrics", &f.metrics_text, "LIST",
            "comma-separated: tkl, iou, out, walk, openings, relations, diversity, fd, kid, sca, or all");
-  p.option("--json", &json_path, "FILE", "write every number and its configuration here (atomically)");
-  p.option("--room-type", &room_type, "TYPE", "bedroom, livingroom or diningroom (default: detected)");
-  p.option("--graphs", &graphs, "FILE|real|self",
+  p.option("--json", &f.json_path, "FILE", "write every number and its configuration here (atomically)");
+  p.option("--room-type", &f.room_type, "TYPE", "bedroom, livingroom or diningroom (default: detected)");
+  p.option("--graphs", &f.graphs, "FILE|real|self",
            "input relation graphs of the generated rooms (a caslayout-relations file, matched by uid or by the "
            "source uid before --sample-sep), \"real\" for the graphs of the real rooms the samples came from (by source "
            "uid), or \"self\" to score rooms against their own extraction");
-  p.option("--relations-config", &rel_config, "FILE", "relation extractor config (default: configs/relations/<type>.json)");
-  p.option("--models-csv", &models_csv, "FILE", "raw 3D-FRONT houses: the 3D-FUTURE Models.csv");
-  p.option("--categories-csv", &categories_csv, "FILE", "raw 3D-FRONT houses: ModelCategoryMapping.csv");
-  p.option("--sample-sep", &sep, "TEXT", "generated uids \"<source uid><TEXT><k>\" are samples of one room");
-  p.option("--seed", &seed, "N", "seed of KID's subsets");
-  p.option("--sca-seeds", &sca_seeds, "N", "classifier seeds for SCA (each re-initialised)");
-  p.option("--sca-epochs", &sca_epochs, "N", "SCA training epochs (evaluated every 5)");
-  p.option("--kid-subsets", &kid_subsets, "N", "KID subsets");
-  p.option("--fd-dims", &fd_dims, "N", "PCA dimensions for FD_occ, fitted on the real features");
-  p.flag("--no-reference", &no_reference, "skip the per-layout metrics of the real set (the reference column)");
-  p.flag("--quiet", &quiet, "no progress lines on stderr");
+  p.option("--relations-config", &f.rel_config, "FILE", "relation extractor config (default: configs/relations/<type>.json)");
+  p.option("--models-csv", &f.models_csv, "FILE", "raw 3D-FRONT houses: the 3D-FUTURE Models.csv");
+  p.option("--categories-csv", &f.categories_csv, "FILE", "raw 3D-FRONT houses: ModelCategoryMapping.csv");
+  p.option("--sample-sep", &f.sep, "TEXT", "generated uids \"<source uid><TEXT><k>\" are samples of one room");
+  p.option("--seed", &f.seed, "N", "seed of KID's subsets");
+  p.option("--sca-seeds", &f.sca_seeds, "N", "classifier seeds for SCA (each re-initialised)");
+  p.option("--sca-epochs", &f.sca_epochs, "N", "SCA training epochs (evaluated every 5)");
+  p.option("--kid-subsets", &f.kid_subsets, "N", "KID subsets");
+  p.option("--fd-dims", &f.fd_dims, "N", "PCA dimensions for FD_occ, fitted on the real features");
+  p.flag("--no-reference", &f.no_reference, "skip the per-layout metrics of the real set (the reference column)");
+  p.flag("--quiet", &f.quiet, "no progress lines on stderr");
   p.epilog(
       "Examples:\n"
       "  caslayout eval --real data/bedroom:train --gen data/bedroom:test --graphs self   # real-vs-real floor\n"
       "  caslayout eval --real data/bedroom:train+test --gen out/samples --json metrics.json\n"
       "Metrics marked * are substitutes without pretrained weights (FD/KID on occupancy features, SCA with a\n"
       "small classifier trained here); compare them only with numbers from this tool. docs/eval.md has details.");
-  if (!p.parse(args)) return 0;
-  if (real_text.empty()) throw UsageError("eval: --real is required");
-  if (gen_text.empty()) throw UsageError("eval: --gen is required");
+}
+
+void check_eval_flags(const EvalFlags& f) {
+  if (f.real_text.empty()) throw UsageError("eval: --real is required");
+  if (f.gen_text.empty()) throw UsageError("eval: --gen is required");
   auto positive = [](int v, const char* flag) {
     if (v < 1) throw UsageError(std::string("eval: ") + flag + " expects a positive number, found " + std::to_string(v));
   };
-  positive(sca_seeds, "--sca-seeds");
-  positive(sca_epochs, "--sca-epochs");
-  positive(kid_subsets, "--kid-subsets");
-  positive(fd_dims, "--fd-dims");
-  if (seed < 0) throw UsageError("eval: --seed expects a number >= 0, found " + std::to_string(seed));
+  positive(f.sca_seeds, "--sca-seeds");
+  positive(f.sca_epochs, "--sca-epochs");
+  positive(f.kid_subsets, "--kid-subsets");
+  positive(f.fd_dims, "--fd-dims");
+  if (f.seed < 0) throw UsageError("eval: --seed expects a number >= 0, found " + std::to_string(f.seed));
 
-  if (!json_path.empty()) {
+  if (!f.json_path.empty()) {
     // Fail before the work, not after it, when the report cannot be written.
-    fs::path dir = fs::path(json_path).parent_path();
+    fs::path dir = fs::path(f.json_path).parent_path();
     std::error_code ec;
     if (!dir.empty() && !fs::is_directory(dir, ec))
-      throw UsageError("eval: --json " + json_path + ": folder " + dir.string() + " does not exist");
+      throw UsageError("eval: --json " + f.json_path + ": folder " + dir.string() + " does not exist");
   }
-  eval::EvalConfig cfg;
-  cfg.metrics = eval::parse_metric_list(metrics_text);
-  if (!room_type.empty()) room_type = data::canonical_room_type(room_type);
-  auto progress = [&](const std::string& s) {
-    if (!quiet) std::cerr << s << std::endl;
-  };
+}
 
-  eval::RoomSetSpec real_spec = eval::parse_room_set(real_text, "--real");
-  eval::RoomSetSpec gen_spec = eval::parse_room_set(gen_text, "--gen");
-  progress("eval: loading real rooms from " + real_spec.text());
-  data::LoadOptions load;
-  load.room_type = room_type;
-  load.progress = !quiet;
-  load.models_csv = models_csv;
-  load.categories_csv = categories_csv;
-  eval::RoomSet real = eval::load_room_set(real_spec, load, "--real");
-  if (room_type.empty()) room_type = real.room_type;
-  if (room_type.empty()) throw UsageError("eval: cannot tell the room type of " + real_spec.text() + "; give --room-type");
-  progress("eval: loading generated rooms from " + gen_spec.text());
-  load.room_type = room_type;
-  eval::RoomSet gen = eval::load_room_set(gen_spec, load, "--gen");
-  progress("eval: " + std::to_string(real.rooms.size()) + " real and " + std::to_string(gen.rooms.size()) + " generated " +
-           room_type + " rooms");
+// Seeds, sizes and the layout of the report, as the flags say.
+void set_eval_numbers(const EvalFlags& f, eval::EvalConfig* cfg) {
+  cfg->seed = uint64_t(f.seed);
+  cfg->sca.seeds = f.sca_seeds;
+  cfg->sca.epochs = f.sca_epochs;
+  cfg->kid_subsets = f.kid_subsets;
+  cfg->fd_dims = f.fd_dims;
+  cfg->sample_separator = f.sep;
+  cfg->reference_column = !f.no_reference;
+}
 
-  // With several real splits including test, FD/KID/TKL are also given against
-  // the test split alone (docs/design/metrics.md §11).
+// With several real splits including test, FD/KID/TKL are also given against the
+// test split alone (docs/design/metrics.md §11): its rooms, else none.
+std::vector<data::Room> test_split_rooms(const eval::RoomSetSpec& real_spec, const eval::RoomSet& real) {
   std::vector<data::Room> real_test;
   if (real_spec.splits.size() > 1 &&
       std::find(real_spec.splits.begin(), real_spec.splits.end(), "test") != real_spec.splits.end())
     for (const auto& r : real.rooms)
       if (r.split == "test") real_test.push_back(r);
+  return real_test;
+}
 
-  const data::Vocab& vocab = data::builtin_vocab(room_type);
+int run_eval(const std::vector<std::string>& args) {
+  EvalFlags f;
+  ArgParser p("eval", "Metrics of generated rooms against real rooms (docs/design/metrics.md), as a table and metrics.json.");
+  add_eval_flags(p, f);
+  if (!p.parse(args)) return 0;
+  check_eval_flags(f);
+  eval::EvalConfig cfg;
+  cfg.metrics = eval::parse_metric_list(f.metrics_text);
+  if (!f.room_type.empty()) f.room_type = data::canonical_room_type(f.room_type);
+  auto progress = [&](const std::string& s) {
+    if (!f.quiet) std::cerr << s << std::endl;
+  };
+
+  eval::RoomSetSpec real_spec = eval::parse_room_set(f.real_text, "--real");
+  eval::RoomSetSpec gen_spec = eval::parse_room_set(f.gen_text, "--gen");
+  progress("eval: loading real rooms from " + real_spec.text());
+  data::LoadOptions load;
+  load.room_type = f.room_type;
+  load.progress = !f.quiet;
+  load.models_csv = f.models_csv;
+  load.categories_csv = f.categories_csv;
+  eval::RoomSet real = eval::load_room_set(real_spec, load, "--real");
+  if (f.room_type.empty()) f.room_type = real.room_type;
+  if (f.room_type.empty()) throw UsageError("eval: cannot tell the room type of " + real_spec.text() + "; give --room-type");
+  progress("eval: loading generated rooms from " + gen_spec.text());
+  load.room_type = f.room_type;
+  eval::RoomSet gen = eval::load_room_set(gen_spec, load, "--gen");
+  progress("eval: " + std::to_string(real.rooms.size()) + " real and " + std::to_string(gen.rooms.size()) + " generated " +
+           f.room_type + " rooms");
+
+  const std::vector<data::Room> real_test = test_split_rooms(real_spec, real);
+
+  const data::Vocab& vocab = data::builtin_vocab(f.room_type);
   eval::EvalInputs in;
   in.real = &real.rooms;
   in.gen = &gen.rooms;
@@ -174,36 +203,30 @@ int run_eval(const std::vector<std::string>& args) {
   if (want_rel) {
     std::string path;
     try {
-      path = relation::find_relation_config(room_type, rel_config, config_search_dirs());
+      path = relation::find_relation_config(f.room_type, f.rel_config, config_search_dirs());
     } catch (const InputError& e) {
       // Asked for explicitly: fatal. Part of "all": the table says why it is missing.
-      if (!rel_config.empty() || metrics_text != "all") throw;
+      if (!f.rel_config.empty() || f.metrics_text != "all") throw;
       progress(std::string("eval: warning: no relation config, compliance skipped: ") + e.what());
     }
     if (!path.empty()) extractor = std::make_unique<relation::RelationExtractor>(relation::load_relation_config(path));
     in.extractor = extractor.get();
-    attach_input_graphs(graphs, sep, real, gen, real_spec, extractor.get(), &records, &by_uid, &in);
-  } else if (!graphs.empty()) {
+    attach_input_graphs(f.graphs, f.sep, real, gen, real_spec, extractor.get(), &records, &by_uid, &in);
+  } else if (!f.graphs.empty()) {
     progress("eval: warning: --graphs ignored, relations not in --metrics");
   }
 
-  cfg.seed = uint64_t(seed);
-  cfg.sca.seeds = sca_seeds;
-  cfg.sca.epochs = sca_epochs;
-  cfg.kid_subsets = kid_subsets;
-  cfg.fd_dims = fd_dims;
-  cfg.sample_separator = sep;
-  cfg.reference_column = !no_reference;
+  set_eval_numbers(f, &cfg);
   cfg.log = progress;
 
   eval::EvalReport rep = eval::evaluate(in, cfg);
   std::cout << "generated: " << gen_spec.text() << " (" << gen.rooms.size() << " rooms)\n"
             << "real:      " << real_spec.text() << " (" << real.rooms.size() << " rooms)\n\n"
-            << eval::format_report(rep, "generated", no_reference ? "-" : "real");
-  if (!json_path.empty()) {
+            << eval::format_report(rep, "generated", f.no_reference ? "-" : "real");
+  if (!f.json_path.empty()) {
     rep.json["command"] = args;
-    write_json_atomic(json_path, rep.json);
-    progress("eval: wrote " + json_path);
+    write_json_atomic(f.json_path, rep.json);
+    progress("eval: wrote " + f.json_path);
   }
   return 0;
 }
