@@ -124,6 +124,115 @@ void bench_linear_b1(int64_t M, int64_t in, int64_t out, Rng& rng, std::vector<R
   rows.push_back(r);
 }
 
+// Every linear shape of a batch-1 denoiser forward (fused QKV, out/Q projections,
+// context K/V, FFN in and out).
+void bench_linear_b1_shapes(bool quick, Rng& rng, std::vector<Row>& rows) {
+  const int64_t b1[][3] = {{32, 256, 768}, {32, 256, 256}, {64, 256, 512}, {32, 256, 1024}, {32, 1024, 256}};
+  for (auto& s : b1)
+    if (!quick || s[2] == 768) bench_linear_b1(s[0], s[1], s[2], rng, rows);
+}
+
+// Attention-sized batched products: (B·H) × [32×32]·[32×64] (docs/design/performance.md §2).
+void bench_bmm(Rng& rng, std::vector<Row>& rows) {
+  const int64_t batch = 64 * 8, m = 32, k = 32, n = 64;
+  Var a(rnd({batch, m, k}, rng)), bb(rnd({batch, k, n}, rng));
+  Tensor c({batch, m, n});
+  Row r{"bmm", "512 x [32x32]x[32x64]", 2.0 * batch * m * k * n, 0, {}, {}};
+  r.ours = time_median([&] { NoGradGuard ng; bmm(a, bb); }, 3, repeats * 4, budget_s);
+  r.eigen = time_median([&] { eigen_baseline::batched(a.value().data(), bb.value().data(), c.data(), batch, m, k, n); },
+                        3, repeats * 4, budget_s);
+  print_row(r);
+  rows.push_back(r);
+}
+
+// Fused attention forward + backward, cross-attention shape of the reference
+// denoiser: B=64, N=32 queries, M=64 keys, 8 heads × 32.
+void bench_attention(Rng& rng, std::vector<Row>& rows) {
+  const int64_t B = 64, N = 32, M = 64, H = 8, D = 32, C = H * D;
+  Var q(rnd({B, N, C}, rng), true), k(rnd({B, M, C}, rng), true), v(rnd({B, M, C}, rng), true);
+  Tensor dout = rnd({B, N, C}, rng), out({B, N, C}), dq({B, N, C}), dk({B, M, C}), dv({B, M, C});
+  // QKᵀ, PV forward; dP, dV, dQ, dK backward: 6 products of 2·N·M·D per (b, h).
+  Row r{"attention.fwd+bwd", "B=64 N=32 M=64 H=8 D=32", 6.0 * 2 * B * H * N * M * D, 0, {}, {}};
+  r.ours = time_median([&] {
+    Var o = attention(q, k, v, static_cast<int>(H));
+    o.backward(dout);
+  }, 3, repeats * 2, budget_s);
+  r.eigen = time_median([&] {
+    eigen_baseline::attention_fwd_bwd(q.value().data(), k.value().data(), v.value().data(), dout.data(),
+                                      out.data(), dq.data(), dk.data(), dv.data(), B, N, M, H, D);
+  }, 3, repeats * 2, budget_s);
+  print_row(r);
+  rows.push_back(r);
+}
+
+// Layer norm with affine over 64·32 rows of width 256 (memory-bound: GB/s).
+void bench_layer_norm(Rng& rng, std::vector<Row>& rows) {
+  const int64_t R = 64 * 32, C = 256;
+  Var x(rnd({R, C}, rng)), g(rnd({C}, rng)), b(rnd({C}, rng));
+  Tensor y({R, C});
+  Row r{"layer_norm.forward", "R=2048 C=256", 0, 2.0 * R * C * 4, {}, {}};
+  r.ours = time_median([&] { NoGradGuard ng; layer_norm(x, g, b); }, 3, repeats * 4, budget_s);
+  r.eigen = time_median([&] { eigen_baseline::layer_norm(x.value().data(), g.value().data(), b.value().data(), y.data(), R, C); },
+                        3, repeats * 4, budget_s);
+  print_row(r);
+  rows.push_back(r);
+}
+
+// AdamW step over 5.4 M parameters (the reference denoiser's size).
+void bench_adamw(Rng& rng, std::vector<Row>& rows) {
+  const int64_t n = 5418528;
+  nn::AdamWConfig cfg;
+  cfg.lr = 1e-4;
+  cfg.weight_decay = 0.02;
+  nn::ParamBuffer params({{"p", Var(rnd({n}, rng), true)}});
+  params.grads().copy_from(rnd({n}, rng));
+  nn::AdamW opt(params, cfg);
+  Tensor ep = rnd({n}, rng), eg = rnd({n}, rng), em = Tensor::zeros({n}), ev = Tensor::zeros({n});
+  int step = 0;
+  // p, g, m, v read and p, m, v written: 7 floats of traffic per parameter.
+  Row r{"adamw.step", "5.4 M params", 0, 7.0 * 4 * n, {}, {}};
+  r.ours = time_median([&] { opt.step(); }, 3, repeats * 2, budget_s);
+  r.eigen = time_median([&] { eigen_baseline::adamw(ep.data(), eg.data(), em.data(), ev.data(), n, 1e-4f, 0.9f, 0.999f, 1e-8f, 0.02f, ++step); },
+                        3, repeats * 2, budget_s);
+  print_row(r);
+  rows.push_back(r);
+}
+
+// The acceptance figures (median ratio over the linear shapes, the AdamW step)
+// and, with --json, every row.
+void report_bench_ops(const std::vector<Row>& rows, int threads, const std::string& json_path) {
+  std::vector<double> fr, br;
+  for (const auto& r : rows) {
+    if (r.group == "linear.forward") fr.push_back(r.eigen.median_s / r.ours.median_s);
+    if (r.group == "linear.backward") br.push_back(r.eigen.median_s / r.ours.median_s);
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
+  };
+  const double adamw_ms = rows.back().ours.median_s * 1e3;
+  std::printf("\nsummary: linear forward median ratio %.3f, linear backward median ratio %.3f "
+              "(target >= 0.90); adamw step %.2f ms over 5.4 M params (target <= 6 ms)\n",
+              median(fr), median(br), adamw_ms);
+  if (!json_path.empty()) {
+    nlohmann::json j;
+    j["threads"] = threads;
+    j["gemm_kernels"] = gemm_kernels::level_name();
+    j["fma_peak_gflops"] = peak_gflops;
+    for (const auto& r : rows) {
+      nlohmann::json row = {{"op", r.group}, {"shape", r.shape}, {"ours_median_s", r.ours.median_s},
+                            {"eigen_median_s", r.eigen.median_s}, {"flops", r.flops}, {"bytes", r.bytes},
+                            {"ratio", r.eigen.median_s / r.ours.median_s}};
+      if (r.flops > 0 && peak_gflops > 0) row["peak_fraction"] = r.flops / r.ours.median_s * 1e-9 / peak_gflops;
+      j["rows"].push_back(row);
+    }
+    j["summary"] = {{"linear_forward_median_ratio", median(fr)},
+                    {"linear_backward_median_ratio", median(br)},
+                    {"adamw_step_ms", adamw_ms}};
+    write_json_atomic(json_path, j);
+  }
+}
+
 int run_bench_ops(const std::vector<std::string>& args) {
   std::string json_path;
   int threads = 2;
@@ -156,108 +265,12 @@ int run_bench_ops(const std::vector<std::string>& args) {
   for (int64_t d : ds)
     for (int64_t m : ms) bench_linear(m, d, rng, rows);
 
-  // Every linear shape of a batch-1 denoiser forward (fused QKV, out/Q projections,
-  // context K/V, FFN in and out).
-  {
-    const int64_t b1[][3] = {{32, 256, 768}, {32, 256, 256}, {64, 256, 512}, {32, 256, 1024}, {32, 1024, 256}};
-    for (auto& s : b1)
-      if (!quick || s[2] == 768) bench_linear_b1(s[0], s[1], s[2], rng, rows);
-  }
-
-  // Attention-sized batched products: (B·H) × [32×32]·[32×64] (docs/design/performance.md §2).
-  {
-    const int64_t batch = 64 * 8, m = 32, k = 32, n = 64;
-    Var a(rnd({batch, m, k}, rng)), bb(rnd({batch, k, n}, rng));
-    Tensor c({batch, m, n});
-    Row r{"bmm", "512 x [32x32]x[32x64]", 2.0 * batch * m * k * n, 0, {}, {}};
-    r.ours = time_median([&] { NoGradGuard ng; bmm(a, bb); }, 3, repeats * 4, budget_s);
-    r.eigen = time_median([&] { eigen_baseline::batched(a.value().data(), bb.value().data(), c.data(), batch, m, k, n); },
-                          3, repeats * 4, budget_s);
-    print_row(r);
-    rows.push_back(r);
-  }
-  // Fused attention forward + backward, cross-attention shape of the reference
-  // denoiser: B=64, N=32 queries, M=64 keys, 8 heads × 32.
-  {
-    const int64_t B = 64, N = 32, M = 64, H = 8, D = 32, C = H * D;
-    Var q(rnd({B, N, C}, rng), true), k(rnd({B, M, C}, rng), true), v(rnd({B, M, C}, rng), true);
-    Tensor dout = rnd({B, N, C}, rng), out({B, N, C}), dq({B, N, C}), dk({B, M, C}), dv({B, M, C});
-    // QKᵀ, PV forward; dP, dV, dQ, dK backward: 6 products of 2·N·M·D per (b, h).
-    Row r{"attention.fwd+bwd", "B=64 N=32 M=64 H=8 D=32", 6.0 * 2 * B * H * N * M * D, 0, {}, {}};
-    r.ours = time_median([&] {
-      Var o = attention(q, k, v, static_cast<int>(H));
-      o.backward(dout);
-    }, 3, repeats * 2, budget_s);
-    r.eigen = time_median([&] {
-      eigen_baseline::attention_fwd_bwd(q.value().data(), k.value().data(), v.value().data(), dout.data(),
-                                        out.data(), dq.data(), dk.data(), dv.data(), B, N, M, H, D);
-    }, 3, repeats * 2, budget_s);
-    print_row(r);
-    rows.push_back(r);
-  }
-  // Layer norm with affine over 64·32 rows of width 256 (memory-bound: GB/s).
-  {
-    const int64_t R = 64 * 32, C = 256;
-    Var x(rnd({R, C}, rng)), g(rnd({C}, rng)), b(rnd({C}, rng));
-    Tensor y({R, C});
-    Row r{"layer_norm.forward", "R=2048 C=256", 0, 2.0 * R * C * 4, {}, {}};
-    r.ours = time_median([&] { NoGradGuard ng; layer_norm(x, g, b); }, 3, repeats * 4, budget_s);
-    r.eigen = time_median([&] { eigen_baseline::layer_norm(x.value().data(), g.value().data(), b.value().data(), y.data(), R, C); },
-                          3, repeats * 4, budget_s);
-    print_row(r);
-    rows.push_back(r);
-  }
-  // AdamW step over 5.4 M parameters (the reference denoiser's size).
-  {
-    const int64_t n = 5418528;
-    nn::AdamWConfig cfg;
-    cfg.lr = 1e-4;
-    cfg.weight_decay = 0.02;
-    nn::ParamBuffer params({{"p", Var(rnd({n}, rng), true)}});
-    params.grads().copy_from(rnd({n}, rng));
-    nn::AdamW opt(params, cfg);
-    Tensor ep = rnd({n}, rng), eg = rnd({n}, rng), em = Tensor::zeros({n}), ev = Tensor::zeros({n});
-    int step = 0;
-    // p, g, m, v read and p, m, v written: 7 floats of traffic per parameter.
-    Row r{"adamw.step", "5.4 M params", 0, 7.0 * 4 * n, {}, {}};
-    r.ours = time_median([&] { opt.step(); }, 3, repeats * 2, budget_s);
-    r.eigen = time_median([&] { eigen_baseline::adamw(ep.data(), eg.data(), em.data(), ev.data(), n, 1e-4f, 0.9f, 0.999f, 1e-8f, 0.02f, ++step); },
-                          3, repeats * 2, budget_s);
-    print_row(r);
-    rows.push_back(r);
-  }
-
-  // The acceptance figures: median ratio over the linear shapes.
-  std::vector<double> fr, br;
-  for (const auto& r : rows) {
-    if (r.group == "linear.forward") fr.push_back(r.eigen.median_s / r.ours.median_s);
-    if (r.group == "linear.backward") br.push_back(r.eigen.median_s / r.ours.median_s);
-  }
-  auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
-  };
-  const double adamw_ms = rows.back().ours.median_s * 1e3;
-  std::printf("\nsummary: linear forward median ratio %.3f, linear backward median ratio %.3f "
-              "(target >= 0.90); adamw step %.2f ms over 5.4 M params (target <= 6 ms)\n",
-              median(fr), median(br), adamw_ms);
-  if (!json_path.empty()) {
-    nlohmann::json j;
-    j["threads"] = threads;
-    j["gemm_kernels"] = gemm_kernels::level_name();
-    j["fma_peak_gflops"] = peak_gflops;
-    for (const auto& r : rows) {
-      nlohmann::json row = {{"op", r.group}, {"shape", r.shape}, {"ours_median_s", r.ours.median_s},
-                            {"eigen_median_s", r.eigen.median_s}, {"flops", r.flops}, {"bytes", r.bytes},
-                            {"ratio", r.eigen.median_s / r.ours.median_s}};
-      if (r.flops > 0 && peak_gflops > 0) row["peak_fraction"] = r.flops / r.ours.median_s * 1e-9 / peak_gflops;
-      j["rows"].push_back(row);
-    }
-    j["summary"] = {{"linear_forward_median_ratio", median(fr)},
-                    {"linear_backward_median_ratio", median(br)},
-                    {"adamw_step_ms", adamw_ms}};
-    write_json_atomic(json_path, j);
-  }
+  bench_linear_b1_shapes(quick, rng, rows);
+  bench_bmm(rng, rows);
+  bench_attention(rng, rows);
+  bench_layer_norm(rng, rows);
+  bench_adamw(rng, rows);
+  report_bench_ops(rows, threads, json_path);
   return 0;
 }
 
