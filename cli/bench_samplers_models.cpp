@@ -97,6 +97,85 @@ std::string pad(const std::string& s, size_t w) {
   return s + std::string(n < w ? w - n : 0, ' ');
 }
 
+// The metrics of one sampler's rooms against the reference rooms.
+eval::EvalReport score_rooms(const ModelsBenchOptions& o, const std::vector<std::string>& metrics, const SamplerRun& run,
+                             const std::vector<data::Room>& reference, const std::vector<data::Room>& rooms,
+                             const data::Vocab& vocab) {
+  eval::EvalInputs in;
+  in.real = &reference;
+  in.gen = &rooms;
+  in.vocab = &vocab;
+  in.real_source = o.real + ":" + o.ref_split;
+  in.gen_source = run.label;
+  eval::EvalConfig cfg;
+  cfg.metrics = metrics;
+  cfg.seed = o.seed;
+  cfg.sca.seeds = o.sca_seeds;
+  cfg.reference_column = false;
+  std::cerr << "bench samplers: " << run.label << ": scoring " << rooms.size() << " rooms\n";
+  return eval::evaluate(in, cfg);
+}
+
+// Per stage: wall ms and network slots per scene of one pipeline run over `scenes` scenes.
+nlohmann::json stage_timings_json(const infer::PipelineResult& r, size_t scenes) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& t : r.timings)
+    out.push_back({{"stage", diffusion::stage_name(t.stage)},
+                   {"ms_per_scene", 1000.0 * t.seconds / static_cast<double>(scenes)},
+                   // Slots the network ran on per scene (n_max unless trimmed, infer/pipeline.h).
+                   {"network_slots_per_scene", static_cast<double>(t.slots) / static_cast<double>(t.scenes)}});
+  return out;
+}
+
+// ms per scene over the first `scenes` requests at batch 1 (and their stage timings).
+double batch1_latency(const infer::ModelSet& models, const std::vector<infer::SceneRequest>& requests, int scenes,
+                      const SamplerRun& run, infer::PipelineOptions po, nlohmann::json* stages) {
+  std::vector<infer::SceneRequest> few(requests.begin(), requests.begin() + std::min<size_t>(scenes, requests.size()));
+  po.batch = 1;
+  std::cerr << "bench samplers: " << run.label << ": " << few.size() << " scenes at batch 1\n";
+  const infer::PipelineResult r1 = infer::run_pipeline(models, few, po);
+  *stages = stage_timings_json(r1, few.size());
+  return 1000.0 * r1.seconds / static_cast<double>(few.size());
+}
+
+// Every metric row of a report: value, std (null when not finite), scale, substitute.
+nlohmann::json metrics_json(const eval::EvalReport& rep) {
+  nlohmann::json jm;
+  for (const auto& row : rep.rows)
+    jm[row.key] = {{"value", std::isfinite(row.gen) ? nlohmann::json(row.gen) : nlohmann::json(nullptr)},
+                   {"std", std::isfinite(row.gen_std) ? nlohmann::json(row.gen_std) : nlohmann::json(nullptr)},
+                   {"scale", row.scale},
+                   {"substitute", row.substitute}};
+  return jm;
+}
+
+// The table: one column per sampler, time rows first, then every metric row.
+void print_sampler_table(const std::vector<std::pair<SamplerRun, eval::EvalReport>>& reports,
+                         const std::vector<std::pair<double, double>>& times, int batch, std::ostream& os) {
+  const size_t wl = 34, wc = 16;
+  os << "\n" << pad("", wl);
+  for (const auto& [run, rep] : reports) os << pad(run.label, wc);
+  os << "\n" << std::string(wl + wc * reports.size(), '-') << "\n";
+  os << pad("ms / scene, batch 1", wl);
+  for (const auto& t : times) os << pad(std::isfinite(t.first) ? fmt("%.1f", t.first) : "n/a", wc);
+  os << "\n" << pad("ms / scene, batch " + std::to_string(batch), wl);
+  for (const auto& t : times) os << pad(fmt("%.2f", t.second), wc);
+  os << "\n";
+  for (size_t i = 0; i < reports.front().second.rows.size(); ++i) {
+    const auto& r0 = reports.front().second.rows[i];
+    os << pad(r0.label + (r0.substitute ? " *" : "") + (r0.unit.empty() ? "" : " [" + r0.unit + "]"), wl);
+    for (const auto& [run, rep] : reports) {
+      const auto& r = rep.rows[i];
+      std::string cell = std::isfinite(r.gen) ? fmt("%.2f", r.gen * r.scale) : "n/a";
+      if (std::isfinite(r.gen_std)) cell += " ± " + fmt("%.2f", r.gen_std * r.scale);
+      os << pad(cell, wc);
+    }
+    os << "\n";
+  }
+  os << "* substitute metric (no pretrained network): comparable only within this tool\n";
+
+}
+
 }  // namespace
 
 nlohmann::json run_models_bench(const ModelsBenchOptions& o, std::ostream& os) {
@@ -142,52 +221,19 @@ nlohmann::json run_models_bench(const ModelsBenchOptions& o, std::ostream& os) {
     // Batch 1: the latency a user waits for one scene.
     double ms_b1 = std::nan("");
     nlohmann::json stages_b1 = nlohmann::json::array();
-    if (o.batch1_scenes > 0) {
-      std::vector<infer::SceneRequest> few(requests.begin(),
-                                           requests.begin() + std::min<size_t>(o.batch1_scenes, requests.size()));
-      po.batch = 1;
-      std::cerr << "bench samplers: " << run.label << ": " << few.size() << " scenes at batch 1\n";
-      const infer::PipelineResult r1 = infer::run_pipeline(*models, few, po);
-      ms_b1 = 1000.0 * r1.seconds / static_cast<double>(few.size());
-      for (const auto& t : r1.timings)
-        stages_b1.push_back({{"stage", diffusion::stage_name(t.stage)},
-                             {"ms_per_scene", 1000.0 * t.seconds / static_cast<double>(few.size())},
-                             {"network_slots_per_scene", static_cast<double>(t.slots) / static_cast<double>(t.scenes)}});
-    }
+    if (o.batch1_scenes > 0) ms_b1 = batch1_latency(*models, requests, o.batch1_scenes, run, po, &stages_b1);
 
     // Batched: throughput, and the rooms the metrics score.
     po.batch = o.batch;
     std::cerr << "bench samplers: " << run.label << ": " << requests.size() << " scenes at batch " << o.batch << "\n";
     const infer::PipelineResult rb = infer::run_pipeline(*models, requests, po);
     const double ms_bb = 1000.0 * rb.seconds / static_cast<double>(requests.size());
-    nlohmann::json stages_bb = nlohmann::json::array();
-    for (const auto& t : rb.timings)
-      stages_bb.push_back({{"stage", diffusion::stage_name(t.stage)},
-                           {"ms_per_scene", 1000.0 * t.seconds / static_cast<double>(requests.size())},
-                           // Slots the network ran on per scene (n_max unless trimmed, infer/pipeline.h).
-                           {"network_slots_per_scene", static_cast<double>(t.slots) / static_cast<double>(t.scenes)}});
+    const nlohmann::json stages_bb = stage_timings_json(rb, requests.size());
     if (!o.out_dir.empty()) write_text_atomic(o.out_dir + "/" + run.label + ".json", data::rooms_to_document(rb.rooms, models->room_type()));
 
-    eval::EvalInputs in;
-    in.real = &reference;
-    in.gen = &rb.rooms;
-    in.vocab = &models->vocab();
-    in.real_source = o.real + ":" + o.ref_split;
-    in.gen_source = run.label;
-    eval::EvalConfig cfg;
-    cfg.metrics = metrics;
-    cfg.seed = o.seed;
-    cfg.sca.seeds = o.sca_seeds;
-    cfg.reference_column = false;
-    std::cerr << "bench samplers: " << run.label << ": scoring " << rb.rooms.size() << " rooms\n";
-    eval::EvalReport rep = eval::evaluate(in, cfg);
+    eval::EvalReport rep = score_rooms(o, metrics, run, reference, rb.rooms, models->vocab());
 
-    nlohmann::json jm;
-    for (const auto& row : rep.rows)
-      jm[row.key] = {{"value", std::isfinite(row.gen) ? nlohmann::json(row.gen) : nlohmann::json(nullptr)},
-                     {"std", std::isfinite(row.gen_std) ? nlohmann::json(row.gen_std) : nlohmann::json(nullptr)},
-                     {"scale", row.scale},
-                     {"substitute", row.substitute}};
+    const nlohmann::json jm = metrics_json(rep);
     jruns.push_back({{"sampler", run.label},
                      {"config", diffusion::describe(run.config)},
                      {"ms_per_scene_batch1", std::isfinite(ms_b1) ? nlohmann::json(ms_b1) : nlohmann::json(nullptr)},
@@ -201,28 +247,7 @@ nlohmann::json run_models_bench(const ModelsBenchOptions& o, std::ostream& os) {
     reports.emplace_back(run, std::move(rep));
   }
 
-  // The table: one column per sampler, time rows first, then every metric row.
-  const size_t wl = 34, wc = 16;
-  os << "\n" << pad("", wl);
-  for (const auto& [run, rep] : reports) os << pad(run.label, wc);
-  os << "\n" << std::string(wl + wc * reports.size(), '-') << "\n";
-  os << pad("ms / scene, batch 1", wl);
-  for (const auto& t : times) os << pad(std::isfinite(t.first) ? fmt("%.1f", t.first) : "n/a", wc);
-  os << "\n" << pad("ms / scene, batch " + std::to_string(o.batch), wl);
-  for (const auto& t : times) os << pad(fmt("%.2f", t.second), wc);
-  os << "\n";
-  for (size_t i = 0; i < reports.front().second.rows.size(); ++i) {
-    const auto& r0 = reports.front().second.rows[i];
-    os << pad(r0.label + (r0.substitute ? " *" : "") + (r0.unit.empty() ? "" : " [" + r0.unit + "]"), wl);
-    for (const auto& [run, rep] : reports) {
-      const auto& r = rep.rows[i];
-      std::string cell = std::isfinite(r.gen) ? fmt("%.2f", r.gen * r.scale) : "n/a";
-      if (std::isfinite(r.gen_std)) cell += " ± " + fmt("%.2f", r.gen_std * r.scale);
-      os << pad(cell, wc);
-    }
-    os << "\n";
-  }
-  os << "* substitute metric (no pretrained network): comparable only within this tool\n";
+  print_sampler_table(reports, times, o.batch, os);
 
   return {{"models", o.models_dir},
           {"room_type", models->room_type()},
