@@ -9,15 +9,14 @@
 #include "cli/command.h"
 #include "cli/config_search.h"
 #include "cli/json_out.h"
+#include "cli/sample_input.h"
 #include "cli/sample_reports.h"
 #include "core/parallel.h"
 #include "data/augment.h"
-#include "infer/floor_plan_input.h"
 #include "infer/model_set.h"
 #include "infer/pipeline.h"
 #include "infer/sample_output.h"
 #include "infer/tasks.h"
-#include "relation/graph_json.h"
 #include "relation/relation_config.h"
 
 namespace caslayout::cli {
@@ -33,18 +32,15 @@ StageId parse_stage(const std::string& flag, const std::string& name) {
   throw UsageError(flag + ": unknown stage \"" + name + "\" (expected type, property, relation_latent or box)");
 }
 
-struct Flags {
-  std::string models, room, out = "out/samples", sampler = "unipc", split, format = "room", mesh = "obj";
-  std::string model_table, relations, graph, first_stage, last_stage, compliance_json;
-  int n = 1, steps = 0, seed = 0, batch = 16, threads = 1, limit = 0, keep_objects = -1, render_px = 256;
+struct Flags : RequestFlags {
+  std::string models, out = "out/samples", sampler = "unipc", format = "room", mesh = "obj";
+  std::string model_table, first_stage, last_stage, compliance_json;
+  int steps = 0, seed = 0, batch = 16, threads = 1, render_px = 256;
   int refine_steps = 40;
   int refine_restarts = infer::RefineOptions{}.restarts;
   double guidance = 1.0, layout_guidance = 0.0;
-  bool no_floor_plan = false, no_png = false, no_sheet = false, graph_from_room = false, no_complete = false;
-  bool add = false, quiet = false, no_clip = false, no_ties = false;
-  std::vector<std::string> keeps;
+  bool no_png = false, no_sheet = false, quiet = false, no_clip = false, no_ties = false;
 };
-
 const char* task_help(Task t) {
   switch (t) {
     case Task::Generate:
@@ -212,47 +208,6 @@ std::unique_ptr<infer::ModelSet> load_models(Task task, const Flags& f, const in
   return models;
 }
 
-// The rooms of --room (or the one empty room of --no-floor-plan); rooms the slots
-// cannot hold are skipped (as training drops them), with a note.
-std::vector<data::Room> read_rooms(Task task, const Flags& f, const infer::ModelSet& models, bool floor_plan) {
-  std::vector<data::Room> rooms = infer::read_task_rooms(f.room, {models.room_type(), f.split, f.limit});
-  if (task == Task::Generate) return rooms;
-  int skipped = 0;
-  std::vector<data::Room> fit = infer::rooms_that_fit(rooms, models.n_max(), models.m_max(), floor_plan, &skipped);
-  if (skipped && rooms.size() == 1)
-    throw InputError(SourceLoc{f.room, 0, 0, "room " + rooms[0].uid},
-                     std::to_string(rooms[0].objects.size()) + " objects do not fit the models' " +
-                         std::to_string(models.n_max()) + " slots");
-  if (skipped) std::cerr << "sample: " << skipped << " rooms skipped (more objects than the models' slots)\n";
-  return fit;
-}
-
-// The graphs of a graph task: each room's own (--graph-from-room) or the one --graph file.
-void read_graphs(const Flags& f, const infer::ModelSet& models, const relation::RelationExtractor& extractor,
-                 infer::TaskInput* ti) {
-  if (f.graph_from_room) {
-    ti->graphs = infer::graphs_from_rooms(ti->rooms, extractor);
-    return;
-  }
-  relation::GraphJsonResult gr = relation::read_graph_json(f.graph, extractor.rules());
-  for (const auto& w : gr.warnings) std::cerr << "warning: " << w << "\n";
-  gr.graph.room_type = models.room_type();
-  ti->graphs.push_back(std::make_shared<relation::RelationGraph>(std::move(gr.graph)));
-}
-
-infer::TaskInput task_input(Task task, const Flags& f, const infer::ModelSet& models) {
-  infer::TaskInput ti;
-  ti.task = task;
-  ti.floor_plan = !f.no_floor_plan;
-  ti.samples_per_room = f.n;
-  ti.keep_objects = f.keep_objects;
-  ti.complete_graph = !f.no_complete;
-  ti.add_objects = f.add;
-  for (const auto& k : f.keeps) ti.keeps.push_back(infer::parse_edit_keep(k));
-  ti.rooms = read_rooms(task, f, models, ti.floor_plan);
-  return ti;
-}
-
 // Flags -> models and rooms -> pipeline -> reports and files. Everything is read and
 // sampled before anything is written.
 int run_task(Task task, const std::vector<std::string>& args) {
@@ -265,7 +220,9 @@ int run_task(Task task, const std::vector<std::string>& args) {
   infer::PipelineOptions po = pipeline_options(task, f);
   const infer::OutputOptions oo = output_options(f);
   std::unique_ptr<infer::ModelSet> models = load_models(task, f, po);
-  infer::TaskInput ti = task_input(task, f, *models);
+  infer::TaskInput ti = task_input(task, f, *models, [](int skipped) {
+    std::cerr << "sample: " << skipped << " rooms skipped (more objects than the models' slots)\n";
+  });
 
   std::unique_ptr<relation::RelationExtractor> extractor;
   if (task == Task::Complete || task == Task::Graph) {

@@ -11,13 +11,12 @@
 #include "cli/command.h"
 #include "cli/config_search.h"
 #include "cli/json_out.h"
+#include "cli/sample_input.h"
 #include "core/error.h"
 #include "data/room_json.h"
-#include "infer/floor_plan_input.h"
 #include "infer/model_set.h"
 #include "infer/sample_check.h"
 #include "infer/tasks.h"
-#include "relation/graph_json.h"
 #include "relation/relation_config.h"
 
 namespace caslayout::cli {
@@ -25,43 +24,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using infer::Task;
-
-// The flags of the run being checked that rebuild its requests.
-struct RunFlags {
-  Task task;
-  std::string room, split, graph, relations;
-  int limit, n, keep_objects;
-  bool no_floor_plan, add, graph_from_room, no_complete, quiet;
-  std::vector<std::string> keeps;
-};
-
-// The run's task input, rebuilt as `caslayout sample` builds it.
-infer::TaskInput run_task_input(const RunFlags& f, const infer::ModelSet& ms) {
-  infer::TaskInput ti;
-  ti.task = f.task;
-  ti.floor_plan = !f.no_floor_plan;
-  ti.samples_per_room = f.n;
-  ti.keep_objects = f.keep_objects;
-  ti.complete_graph = !f.no_complete;
-  ti.add_objects = f.add;
-  for (const auto& k : f.keeps) ti.keeps.push_back(infer::parse_edit_keep(k));
-  ti.rooms = infer::read_task_rooms(f.room, {ms.room_type(), f.split, f.limit});
-  if (f.task != Task::Generate) {
-    int skipped = 0;
-    ti.rooms = infer::rooms_that_fit(ti.rooms, ms.n_max(), ms.m_max(), ti.floor_plan, &skipped);
-    if (skipped && !f.quiet) std::cerr << "sample check: " << skipped << " rooms skipped (as the run skipped them)\n";
-  }
-  if (f.task == Task::Graph) {
-    relation::RelationExtractor extractor(relation::resolve_relation_config(ms.room_type(), f.relations, config_search_dirs()));
-    if (f.graph_from_room) {
-      ti.graphs = infer::graphs_from_rooms(ti.rooms, extractor);
-    } else {
-      relation::GraphJsonResult gr = relation::read_graph_json(f.graph, extractor.rules());
-      ti.graphs.push_back(std::make_shared<relation::RelationGraph>(std::move(gr.graph)));
-    }
-  }
-  return ti;
-}
 
 // Every *.json of the folder is a sample; one that does not read is a violation
 // (a NaN is written as null and fails here, as does an unknown class). Returns those.
@@ -103,25 +65,25 @@ int run_check(const std::vector<std::string>& args) {
               "bit for bit (rearrange: the (class, size) multiset; complete: the given objects; graph: the graph's "
               "classes; edit: the --keep attributes) and the object count where it is fixed. Give the run's own "
               "flags. Exit 1 on any violation, each printed.");
-  std::string task_name, samples, models, room, split, graph, relations, json;
-  int limit = 0, n = 1, keep_objects = -1, max_print = 20;
-  bool no_floor_plan = false, add = false, graph_from_room = false, no_complete = false, quiet = false;
-  std::vector<std::string> keeps;
+  std::string task_name, samples, models, json;
+  int max_print = 20;
+  bool quiet = false;
+  RequestFlags rf;  // the run's
   p.option("--task", &task_name, "TASK", "the run's task: generate, rearrange, complete, graph or edit");
   p.option("--samples", &samples, "DIR", "the run's --out folder (its *.json sample files)");
   p.option("--models", &models, "DIR", "the run's model set");
-  p.option("--room", &room, "PATH", "the run's --room");
-  p.option("--split", &split, "SPLIT", "the run's --split");
-  p.option("--limit", &limit, "N", "the run's --limit");
-  p.option("--n", &n, "N", "the run's samples per room");
-  p.flag("--no-floor-plan", &no_floor_plan, "the run had --no-floor-plan");
-  p.option("--keep-objects", &keep_objects, "K", "complete: the run's --keep-objects");
-  p.option("--keep", &keeps, "SEL=ATTRS", "edit: the run's --keep (repeatable)");
-  p.flag("--add", &add, "edit: the run had --add");
-  p.option("--graph", &graph, "FILE", "graph: the run's --graph");
-  p.flag("--graph-from-room", &graph_from_room, "graph: the run had --graph-from-room");
-  p.flag("--no-complete", &no_complete, "graph: the run had --no-complete");
-  p.option("--relations", &relations, "FILE", "graph: the run's --relations");
+  p.option("--room", &rf.room, "PATH", "the run's --room");
+  p.option("--split", &rf.split, "SPLIT", "the run's --split");
+  p.option("--limit", &rf.limit, "N", "the run's --limit");
+  p.option("--n", &rf.n, "N", "the run's samples per room");
+  p.flag("--no-floor-plan", &rf.no_floor_plan, "the run had --no-floor-plan");
+  p.option("--keep-objects", &rf.keep_objects, "K", "complete: the run's --keep-objects");
+  p.option("--keep", &rf.keeps, "SEL=ATTRS", "edit: the run's --keep (repeatable)");
+  p.flag("--add", &rf.add, "edit: the run had --add");
+  p.option("--graph", &rf.graph, "FILE", "graph: the run's --graph");
+  p.flag("--graph-from-room", &rf.graph_from_room, "graph: the run had --graph-from-room");
+  p.flag("--no-complete", &rf.no_complete, "graph: the run had --no-complete");
+  p.option("--relations", &rf.relations, "FILE", "graph: the run's --relations");
   p.option("--json", &json, "FILE", "also write the counts and violations as JSON");
   p.option("--max-print", &max_print, "N", "print at most N violations (all go to --json)");
   p.flag("--quiet", &quiet, "print the summary line only");
@@ -134,28 +96,33 @@ int run_check(const std::vector<std::string>& args) {
   if (task_name.empty()) throw UsageError("--task TASK is required");
   if (samples.empty()) throw UsageError("--samples DIR is required");
   if (models.empty()) throw UsageError("--models DIR is required");
-  if (room.empty() && !no_floor_plan) throw UsageError("--room PATH is required (or --no-floor-plan)");
-  if (n <= 0) throw UsageError("--n expects a positive number of samples");
+  if (rf.room.empty() && !rf.no_floor_plan) throw UsageError("--room PATH is required (or --no-floor-plan)");
+  if (rf.n <= 0) throw UsageError("--n expects a positive number of samples");
   Task task;
   try {
     task = infer::parse_task(task_name);
   } catch (const InputError& e) {
     throw UsageError(std::string("--task: ") + e.what());
   }
-  if (task == Task::Graph && graph.empty() == !graph_from_room)
+  if (task == Task::Graph && rf.graph.empty() == !rf.graph_from_room)
     throw UsageError("graph: give exactly one of --graph FILE and --graph-from-room, as the run did");
 
   // Only the headers matter here (vocabulary, slots); the networks are not run.
   const std::unique_ptr<infer::ModelSet> ms = infer::ModelSet::load(models, infer::LoadModelsOptions{});
-  RunFlags rf{task, room, split, graph, relations, limit, n, keep_objects, no_floor_plan, add, graph_from_room,
-              no_complete, quiet, keeps};
-  const infer::TaskInput ti = run_task_input(rf, *ms);
+  infer::TaskInput ti = task_input(task, rf, *ms, [quiet](int skipped) {
+    if (!quiet) std::cerr << "sample check: " << skipped << " rooms skipped (as the run skipped them)\n";
+  });
+  if (task == Task::Graph) {
+    const relation::RelationExtractor extractor(
+        relation::resolve_relation_config(ms->room_type(), rf.relations, config_search_dirs()));
+    read_graphs(rf, *ms, extractor, &ti);
+  }
   infer::SampleCheckInput in;
   in.task = task;
   in.vocab = &ms->vocab();
   in.n_max = ms->n_max();
   in.m_max = ms->m_max();
-  in.keep_objects = keep_objects;
+  in.keep_objects = rf.keep_objects;
   in.requests = infer::make_requests(ti);
   in.inputs = ti.rooms;
   const std::vector<std::string> unreadable = read_samples(samples, ms->vocab(), &in.samples);
