@@ -200,6 +200,19 @@ try {
   check(await page.isChecked('#lock-all') === (sel === 0), 'the inspector shows the lock of the clicked object');
   await page.screenshot({ path: join(out, '3_completed.png') });
 
+  // Rearrange the rest: the locked object keeps its pose, the others their classes and sizes.
+  const beforeRe = await page.evaluate(() => JSON.parse(JSON.stringify(window.caslayout.state().room.objects)));
+  await page.click('#rearrange');
+  await waitDone('edit:');
+  const re = await page.evaluate(() => window.caslayout.state().samples.map((r) => r.objects));
+  check(re.every((objs) => objs.length === beforeRe.length &&
+    same(objs[0].translation, beforeRe[0].translation) && Math.abs(objs[0].angle - beforeRe[0].angle) < 1e-9 &&
+    objs.every((o, i) => o.label === beforeRe[i].label && same(o.half_size, beforeRe[i].half_size))),
+  `rearranging the rest keeps the locked object's pose and every class and size (${re.length} samples)`);
+  check(re.some((objs) => objs.slice(1).some((o, i) => !same(o.translation, beforeRe[i + 1].translation))),
+    'the unlocked objects moved');
+  await page.click('#undo');  // back to the completed room
+
   // Undo brings back the dragged room.
   await page.click('#undo');
   const undone = await page.evaluate((i) => window.caslayout.state().room.objects[i], pick.i);
