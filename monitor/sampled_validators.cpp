@@ -146,7 +146,7 @@ class LayoutValidator final : public train::SampledValidator {
       vae_ = std::make_unique<train::RelationVaeTask>(train::resolve_vae_config(cfg), data.vocab(),
                                                       data.normalizer().elements, init);
       box_ = std::make_unique<train::StageTask>(diffusion::stage_spec_by_name("box"), cfg.model,
-                                                train::stage_task_options(cfg), init);
+                                                train::stage_task_options(cfg, task_), init);
     }
     // The ablation's box stage reads a frozen VAE: its weights do not change while the stage trains.
     if (task_ == "box") vae_->load_model(CheckpointReader(out_dir_ + "/vae/model.ckpt"), "model");

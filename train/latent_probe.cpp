@@ -6,6 +6,7 @@
 #include "core/error.h"
 #include "data/json_cursor.h"
 #include "data/normalize.h"
+#include "diffusion/sampler_config.h"
 #include "diffusion/sampler_random.h"
 #include "diffusion/stage_spec.h"
 #include "relation/vae_model.h"
@@ -88,7 +89,12 @@ LatentProbeReport probe_latent_use(const TrainConfig& cfg_in, const std::string&
 
   Rng init(0);  // every weight is overwritten by the load
   RelationVaeTask vae(resolve_vae_config(cfg), data->vocab(), data->normalizer().elements, init);
-  StageTask box(diffusion::stage_spec_by_name("box"), cfg.model, stage_task_options(cfg), init);
+  // The box stage predicts what it was trained to predict, whatever the config says now.
+  StageTaskOptions sopt = stage_task_options(cfg, "cotrain");
+  const nlohmann::json::json_pointer pred("/task_header/box/diffusion/prediction");
+  if (meta.contains(pred) && meta.at(pred).is_string())
+    sopt.objective.prediction = diffusion::parse_prediction_type(meta.at(pred).get<std::string>());
+  StageTask box(diffusion::stage_spec_by_name("box"), cfg.model, sopt, init);
   CoTrainTask both(vae, box, 1.0, 1.0, CotrainLatent::Mean);
   both.load_model(reader, "model");
   both.set_training(false);
@@ -181,7 +187,7 @@ void add_x0_errors(StageTask& box, const StageTaskOptions& sopt, const StageObje
 
 LatentProbeReport probe_latents(RelationVaeTask& vae, StageTask& box, const TrainConfig& cfg, const TrainData& data,
                                 const LatentProbeOptions& opt) {
-  const StageTaskOptions sopt = stage_task_options(cfg);
+  const StageTaskOptions& sopt = box.options();
   LatentProbeReport rep;
   rep.modes = {"mean", "sample", "zero", "shuffled"};
   if (opt.mean_only) rep.modes.resize(1);

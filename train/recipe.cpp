@@ -132,7 +132,7 @@ RecipeTask make_recipe_task(const TrainConfig& cfg, const RecipeOptions& opt, co
     t.task = t.vae.get();
   }
   if (name != "vae") {
-    StageTaskOptions so = stage_task_options(cfg);
+    StageTaskOptions so = stage_task_options(cfg, name);
     so.furniture = data.normalizer().furniture;
     t.stage = std::make_unique<StageTask>(diffusion::stage_spec_by_name(name == "cotrain" ? "box" : name), cfg.model,
                                           so, init);

@@ -10,10 +10,10 @@
 
 namespace caslayout::train {
 
-StageTaskOptions stage_task_options(const TrainConfig& cfg) {
+StageTaskOptions stage_task_options(const TrainConfig& cfg, const std::string& task) {
   StageTaskOptions o;
   o.schedule = cfg.schedule;
-  o.objective = cfg.objective;
+  o.objective = cfg.objective_for(task);
   o.time_input = cfg.time_input;
   o.recon_weight = cfg.recon_weight;
   o.size_weight = cfg.size_weight;

@@ -46,7 +46,8 @@ struct StageTaskOptions {
   // The normaliser's furniture bounds (x̂0 back to metres); required by the geometric terms.
   std::optional<data::Bounds> furniture;
 };
-StageTaskOptions stage_task_options(const TrainConfig& cfg);
+// The options of stage `task` (type, property, relation_latent, box or cotrain).
+StageTaskOptions stage_task_options(const TrainConfig& cfg, const std::string& task);
 
 class StageTask : public TrainTask {
  public:
@@ -72,6 +73,7 @@ class StageTask : public TrainTask {
   const diffusion::StageSpec& spec() const { return spec_; }
   diffusion::StageDenoiser& denoiser() { return *net_; }
   const diffusion::Schedule& schedule() const { return schedule_; }
+  const StageTaskOptions& options() const { return opt_; }
 
  private:
   bool uses_layout_terms() const;

@@ -172,7 +172,7 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
     if (std::find(names.begin(), names.end(), k) == names.end())
       o.at(k).fail("unknown stage \"" + k + "\" (expected type, property, relation_latent, box, vae or cotrain)");
     JsonCursor s = o.at(k);
-    s.reject_unknown_keys({"steps", "batch_size", "init_vae", "cosine_restart_at"});
+    s.reject_unknown_keys({"steps", "batch_size", "init_vae", "cosine_restart_at", "prediction"});
     StageRun r;
     r.steps = get_int(s, "steps", 0, 1);
     if (!s.has("steps")) s.fail("expected \"steps\"");
@@ -184,6 +184,14 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
       if (k != "cotrain") s.at("init_vae").fail("only the cotrain stage starts from a trained VAE");
       if (r.init_vae != "" && r.init_vae != "vae")
         s.at("init_vae").fail("expected \"vae\" (start from the vae stage's weights) or \"\", got \"" + r.init_vae + "\"");
+    }
+    if (s.has("prediction")) {
+      if (k == "vae") s.at("prediction").fail("the vae stage is not a diffusion stage: it has no prediction");
+      try {
+        r.prediction = diffusion::parse_prediction_type(s.at("prediction").as_string());
+      } catch (const std::exception&) {
+        s.at("prediction").fail("expected epsilon, x0 or v, got " + data::json_excerpt(s.at("prediction").raw()));
+      }
     }
     c.stages[k] = r;
   }
@@ -266,6 +274,13 @@ const StageRun& TrainConfig::stage(const std::string& task) const {
 std::string TrainConfig::keep_best_for(const std::string& task) const {
   const auto it = keep_best.find(task);
   return it == keep_best.end() ? std::string() : it->second;
+}
+
+diffusion::ObjectiveConfig TrainConfig::objective_for(const std::string& task) const {
+  diffusion::ObjectiveConfig o = objective;
+  auto it = stages.find(task);
+  if (it != stages.end() && it->second.prediction) o.prediction = *it->second.prediction;
+  return o;
 }
 
 int TrainConfig::batch_size_for(const std::string& task) const {
@@ -361,6 +376,7 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
   for (const auto& [k, s] : c.stages) {
     stages[k] = {{"steps", s.steps}, {"batch_size", s.batch_size}};
     if (!s.init_vae.empty()) stages[k]["init_vae"] = s.init_vae;
+    if (s.prediction) stages[k]["prediction"] = diffusion::to_string(*s.prediction);
     if (s.cosine_restarts.size() == 1) stages[k]["cosine_restart_at"] = s.cosine_restarts.front();
     if (s.cosine_restarts.size() > 1) stages[k]["cosine_restart_at"] = s.cosine_restarts;
   }

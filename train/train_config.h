@@ -26,6 +26,7 @@
 //                "sample_seed", "keep_best"}}
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,11 @@ struct StageRun {
   // a `steps`-step run, as a run finished and resumed with more steps each time
   // (the living-room vae stage of the session-8 set: 8000, 12000, then 20000).
   std::vector<int64_t> cosine_restarts;
+  // What this stage's network predicts, when it differs from diffusion.prediction
+  // (JSON "prediction": epsilon, x0 or v). v-prediction weights high-noise x̂0 errors
+  // at (SNR + 1) instead of SNR, which makes the box stage read its relation latents
+  // where the layout's gist is decided (docs/training.md, "v-prediction ...").
+  std::optional<diffusion::PredictionType> prediction;
 };
 
 struct TrainConfig {
@@ -169,6 +175,8 @@ struct TrainConfig {
   // Steps of a task (InputError naming the config if the task has none).
   const StageRun& stage(const std::string& task) const;
   int batch_size_for(const std::string& task) const;
+  // diffusion.prediction with the stage's own "prediction" in its place, if it has one.
+  diffusion::ObjectiveConfig objective_for(const std::string& task) const;
 };
 
 // Reads and validates a training config; the model config it names is loaded too.

@@ -109,7 +109,7 @@ TEST_CASE("count-weighted shares of simulated ranks sum to the one-process loss 
   const int B = 5;
   for (const char* stage : {"type", "property"}) {
     Rng init(3);
-    StageTask task(diffusion::stage_spec_by_name(stage), cfg.model, stage_task_options(cfg), init);
+    StageTask task(diffusion::stage_spec_by_name(stage), cfg.model, stage_task_options(cfg, stage), init);
     task.set_training(true);
     nn::ParamBuffer params(task.parameters());
     const uint64_t noise_seed = derive_seed(cfg.seed, SeedStream::Noise, 11);

@@ -38,7 +38,7 @@ Tasks make_tasks(const std::string& name, const TrainConfig& cfg, const TrainDat
   }
   if (name != "vae") {
     t.stage = std::make_unique<StageTask>(diffusion::stage_spec_by_name(name == "cotrain" ? "box" : name), cfg.model,
-                                          stage_task_options(cfg), init);
+                                          stage_task_options(cfg, name), init);
     t.task = t.stage.get();
   }
   if (name == "cotrain") {

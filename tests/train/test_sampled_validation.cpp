@@ -51,7 +51,7 @@ struct Result {
 Result run_sampled(const TrainConfig& cfg, const TrainData& data, const std::string& dir, bool resume,
                    int64_t stop_at, const std::string& keep_best) {
   Rng init(1);
-  StageTask task(diffusion::stage_spec_by_name("type"), cfg.model, stage_task_options(cfg), init);
+  StageTask task(diffusion::stage_spec_by_name("type"), cfg.model, stage_task_options(cfg, "type"), init);
   ScriptedValidator v;
   std::atomic<bool> stop{false};
   RunOptions ro;

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "train/recipe.h"
+#include "train/stage_task.h"
 #include "train/train_config.h"
 #include "train_test_util.h"
 
@@ -137,4 +138,30 @@ TEST_CASE("train config: bad configs name the file, the field and the fix", "[tr
   REQUIRE(e.find("\"cosine\"") != std::string::npos);
   TrainConfig ok = load_train_config(write_config("nosteps", cfg("")));
   REQUIRE_THROWS_WITH(ok.stage("type"), Catch::Contains("\"steps\""));
+}
+
+TEST_CASE("train config: a stage may predict something other than diffusion.prediction", "[train][config]") {
+  const std::string model = testing::fixture("tiny_model.json");
+  auto cfg = [&](const std::string& stages) {
+    return "{\"room_type\": \"bedroom\", \"model\": \"" + model + "\", \"stages\": {" + stages + "}}";
+  };
+  const TrainConfig c = load_train_config(write_config(
+      "pred_ok", cfg("\"type\": {\"steps\": 10}, \"cotrain\": {\"steps\": 10, \"prediction\": \"v\"}")));
+  CHECK(c.objective_for("type").prediction == diffusion::PredictionType::Epsilon);
+  CHECK(c.objective_for("cotrain").prediction == diffusion::PredictionType::V);
+  CHECK(c.objective_for("relation_latent").prediction == diffusion::PredictionType::Epsilon);  // no entry
+  CHECK(stage_task_options(c, "cotrain").objective.prediction == diffusion::PredictionType::V);
+  CHECK(stage_task_options(c, "type").objective.prediction == diffusion::PredictionType::Epsilon);
+  // The resolved config keeps it, and reads back the same.
+  const nlohmann::json j = train_config_to_json(c);
+  CHECK(j["stages"]["cotrain"]["prediction"] == "v");
+  CHECK_FALSE(j["stages"]["type"].contains("prediction"));
+  // Bad values and the vae stage (no diffusion) name the field.
+  std::string e = error_of(write_config("pred_bad", cfg("\"cotrain\": {\"steps\": 10, \"prediction\": \"score\"}")));
+  CHECK(e.find("/stages/cotrain/prediction") != std::string::npos);
+  CHECK(e.find("epsilon, x0 or v") != std::string::npos);
+  e = error_of(write_config("pred_type", cfg("\"cotrain\": {\"steps\": 10, \"prediction\": 1}")));
+  CHECK(e.find("/stages/cotrain/prediction") != std::string::npos);
+  e = error_of(write_config("pred_vae", cfg("\"vae\": {\"steps\": 10, \"prediction\": \"v\"}")));
+  CHECK(e.find("/stages/vae/prediction") != std::string::npos);
 }

@@ -40,11 +40,11 @@ Run run_task(const std::string& name, const TrainConfig& cfg, const TrainData& d
   TrainTask* task = nullptr;
   if (name == "cotrain") {
     vae = std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, init);
-    stage = std::make_unique<StageTask>(diffusion::stage_spec(StageId::Box), cfg.model, stage_task_options(cfg), init);
+    stage = std::make_unique<StageTask>(diffusion::stage_spec(StageId::Box), cfg.model, stage_task_options(cfg, "box"), init);
     co = std::make_unique<CoTrainTask>(*vae, *stage, 1.0, 1.0, CotrainLatent::Sample);
     task = co.get();
   } else {
-    stage = std::make_unique<StageTask>(diffusion::stage_spec_by_name(name), cfg.model, stage_task_options(cfg), init);
+    stage = std::make_unique<StageTask>(diffusion::stage_spec_by_name(name), cfg.model, stage_task_options(cfg, name), init);
     task = stage.get();
   }
   std::atomic<bool> stop{false};
@@ -241,7 +241,7 @@ TEST_CASE("trainer: a non-finite loss writes a debug checkpoint and stops with a
   TrainConfig cfg = testing::tiny_config();
   TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{false, true, "", ""}, nullptr);
   Rng init(1);
-  StageTask stage(diffusion::stage_spec(StageId::Type), cfg.model, stage_task_options(cfg), init);
+  StageTask stage(diffusion::stage_spec(StageId::Type), cfg.model, stage_task_options(cfg, "type"), init);
   PoisonTask task(stage, 4);
   const std::string dir = testing::scratch_dir("nan");
   RunOptions ro;
