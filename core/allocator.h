@@ -1,7 +1,7 @@
 #pragma once
 // Caching allocator for tensor storage. Freed blocks go back to a per-size-class
-// free list and are reused; nothing is returned to the OS. On this machine a
-// first touch of fresh memory costs ~10 µs per 4 KiB page (docs/design/performance.md §1), so a
+// free list and are reused; nothing is returned to the OS. A first touch of
+// fresh memory costs ~10 µs per 4 KiB page (measured, docs/design/performance.md §1), so a
 // training or sampling loop whose shapes repeat must map no fresh memory after
 // its first iteration; pool_stats() lets tests and benchmarks prove that.
 #include <cstddef>

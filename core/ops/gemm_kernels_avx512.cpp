@@ -28,9 +28,9 @@ __mmask16 tail_mask(int64_t n) { return n >= 16 ? __mmask16(0xFFFF) : __mmask16(
 constexpr int kMr = 12;   // rows of a register tile
 constexpr int kNr = 32;   // columns of a register tile (two vectors)
 constexpr int64_t kKcNn = 256;
-// x·Wᵀ with at most this many rows takes gemm_small_tb (no packing of W): on
-// a Zen 5-class core 1.1-1.6x the packed path's speed for M = 16..128 (at M = 32,
-// K = 256: ~215 against ~155 GFLOP/s), about equal at M = 256.
+// x·Wᵀ with at most this many rows takes gemm_small_tb (no packing of W): it
+// measured 1.1-1.6x the packed path's speed for M = 16..128 and about equal at
+// M = 256 (the AVX-512 figures in docs/performance.md).
 constexpr int64_t kSmallMaxM = 128;
 // ... as long as the packed xᵀ (M·K floats) stays within 256 KiB of L2 beside the stream of W.
 constexpr int64_t kSmallMaxMK = 65536;
