@@ -100,8 +100,6 @@ if ! skipped graph; then
   log "graph-conditioned generation on $n_test test rooms"
   "$src/scripts/compliance_run.sh" --bin "$bin" --rooms "$n_test" "$models" "$data" "$room_type" "$out/graph" \
       > "$out/graph.txt" 2>&1 || { log "compliance run failed, see $out/graph.txt"; status=1; }
-  # The AABB IoU of the refined rooms (compliance_run.sh reports the exact OBB one).
-  [[ -d "$out/graph/refine/samples" ]] && eval_set "$out/graph/refine/samples" "$out/graph/refine_full.json"
 fi
 
 if ! skipped vae; then
@@ -161,7 +159,7 @@ if os.path.isdir(gr):
             continue
         o = c.get("overall", {})
         comp = 100.0 * o["satisfied"] / o["total"] if o.get("total") else None
-        full = load(os.path.join(gr, "refine_full.json")) if cfg == "refine" else load(os.path.join(gr, cfg, "eval.json"))
+        full = load(os.path.join(gr, cfg, "eval.json"))  # compliance_run.sh's iou,out eval: AABB and OBB
         ro, io = val(full, "r_out_exact")[0], val(full, "iou_aabb")[0]
         holds = comp is not None and comp >= bar
         if cfg == "refine":
@@ -175,7 +173,7 @@ if os.path.isdir(gr):
 accs = []
 for p in sorted(glob.glob(os.path.join(out, "vae_seed*.json"))):
     d = load(p)
-    a = d.get("overall", {}).get("accuracy") if isinstance(d.get("overall"), dict) else d.get("edge_accuracy")
+    a = d.get("edge_accuracy")
     if a is not None:
         accs.append(a)
 if accs:
