@@ -76,6 +76,9 @@ void add_task_flags(ArgParser& p, Task task, Flags& f) {
     p.flag("--graph-from-room", &f.graph_from_room,
            "use each room's own sparse relation graph (extracted), e.g. to measure compliance on real rooms");
     p.flag("--no-complete", &f.no_complete, "do not add objects the graph does not list");
+    p.flag("--room-sizes", &f.room_sizes,
+           "with --graph-from-room: keep each object's size from its room (the property stage only adds feature "
+           "codes), so the box stage is measured alone on the real objects and their graph");
     p.option("--compliance-json", &f.compliance_json, "FILE", "write the per-category compliance as JSON");
     p.option("--refine-steps", &f.refine_steps, "N",
              "relation refinement after sampling: at most N sweeps moving the graph's objects towards its edges "
@@ -145,6 +148,8 @@ void check_flags(Task task, Flags& f) {
     throw UsageError("give exactly one of --graph FILE and --graph-from-room");
   if (task == Task::Graph && f.graph_from_room && f.room.empty())
     throw UsageError("--graph-from-room needs --room");
+  if (task == Task::Graph && f.room_sizes && !f.graph_from_room)
+    throw UsageError("--room-sizes needs --graph-from-room (the sizes come from the rooms the graphs were taken from)");
   if (task == Task::Edit && f.keeps.empty()) throw UsageError("edit needs at least one --keep SEL=ATTRS");
   if (f.refine_steps < 0 || f.refine_steps > 10000)
     throw UsageError("--refine-steps expects a number of sweeps from 0 (off) to 10000, found " +

@@ -83,6 +83,7 @@ int run_check(const std::vector<std::string>& args) {
   p.option("--graph", &rf.graph, "FILE", "graph: the run's --graph");
   p.flag("--graph-from-room", &rf.graph_from_room, "graph: the run had --graph-from-room");
   p.flag("--no-complete", &rf.no_complete, "graph: the run had --no-complete");
+  p.flag("--room-sizes", &rf.room_sizes, "graph: the run had --room-sizes");
   p.option("--relations", &rf.relations, "FILE", "graph: the run's --relations");
   p.option("--json", &json, "FILE", "also write the counts and violations as JSON");
   p.option("--max-print", &max_print, "N", "print at most N violations (all go to --json)");

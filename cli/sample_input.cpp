@@ -35,6 +35,7 @@ infer::TaskInput task_input(infer::Task task, const RequestFlags& f, const infer
   ti.samples_per_room = f.n;
   ti.keep_objects = f.keep_objects;
   ti.complete_graph = !f.no_complete;
+  ti.graph_room_sizes = f.room_sizes;
   ti.add_objects = f.add;
   for (const auto& k : f.keeps) ti.keeps.push_back(infer::parse_edit_keep(k));
   ti.rooms = read_rooms(task, f, models, ti.floor_plan, note_skipped);

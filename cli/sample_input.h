@@ -16,7 +16,7 @@ namespace caslayout::cli {
 struct RequestFlags {
   std::string room, split, graph, relations;
   int limit = 0, n = 1, keep_objects = -1;
-  bool no_floor_plan = false, graph_from_room = false, no_complete = false, add = false;
+  bool no_floor_plan = false, graph_from_room = false, room_sizes = false, no_complete = false, add = false;
   std::vector<std::string> keeps;
 };
 

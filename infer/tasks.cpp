@@ -115,6 +115,13 @@ std::vector<SceneRequest> make_requests(const TaskInput& in) {
         base.graph = in.graphs.size() == 1 ? in.graphs[0] : in.graphs[ri];
         for (const auto& nd : base.graph->nodes) {
           if (nd.kind != relation::NodeKind::Furniture) continue;
+          if (in.graph_room_sizes) {
+            if (nd.source < 0 || nd.source >= static_cast<int>(room.objects.size()) ||
+                room.objects[nd.source].label != nd.label)
+              room_fail(room, "graph node \"" + nd.id + "\" is not an object of this room (room sizes need the room's own graph)");
+            base.objects.push_back({room.objects[nd.source], static_cast<uint8_t>(kKeepType | kKeepSize)});
+            continue;
+          }
           data::Object o;
           o.label = nd.label;
           base.objects.push_back({o, kKeepType});

@@ -46,6 +46,10 @@ struct TaskInput {
   // graph: one graph per room (graph_from_room) or one graph for every room.
   std::vector<std::shared_ptr<const relation::RelationGraph>> graphs;
   bool complete_graph = true;
+  // graph with one graph per room taken from it: keep each graph object's size from
+  // the room object it came from (S2 only adds feature codes), which measures the box
+  // stage alone, as the sampled validator does.
+  bool graph_room_sizes = false;
   std::vector<EditKeep> keeps;  // edit
   bool add_objects = false;     // edit
 };

@@ -51,6 +51,13 @@ grep -q "compliance" "$tmp/err" || fail "graph prints compliance"
 grep -q '"direction"' "$tmp/comp.json" || fail "compliance JSON per category"
 "$bin" sample edit "${common[@]}" --room "$rooms" --split test --limit 1 --keep all=type,size --out "$tmp/edi" 2>"$tmp/err" \
   || { cat "$tmp/err"; fail "edit"; }
+# The box stage alone on real objects: the room's graph and sizes; no type stage, sizes kept (checked below).
+"$bin" sample graph "${common[@]}" --room "$rooms" --split test --limit 2 --graph-from-room --room-sizes --no-complete \
+  --out "$tmp/grs" 2>"$tmp/err" || { cat "$tmp/err"; fail "graph --room-sizes"; }
+grep -q "stage type" "$tmp/err" && fail "graph --room-sizes does not run the type stage"
+"$bin" sample graph "${common[@]}" --room "$rooms" --graph "$tmp/plan.json" --room-sizes --out "$tmp/x" >/dev/null 2>"$tmp/err"; rc=$?
+[[ $rc -eq 2 ]] || fail "--room-sizes without --graph-from-room exits 2 (got $rc)"
+grep -q -- "--room-sizes needs --graph-from-room" "$tmp/err" || { cat "$tmp/err"; fail "names --room-sizes"; }
 
 # sample check: the runs above keep what their tasks keep; a sample whose kept size
 # was edited, or that is missing, fails with exit 1 and is named.
@@ -65,6 +72,8 @@ grep -q "all invariants hold" "$tmp/chk" || fail "check prints the verdict"
   || { cat "$tmp/chk"; fail "check graph holds"; }
 "$bin" sample check --task edit "${chk[@]}" --limit 1 --keep all=type,size --samples "$tmp/edi" >"$tmp/chk" 2>&1 \
   || { cat "$tmp/chk"; fail "check edit holds"; }
+"$bin" sample check --task graph "${chk[@]}" --limit 2 --graph-from-room --room-sizes --no-complete --samples "$tmp/grs" \
+  >"$tmp/chk" 2>&1 || { cat "$tmp/chk"; fail "check graph --room-sizes holds (sizes kept)"; }
 "$bin" sample check --task generate "${chk[@]}" --limit 2 --n 2 --samples "$tmp/gen" >"$tmp/chk" 2>&1 \
   || { cat "$tmp/chk"; fail "check generate holds"; }
 # The edit kept sizes, so checking it as a rearrangement of the same room holds too;

@@ -131,6 +131,40 @@ TEST_CASE("tasks: graph keeps the graph's objects in order; --no-complete adds n
   }
 }
 
+TEST_CASE("tasks: graph with room sizes keeps every object's size; no type or relation-latent stage runs", "[infer]") {
+  const ModelSet& ms = testing::tiny_models();
+  relation::RelationExtractor ex = extractor();
+  TaskInput ti;
+  ti.task = Task::Graph;
+  ti.rooms = testing::sample_bedrooms("test", 2);
+  ti.graphs = graphs_from_rooms(ti.rooms, ex);
+  ti.complete_graph = false;
+  ti.graph_room_sizes = true;
+  auto res = run_pipeline(ms, make_requests(ti), options());
+  REQUIRE(res.rooms.size() == 2);
+  for (size_t k = 0; k < 2; ++k) {
+    REQUIRE(res.rooms[k].objects.size() == ti.rooms[k].objects.size());
+    for (size_t i = 0; i < ti.rooms[k].objects.size(); ++i) {
+      const data::Obb& a = res.rooms[k].objects[i].obb;
+      const data::Obb& b = ti.rooms[k].objects[i].obb;
+      CHECK(res.rooms[k].objects[i].label == ti.rooms[k].objects[i].label);
+      CHECK(a.hx == Approx(b.hx).margin(1e-6));
+      CHECK(a.hy == Approx(b.hy).margin(1e-6));
+      CHECK(a.hz == Approx(b.hz).margin(1e-6));
+    }
+  }
+  for (const auto& t : res.timings) {
+    CHECK(t.stage != StageId::Type);
+    CHECK(t.stage != StageId::RelationLatent);
+  }
+  // A graph that is not the room's own cannot take the room's sizes.
+  ti.graphs = {ti.graphs[0]};
+  ti.rooms = {ti.rooms[0]};
+  REQUIRE(ti.rooms[0].objects.size() >= 2);
+  ti.rooms[0].objects.resize(1);
+  CHECK(error_of([&] { make_requests(ti); }).find("not an object of this room") != std::string::npos);
+}
+
 TEST_CASE("tasks: a graph JSON (LLM form) with elements drives the sampler; bad graphs are errors", "[infer]") {
   const ModelSet& ms = testing::tiny_models();
   relation::RelationExtractor ex = extractor();
