@@ -18,6 +18,7 @@
 #include "infer/model_set.h"
 #include "infer/pipeline.h"
 #include "infer/scene_request.h"
+#include "monitor/size_metrics.h"
 #include "relation/vae_eval.h"
 #include "train/latent_probe.h"
 #include "train/stage_task.h"
@@ -263,55 +264,30 @@ class TypeValidator final : public train::SampledValidator {
 
 // ---- property -------------------------------------------------------------------------
 
-// Log half extents of every train object, by class.
-using SizeTable = std::map<std::string, std::vector<std::array<double, 3>>>;
-
-std::array<double, 3> log_size(const data::Object& o) {
-  auto l = [](double h) { return std::log(std::max(h, 1e-3)); };
-  return {l(o.obb.hx), l(o.obb.hy), l(o.obb.hz)};
-}
-
-// Mean over objects of the distance to the nearest train size of the same class
-// (mean |Δ ln half extent| over the three axes). Objects of a class the train rooms
-// never show are skipped.
-double size_error(const std::vector<data::Room>& rooms, const SizeTable& table) {
-  double sum = 0;
-  int64_t n = 0;
-  for (const auto& r : rooms)
-    for (const auto& o : r.objects) {
-      const auto it = table.find(o.label);
-      if (it == table.end()) continue;
-      const std::array<double, 3> s = log_size(o);
-      double best = 1e30;
-      for (const auto& t : it->second)
-        best = std::min(best, (std::fabs(s[0] - t[0]) + std::fabs(s[1] - t[1]) + std::fabs(s[2] - t[2])) / 3.0);
-      sum += best;
-      ++n;
-    }
-  return n ? sum / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN();
-}
-
 class PropertyValidator final : public train::SampledValidator {
  public:
   PropertyValidator(const train::TrainConfig& cfg, const train::TrainData& data, const std::string& out_dir)
       : cfg_(cfg), rooms_(first_val_rooms(cfg, data)), set_(out_dir + "/property/.sample_set") {
-    for (const auto& r : data.rooms(Split::Train))
-      for (const auto& o : r.objects) sizes_[o.label].push_back(log_size(o));
+    sizes_ = size_table(data.rooms(Split::Train));
   }
 
-  Scores reference() override { return {{"size_error", size_error(rooms_, sizes_)}}; }
+  Scores reference() override { return scores(rooms_); }
 
   Scores score(const std::string& file) override {
     set_.link("property", file);
     const auto models = set_.load({StageId::Property}, false);
     const auto requests = object_requests(rooms_, infer::kKeepType, nullptr);
     const auto res = infer::run_pipeline(*models, requests, pipeline_options(cfg_, StageId::Property, StageId::Property));
-    return {{"size_error", size_error(res.rooms, sizes_)}};
+    return scores(res.rooms);
   }
 
   std::string describe() const override { return describe_settings(cfg_, rooms_.size()); }
 
  private:
+  Scores scores(const std::vector<data::Room>& rooms) const {
+    return {{"size_error", size_error(rooms, sizes_)}, {"size_shift", size_shift(rooms, sizes_)}};
+  }
+
   const train::TrainConfig& cfg_;
   std::vector<data::Room> rooms_;
   SizeTable sizes_;

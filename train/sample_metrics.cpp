@@ -33,7 +33,10 @@ const std::map<std::string, std::vector<SampleMetricInfo>>& table() {
                  {"objects_error", true, true, "|objects per room / the train rooms' - 1|"}};
     m["property"] = {{"size_error", true, true,
                       "mean over objects of the distance |ln s - ln s'| (averaged over the 3 half extents) to the "
-                      "nearest train object s' of the same class"}};
+                      "nearest train object s' of the same class"},
+                     {"size_shift", true, true,
+                      "per class |median ln s - the train class's median ln s| (mean of the 3 half extents), "
+                      "averaged over the sampled objects' classes"}};
     std::vector<SampleMetricInfo> box = layout_metrics();
     for (const auto& x : x0_metrics()) box.push_back(x);
     m["box"] = box;
