@@ -85,7 +85,7 @@ void add_eval_flags(ArgParser& p, EvalFlags& f) {
            "real rooms: an ATISS tree, room folder or canonical JSON; splits joined by '+', e.g. DIR:train+test");
   p.option("--gen", &f.gen_text, "PATH[:SPLITS]", "generated rooms (same forms); a real split gives the real-vs-real floor");
   p.option("--metrics", &f.metrics_text, "LIST",
-           "comma-separated: tkl, iou, out, walk, openings, relations, diversity, fd, kid, sca, or all");
+           "comma-separated: tkl, iou, out, walk, contact, openings, relations, diversity, fd, kid, sca, or all");
   p.option("--json", &f.json_path, "FILE", "write every number and its configuration here (atomically)");
   p.option("--room-type", &f.room_type, "TYPE", "bedroom, livingroom or diningroom (default: detected)");
   p.option("--graphs", &f.graphs, "FILE|real|self",

@@ -9,6 +9,7 @@
 #include "core/rng.h"
 #include "eval/feature_distance.h"
 #include "eval/metric_category.h"
+#include "eval/metric_contact.h"
 #include "eval/metric_diversity.h"
 #include "eval/metric_overlap.h"
 #include "eval/metric_relations.h"
@@ -17,7 +18,7 @@
 namespace caslayout::eval {
 
 const std::vector<std::string>& metric_names() {
-  static const std::vector<std::string> names = {"tkl",       "iou",       "out", "walk", "openings",
+  static const std::vector<std::string> names = {"tkl",       "iou",       "out", "walk", "contact", "openings",
                                                  "relations", "diversity", "fd",  "kid",  "sca"};
   return names;
 }
@@ -76,6 +77,7 @@ class Builder {
   void overlap();
   void bounds();
   void walk();
+  void contact();
   void openings();
   void relations();
   void diversity();
@@ -227,6 +229,28 @@ void Builder::walk() {
   details_["r_walk"] = {{"rooms", g.rooms}, {"rooms_without_floor", g.rooms_without_floor}};
 }
 
+void Builder::contact() {
+  log("eval: wall contact");
+  const ContactOptions opt;
+  ContactTally g = wall_contact(*in_.gen, opt);
+  ContactTally r = cfg_.reference_column ? wall_contact(*in_.real, opt) : ContactTally{};
+  auto rate = [](const ContactTally& t, long n) { return t.objects ? t.rate(n) : kNoValue; };
+  auto& a = row("wall_contact", "wall contact", "%", 100);
+  a.gen = rate(g, g.touching);
+  a.real = rate(r, r.touching);
+  a.note = detail::cat("within ", opt.touch_m * 100, " cm of a wall, ", g.objects, " objects below ", opt.max_centre_height,
+                       " m");
+  auto& b = row("wall_cross", "into a wall", "%", 100);
+  b.gen = rate(g, g.crossing);
+  b.real = rate(r, r.crossing);
+  b.note = detail::cat("a corner more than ", opt.touch_m * 100, " cm outside the floor");
+  auto& c = row("wall_float", "free of walls", "%", 100);
+  c.gen = rate(g, g.floating);
+  c.real = rate(r, r.floating);
+  c.note = detail::cat("every corner more than ", opt.float_m * 100, " cm inside");
+  details_["wall_contact"] = {{"objects", g.objects}, {"rooms", g.rooms}, {"rooms_without_floor", g.rooms_without_floor}};
+}
+
 void Builder::openings() {
   log("eval: door/window overlap");
   OpeningsTally g = openings_overlap(*in_.gen, cfg_.openings);
@@ -341,6 +365,7 @@ EvalReport Builder::run() {
   if (want("iou")) overlap();
   if (want("out")) bounds();
   if (want("walk")) walk();
+  if (want("contact")) contact();
   if (want("openings")) openings();
   if (want("relations")) relations();
   if (want("diversity")) diversity();

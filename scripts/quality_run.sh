@@ -140,6 +140,8 @@ row("TKL ×10²", "tkl", 100, "—" if tkl_bar is None else f"≤ {tkl_bar:.2f} 
     lambda v, r: tkl_bar is not None and v <= tkl_bar)
 row("SCA* %", "sca", 100, "≤ 65", lambda v, r: v <= 65)
 row("R_walk (paper) %", "r_walk", 100, "≥ real − 3", lambda v, r: r is not None and v >= 100 * r - 3)
+row("wall contact % (context)", "wall_contact", 100, "no bar; real furniture stands against walls", lambda v, r: None)
+row("into a wall % (context)", "wall_cross", 100, "no bar", lambda v, r: None)
 def per_room(d, side):
     s = (d or {}).get(side) or {}
     return s["objects"] / s["rooms"] if s.get("rooms") else None
