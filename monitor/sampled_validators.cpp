@@ -13,6 +13,7 @@
 #include "diffusion/stage_spec.h"
 #include "eval/metric_bounds.h"
 #include "eval/metric_category.h"
+#include "eval/metric_contact.h"
 #include "eval/metric_overlap.h"
 #include "eval/metric_walk.h"
 #include "infer/model_set.h"
@@ -108,7 +109,12 @@ std::vector<infer::SceneRequest> object_requests(const std::vector<data::Room>& 
 Scores layout_scores(const std::vector<data::Room>& rooms) {
   const double out = eval::out_of_bounds(rooms).rate_exact(), iou = eval::pairwise_overlap(rooms).aabb,
                walk = eval::walkable(rooms).paper;
-  return {{"r_out", out}, {"iou_aabb", iou}, {"r_walk", walk}, {"layout_error", out + 10 * iou + (1 - walk)}};
+  const eval::ContactTally contact = eval::wall_contact(rooms);
+  return {{"r_out", out},
+          {"iou_aabb", iou},
+          {"r_walk", walk},
+          {"layout_error", out + 10 * iou + (1 - walk)},
+          {"wall_contact", contact.rate(contact.touching)}};
 }
 
 relation::VaeBatchSpec vae_spec(const train::TrainConfig& cfg, const train::TrainData& data) {

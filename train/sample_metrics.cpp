@@ -13,7 +13,9 @@ std::vector<SampleMetricInfo> layout_metrics() {
   return {{"r_out", true, true, "fraction of objects outside the floor (R_out, exact polygon test)"},
           {"iou_aabb", true, true, "mean pairwise IoU of the objects' axis-aligned boxes per room"},
           {"r_walk", false, true, "walkable share of the free floor (R_walk, 0.5 m wide paths)"},
-          {"layout_error", true, true, "r_out + 10 iou_aabb + (1 - r_walk): one number for keep_best"}};
+          {"layout_error", true, true, "r_out + 10 iou_aabb + (1 - r_walk): one number for keep_best"},
+          {"wall_contact", false, true,
+           "share of the objects below 1.5 m standing within 5 cm of a wall (real bedrooms about 0.6)"}};
 }
 
 std::vector<SampleMetricInfo> x0_metrics() {

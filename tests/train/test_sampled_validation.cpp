@@ -201,7 +201,7 @@ TEST_CASE("best tracker: direction, missing and non-finite scores", "[train][sam
 }
 
 TEST_CASE("sampled metric names: every task's list, and which tasks log a metric", "[train][sample]") {
-  CHECK(sample_metrics_of("cotrain").size() == 8);
+  CHECK(sample_metrics_of("cotrain").size() == 9);
   CHECK(sample_metrics_of("nope").empty());
   CHECK(tasks_logging("r_out") == std::vector<std::string>{"box", "cotrain", "relation_latent"});
   CHECK(tasks_logging("edge_acc") == std::vector<std::string>{"cotrain", "vae"});
