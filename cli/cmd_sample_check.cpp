@@ -107,6 +107,8 @@ int run_check(const std::vector<std::string>& args) {
   }
   if (task == Task::Graph && rf.graph.empty() == !rf.graph_from_room)
     throw UsageError("graph: give exactly one of --graph FILE and --graph-from-room, as the run did");
+  if (task == Task::Graph && rf.room_sizes && !rf.graph_from_room)
+    throw UsageError("graph: --room-sizes needs --graph-from-room, as the run did");
 
   // Only the headers matter here (vocabulary, slots); the networks are not run.
   const std::unique_ptr<infer::ModelSet> ms = infer::ModelSet::load(models, infer::LoadModelsOptions{});

@@ -74,6 +74,8 @@ grep -q "all invariants hold" "$tmp/chk" || fail "check prints the verdict"
   || { cat "$tmp/chk"; fail "check edit holds"; }
 "$bin" sample check --task graph "${chk[@]}" --limit 2 --graph-from-room --room-sizes --no-complete --samples "$tmp/grs" \
   >"$tmp/chk" 2>&1 || { cat "$tmp/chk"; fail "check graph --room-sizes holds (sizes kept)"; }
+"$bin" sample check --task graph "${chk[@]}" --limit 2 --graph "$tmp/plan.json" --room-sizes --samples "$tmp/grs" >/dev/null 2>&1
+[[ $? -eq 2 ]] || fail "check --room-sizes without --graph-from-room exits 2"
 "$bin" sample check --task generate "${chk[@]}" --limit 2 --n 2 --samples "$tmp/gen" >"$tmp/chk" 2>&1 \
   || { cat "$tmp/chk"; fail "check generate holds"; }
 # The edit kept sizes, so checking it as a rearrangement of the same room holds too;
