@@ -20,6 +20,8 @@ StageTaskOptions stage_task_options(const TrainConfig& cfg, const std::string& t
   o.floor_weight = cfg.floor_weight;
   o.overlap_weight = cfg.overlap_weight;
   o.geometry_alpha_power = cfg.geometry_alpha_power;
+  const auto it = cfg.stages.find(task);
+  if (it != cfg.stages.end()) o.geometry_phases = it->second.geometry_phases;
   return o;
 }
 
@@ -44,9 +46,23 @@ Var predicted_x0(const Var& out, const StageTargets& st, const diffusion::Schedu
 
 }  // namespace
 
+nlohmann::json StageTask::geometry_phases_json() const {
+  nlohmann::json a = nlohmann::json::array();
+  for (const GeometryPhase& g : opt_.geometry_phases)
+    a.push_back({{"until_step", g.until_step}, {"floor_weight", g.floor_weight}, {"overlap_weight", g.overlap_weight}});
+  return a;
+}
+
 bool StageTask::uses_layout_terms() const {
-  return (opt_.floor_weight > 0 || opt_.overlap_weight > 0) && spec_.noised.has(diffusion::Field::Translation) &&
-         spec_.noised.has(diffusion::Field::Rotation);
+  bool any = opt_.floor_weight > 0 || opt_.overlap_weight > 0;
+  for (const GeometryPhase& g : opt_.geometry_phases) any = any || g.floor_weight > 0 || g.overlap_weight > 0;
+  return any && spec_.noised.has(diffusion::Field::Translation) && spec_.noised.has(diffusion::Field::Rotation);
+}
+
+std::pair<double, double> StageTask::geometry_weights() const {
+  for (const GeometryPhase& g : opt_.geometry_phases)
+    if (step_ < g.until_step) return {g.floor_weight, g.overlap_weight};
+  return {opt_.floor_weight, opt_.overlap_weight};
 }
 
 void StageTask::add_layout_terms(const TrainBatch& batch, const StageTargets& st, const Var& out, LossTerms* lt) const {
@@ -62,11 +78,12 @@ void StageTask::add_layout_terms(const TrainBatch& batch, const StageTargets& st
   const data::LayoutPenaltyBatch pb = data::make_layout_penalty_batch(batch.nodes, *opt_.furniture, alpha_bar);
   const Var x0 = predicted_x0(out, st, schedule_, opt_.objective.prediction);
   using Penalty = Var (*)(const Var&, int, int, const data::LayoutPenaltyBatch&);
+  const auto [floor_weight, overlap_weight] = geometry_weights();
   const struct {
     const char* name;
     double weight;
     Penalty penalty;
-  } terms[2] = {{"loss_floor", opt_.floor_weight, floor_penalty}, {"loss_overlap", opt_.overlap_weight, overlap_penalty}};
+  } terms[2] = {{"loss_floor", floor_weight, floor_penalty}, {"loss_overlap", overlap_weight, overlap_penalty}};
   for (const auto& [name, weight, penalty] : terms) {
     if (weight <= 0) continue;
     Var v = penalty(x0, t_off, r_off, pb);
@@ -166,7 +183,8 @@ nlohmann::json StageTask::header() const {
         {"size_weight", opt_.size_weight},
         {"floor_weight", opt_.floor_weight},
         {"overlap_weight", opt_.overlap_weight},
-        {"geometry_alpha_power", opt_.geometry_alpha_power}}}};
+        {"geometry_alpha_power", opt_.geometry_alpha_power},
+        {"geometry_phases", geometry_phases_json()}}}};
   if (latent_source_) h["rel_latent"] = latent_source_->header();
   return h;
 }

@@ -43,6 +43,9 @@ struct StageTaskOptions {
   double size_weight = 1.0;
   double floor_weight = 0.0, overlap_weight = 0.0;
   double geometry_alpha_power = 1.0;
+  // Weights that hold before a step (StageRun::geometry_phases); floor_weight and
+  // overlap_weight above hold after the last phase.
+  std::vector<GeometryPhase> geometry_phases;
   // The normaliser's furniture bounds (x̂0 back to metres); required by the geometric terms.
   std::optional<data::Bounds> furniture;
 };
@@ -66,6 +69,7 @@ class StageTask : public TrainTask {
   void load_model(const CheckpointReader& r, const std::string& prefix) override;
   nlohmann::json header() const override;
   bool needs_graphs() const override { return latent_source_ != nullptr; }
+  void begin_step(int64_t step) override { step_ = step; }
 
   bool reads_latents() const { return spec_.encoded.has(diffusion::Field::RelLatent); }
   // Not owned; must outlive the task.
@@ -77,6 +81,9 @@ class StageTask : public TrainTask {
 
  private:
   bool uses_layout_terms() const;
+  // floor and overlap weights at the current step (the geometry phase it is in).
+  std::pair<double, double> geometry_weights() const;
+  nlohmann::json geometry_phases_json() const;
   // loss_floor and loss_overlap of the box stage's x̂0, added into lt's total (weighted) and terms.
   void add_layout_terms(const TrainBatch& batch, const StageTargets& st, const Var& out, LossTerms* lt) const;
 
@@ -86,6 +93,7 @@ class StageTask : public TrainTask {
   diffusion::Schedule schedule_;
   std::unique_ptr<diffusion::StageDenoiser> net_;
   LatentSource* latent_source_ = nullptr;
+  int64_t step_ = 0;  // the trainer's step (begin_step), for geometry_phases
 };
 
 // The model config in the configs/models schema (what the checkpoint header stores).

@@ -66,6 +66,9 @@ class TrainTask {
   virtual nlohmann::json header() const = 0;
   // True when batches must carry relation graphs (TrainDataOptions::graphs).
   virtual bool needs_graphs() const { return false; }
+  // The trainer's step before each update's loss() (and before validation): for
+  // loss weights that change over a stage (StageRun::geometry_phases).
+  virtual void begin_step(int64_t /*step*/) {}
 };
 
 }  // namespace caslayout::train

@@ -166,13 +166,37 @@ std::vector<int64_t> get_restarts(const JsonCursor& s) {
   return out;
 }
 
+// stages.<box stage>.geometry_phases: a list of {until_step, floor_weight, overlap_weight},
+// until_step increasing and within the stage's steps.
+std::vector<GeometryPhase> get_geometry_phases(const JsonCursor& a, int64_t steps) {
+  if (!a.is_array())
+    a.fail("expected a list of {\"until_step\": N, \"floor_weight\": w, \"overlap_weight\": w}, got " +
+           data::json_excerpt(a.raw()));
+  std::vector<GeometryPhase> out;
+  for (size_t i = 0; i < a.size(); ++i) {
+    JsonCursor p = a.at(i);
+    if (!p.is_object()) p.fail("expected {\"until_step\": N, \"floor_weight\": w, \"overlap_weight\": w}, got " + data::json_excerpt(p.raw()));
+    p.reject_unknown_keys({"until_step", "floor_weight", "overlap_weight"});
+    if (!p.has("until_step")) p.fail("expected \"until_step\"");
+    GeometryPhase g;
+    g.until_step = get_int(p, "until_step", 0, 1);
+    if (g.until_step >= steps) p.at("until_step").fail("expected a step below the stage's steps (" + std::to_string(steps) + ")");
+    if (!out.empty() && g.until_step <= out.back().until_step)
+      p.at("until_step").fail("expected a step above the previous phase's " + std::to_string(out.back().until_step));
+    g.floor_weight = get_num(p, "floor_weight", 0.0, 0, 1e6);
+    g.overlap_weight = get_num(p, "overlap_weight", 0.0, 0, 1e6);
+    out.push_back(g);
+  }
+  return out;
+}
+
 void parse_stages(const JsonCursor& o, TrainConfig& c) {
   const auto& names = known_task_names();
   for (const std::string& k : o.keys()) {
     if (std::find(names.begin(), names.end(), k) == names.end())
       o.at(k).fail("unknown stage \"" + k + "\" (expected type, property, relation_latent, box, vae or cotrain)");
     JsonCursor s = o.at(k);
-    s.reject_unknown_keys({"steps", "batch_size", "init_vae", "cosine_restart_at", "prediction"});
+    s.reject_unknown_keys({"steps", "batch_size", "init_vae", "cosine_restart_at", "prediction", "geometry_phases"});
     StageRun r;
     r.steps = get_int(s, "steps", 0, 1);
     if (!s.has("steps")) s.fail("expected \"steps\"");
@@ -192,6 +216,10 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
       } catch (const std::exception&) {
         s.at("prediction").fail("expected epsilon, x0 or v, got " + data::json_excerpt(s.at("prediction").raw()));
       }
+    }
+    if (s.has("geometry_phases")) {
+      if (k != "box" && k != "cotrain") s.at("geometry_phases").fail("only the box stage (box, cotrain) has geometric losses");
+      r.geometry_phases = get_geometry_phases(s.at("geometry_phases"), r.steps);
     }
     c.stages[k] = r;
   }
@@ -379,6 +407,9 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
     if (s.prediction) stages[k]["prediction"] = diffusion::to_string(*s.prediction);
     if (s.cosine_restarts.size() == 1) stages[k]["cosine_restart_at"] = s.cosine_restarts.front();
     if (s.cosine_restarts.size() > 1) stages[k]["cosine_restart_at"] = s.cosine_restarts;
+    for (const GeometryPhase& g : s.geometry_phases)
+      stages[k]["geometry_phases"].push_back(
+          {{"until_step", g.until_step}, {"floor_weight", g.floor_weight}, {"overlap_weight", g.overlap_weight}});
   }
   const auto& g = c.augmentations;
   return json{

@@ -52,6 +52,11 @@ const std::vector<std::string>& recipe_task_names();
 // Which latent the box stage reads while co-training (docs/design/cascade.md §5, open point 12).
 enum class CotrainLatent { Sample, Mean };
 
+struct GeometryPhase {
+  int64_t until_step = 0;
+  double floor_weight = 0.0, overlap_weight = 0.0;
+};
+
 struct StageRun {
   int64_t steps = 0;
   int batch_size = 0;  // 0 = the config's batch_size
@@ -71,6 +76,12 @@ struct StageRun {
   // at (SNR + 1) instead of SNR, which makes the box stage read its relation latents
   // where the layout's gist is decided (docs/training.md, "v-prediction ...").
   std::optional<diffusion::PredictionType> prediction;
+  // Box-stage geometric weights that hold before a step (JSON geometry_phases:
+  // [{"until_step": N, "floor_weight": w, "overlap_weight": w}, ...], until_step
+  // increasing); from the last phase's until_step on, losses.floor_weight and
+  // losses.overlap_weight hold. The shipped bedroom set's cotrain ran floor 3 and
+  // overlap 1 up to step 12000, then floor 1 and no overlap (docs/training.md).
+  std::vector<GeometryPhase> geometry_phases;
 };
 
 struct TrainConfig {

@@ -359,6 +359,7 @@ double TrainRun::validate() {
     EmaWeightsIn in_ema(ema_);
     EvalMode eval(task_);
     NoGradGuard ng;
+    task_.begin_step(step_);
     // Data parallel: whole val batches are dealt out (batch i to rank i mod N), so
     // each batch's loss is the one-process value and only the mean is reduced.
     for (int i = comm_.rank(); i < n_val_; i += comm_.size()) {
@@ -549,6 +550,7 @@ std::optional<RunStatus> TrainRun::train_step() {
   // Every rank draws the global batch and the global noise and keeps its rows.
   TrainBatch batch = fixed_ ? *fixed_ : data_.train_batch(step_, opt_.batch_size);
   if (!fixed_ && !shard_.whole()) batch = slice_batch(batch, shard_.lo, shard_.hi);
+  task_.begin_step(step_);
   StepLoss sl = step_loss(batch, draw);
   const double gnorm = backward(sl);
   if (!std::isfinite(sl.loss) || !std::isfinite(gnorm)) return stop_non_finite(batch, sl, gnorm);

@@ -77,6 +77,7 @@ class CoTrainTask : public TrainTask {
   void load_model(const CheckpointReader& r, const std::string& prefix) override;
   nlohmann::json header() const override;
   bool needs_graphs() const override { return true; }
+  void begin_step(int64_t step) override { box_.begin_step(step); }
 
  private:
   RelationVaeTask& vae_;
