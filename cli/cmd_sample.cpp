@@ -34,7 +34,7 @@ StageId parse_stage(const std::string& flag, const std::string& name) {
 
 struct Flags : RequestFlags {
   std::string models, out = "out/samples", sampler = "unipc", format = "room", mesh = "obj";
-  std::string model_table, first_stage, last_stage, compliance_json;
+  std::string model_table, first_stage, last_stage, compliance_json, spacing;
   int steps = 0, seed = 0, batch = 16, threads = 1, render_px = 256;
   int refine_steps = 40;
   int refine_restarts = infer::RefineOptions{}.restarts;
@@ -110,6 +110,9 @@ void add_flags(ArgParser& p, Task task, Flags& f) {
   p.option("--out", &f.out, "DIR", "output folder");
   p.option("--sampler", &f.sampler, "NAME", "sampler preset: ddpm, ddim, dpm++2m (dpmpp2m), dpm++3m (dpmpp3m), unipc");
   p.option("--steps", &f.steps, "N", "sampler steps (0 = the preset's: ddpm 1000, ddim 50, dpm++ 25, unipc 15)");
+  p.option("--spacing", &f.spacing, "NAME",
+           "where the steps fall (docs/design/samplers.md): leading, trailing, linspace, lu, karras or logsnr "
+           "(lu, karras, logsnr: dpm++ and unipc only; default: the preset's)");
   p.option("--seed", &f.seed, "S", "random seed (sample k of a run always gets the same noise)");
   p.option("--batch", &f.batch, "B", "scenes per network batch");
   p.option("--threads", &f.threads, "T", "worker threads (0 = all cores)");
@@ -168,6 +171,13 @@ infer::PipelineOptions pipeline_options(Task task, const Flags& f) {
     throw UsageError(std::string("--sampler: ") + e.what());
   }
   if (f.steps > 0) sc.num_steps = f.steps;
+  if (!f.spacing.empty()) {
+    try {
+      sc.spacing = diffusion::parse_spacing(f.spacing);
+    } catch (const InputError& e) {
+      throw UsageError(std::string("--spacing: ") + e.what());
+    }
+  }
   infer::PipelineOptions po;
   po.sampler = sc;
   po.seed = static_cast<uint64_t>(static_cast<uint32_t>(f.seed));

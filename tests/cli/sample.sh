@@ -24,6 +24,11 @@ grep -q "stage type" "$tmp/err" || fail "time per stage on stderr"
 grep -q "stage box" "$tmp/err" || fail "box stage timed"
 grep -q '"caslayout-room"' "$(ls "$tmp/gen"/*_0.json | head -1)" || fail "canonical room JSON"
 
+# --spacing reaches the sampler (its description on stderr).
+"$bin" sample generate "${common[@]}" --no-floor-plan --spacing karras --out "$tmp/karras" 2>"$tmp/err" \
+  || { cat "$tmp/err"; fail "generate --spacing karras"; }
+grep -q "5 steps, karras" "$tmp/err" || { cat "$tmp/err"; fail "--spacing karras is used"; }
+
 # No floor plan, every sampler.
 for s in ddpm ddim dpmpp2m dpmpp3m unipc; do
   "$bin" sample generate "${common[@]}" --no-floor-plan --sampler $s --steps 6 --out "$tmp/nfp_$s" 2>"$tmp/err" \
@@ -116,6 +121,8 @@ expect_bad unknown_class "throne" sample graph "${common[@]}" --no-floor-plan --
 echo '{"polygon": [[0, 0], [1, 0]]}' >"$tmp/two.json"
 expect_bad polygon "at least 3 points" sample generate "${common[@]}" --room "$tmp/two.json"
 expect_bad sampler "--sampler" sample generate "${common[@]}" --no-floor-plan --sampler euler
+expect_bad spacing "--spacing" sample generate "${common[@]}" --no-floor-plan --spacing uniform
+expect_bad spacing_kind "karras spacing is only for dpm++ and unipc" sample generate "${common[@]}" --no-floor-plan --sampler ddpm --spacing karras
 expect_bad layout_guidance "--layout-guidance" sample generate "${common[@]}" --no-floor-plan --layout-guidance -1
 expect_bad restarts "--refine-restarts" sample graph "${common[@]}" --no-floor-plan --graph "$tmp/g.json" --refine-restarts 0
 expect_bad no_models "--models" sample generate --no-floor-plan
