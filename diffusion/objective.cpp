@@ -1,8 +1,19 @@
 #include "diffusion/objective.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/error.h"
 
 namespace caslayout::diffusion {
+
+int draw_training_index(const ObjectiveConfig& config, int num_train, RandomSource& rng) {
+  const int n = num_train - config.t_min;
+  if (config.t_power == 1.0) return config.t_min + int(rng.uniform_index(uint64_t(n)));
+  constexpr uint64_t kGrid = uint64_t(1) << 30;  // u on a grid far finer than the T levels
+  const double u = (double(rng.uniform_index(kGrid)) + 0.5) / double(kGrid);
+  return config.t_min + std::min(n - 1, int(double(n) * std::pow(u, config.t_power)));
+}
 
 template <typename S>
 void make_training_batch(const Schedule& schedule, const ObjectiveConfig& config, const S* x0,
@@ -18,9 +29,11 @@ void make_training_batch(const Schedule& schedule, const ObjectiveConfig& config
   for (const auto* m : {&masks.noised, &masks.valid, &masks.kept})
     CL_CHECK(m->empty() || m->size() == numel, "mask of ", m->size(), " values for ", numel);
 
+  if (!(config.t_power >= 1.0 && config.t_power <= 100.0))
+    throw InputError(SourceLoc{"", 0, 0, "objective.t_power"},
+                     "expected a power in [1, 100], got " + std::to_string(config.t_power));
   out->t.resize(batch);
-  for (size_t b = 0; b < batch; ++b)
-    out->t[b] = config.t_min + int(rng.uniform_index(uint64_t(num_train - config.t_min)));
+  for (size_t b = 0; b < batch; ++b) out->t[b] = draw_training_index(config, num_train, rng);
   out->noise.resize(numel);
   rng.fill_normal(out->noise.data(), numel);
   out->x_t.resize(numel);

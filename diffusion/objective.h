@@ -30,6 +30,11 @@ struct ObjectiveConfig {
   // Training indices are drawn uniformly from [t_min, num_train_steps). InstructScene
   // uses t_min = 1 (t = 0 never trained, docs/design/samplers.md §3 [Q]); we default to 0.
   int t_min = 0;
+  // t_power p ≥ 1: t = t_min + ⌊(T − t_min) u^p⌋ with u uniform on [0, 1), so that the
+  // low-noise levels, where a layout's last centimetres are decided, get more of the
+  // training (p = 2: 16 % of the draws below t = 25 against 2.5 %). p = 1 is the
+  // uniform draw, bit for bit (docs/training.md, "Session 13").
+  double t_power = 1.0;
 };
 
 struct ObjectiveMasks {
@@ -46,7 +51,11 @@ struct ObjectiveBatch {
   size_t weighted_count = 0;  // number of weight-1 elements
 };
 
-// Throws InputError on a bad config (t_min outside [0, T)), CL_CHECK on size mismatches.
+// One training index of [t_min, T) (ObjectiveConfig::t_power); one uniform_index draw.
+int draw_training_index(const ObjectiveConfig& config, int num_train, RandomSource& rng);
+
+// Throws InputError on a bad config (t_min outside [0, T), t_power outside [1, 100]),
+// CL_CHECK on size mismatches.
 // Draws, in order: B training indices, then numel normals (one fill).
 template <typename S>
 void make_training_batch(const Schedule& schedule, const ObjectiveConfig& config, const S* x0,

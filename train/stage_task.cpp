@@ -175,7 +175,8 @@ nlohmann::json StageTask::header() const {
         {"beta_start", s.beta_start},
         {"beta_end", s.beta_end},
         {"prediction", diffusion::to_string(opt_.objective.prediction)},
-        {"t_min", opt_.objective.t_min}}},
+        {"t_min", opt_.objective.t_min},
+        {"t_power", opt_.objective.t_power}}},
       // docs/design/cascade.md §3 / docs/design/samplers.md §11.14: what the network was told as its time.
       {"time_input", diffusion::to_string(opt_.time_input)},
       {"losses",

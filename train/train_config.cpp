@@ -115,7 +115,7 @@ void parse_lr(const JsonCursor& o, TrainConfig& c) {
 
 void parse_diffusion(const JsonCursor& o, TrainConfig& c) {
   o.reject_unknown_keys(
-      {"beta_schedule", "num_train_steps", "beta_start", "beta_end", "prediction", "time_input", "t_min"});
+      {"beta_schedule", "num_train_steps", "beta_start", "beta_end", "prediction", "time_input", "t_min", "t_power"});
   try {
     if (o.has("beta_schedule")) c.schedule.kind = diffusion::parse_beta_schedule(o.at("beta_schedule").as_string());
     if (o.has("prediction")) c.objective.prediction = diffusion::parse_prediction_type(o.at("prediction").as_string());
@@ -127,6 +127,7 @@ void parse_diffusion(const JsonCursor& o, TrainConfig& c) {
   c.schedule.beta_start = get_num(o, "beta_start", c.schedule.beta_start, 1e-12, 0.999);
   c.schedule.beta_end = get_num(o, "beta_end", c.schedule.beta_end, 1e-12, 0.999);
   c.objective.t_min = static_cast<int>(get_int(o, "t_min", c.objective.t_min, 0));
+  c.objective.t_power = get_num(o, "t_power", c.objective.t_power, 1, 100);
   if (c.objective.t_min >= c.schedule.num_train_steps)
     o.at("t_min").fail("must be below num_train_steps = " + std::to_string(c.schedule.num_train_steps));
 }
@@ -464,7 +465,8 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
         {"beta_end", c.schedule.beta_end},
         {"prediction", diffusion::to_string(c.objective.prediction)},
         {"time_input", diffusion::to_string(c.time_input)},
-        {"t_min", c.objective.t_min}}},
+        {"t_min", c.objective.t_min},
+        {"t_power", c.objective.t_power}}},
       {"losses",
        {{"recon_weight", c.recon_weight},
         {"size_weight", c.size_weight},

@@ -123,3 +123,36 @@ TEST_CASE("objective: t is uniform over [t_min, T), draws are seeded", "[objecti
   CHECK_THROWS_AS(make_training_batch(s, cfg, x0.data(), 4, 1, ObjectiveMasks{}, r1, &b1),
                   InputError);
 }
+
+TEST_CASE("objective: t_power moves the draws to the low-noise levels; 1 is the uniform draw", "[objective]") {
+  const Schedule s;
+  const size_t B = 40000;
+  std::vector<double> x0(B, 0.0);
+  ObjectiveConfig cfg;
+  // p = 1 draws exactly what uniform_index(T) draws from the same seed.
+  SeededRandom r1(7), r2(7);
+  ObjectiveBatch<double> b;
+  make_training_batch(s, cfg, x0.data(), 256, 1, ObjectiveMasks{}, r1, &b);
+  for (int t : b.t) REQUIRE(t == int(r2.uniform_index(1000)));
+  // p = 2: t = ⌊1000 u²⌋, so P(t < 25) = √0.025 and E[t] ≈ 1000/3 − 1/2.
+  cfg.t_power = 2.0;
+  SeededRandom r3(11);
+  make_training_batch(s, cfg, x0.data(), B, 1, ObjectiveMasks{}, r3, &b);
+  double below = 0, mean = 0;
+  int lo = 1000, hi = -1;
+  for (int t : b.t) below += t < 25, mean += t, lo = std::min(lo, t), hi = std::max(hi, t);
+  below /= B, mean /= B;
+  CHECK(lo == 0);
+  CHECK(hi <= 999);
+  CHECK(hi >= 990);
+  CHECK(below == Approx(std::sqrt(0.025)).margin(5 * std::sqrt(0.158 * 0.842 / B)));
+  // Var(1000 u²) = 1000² · 4/45.
+  CHECK(mean == Approx(1000.0 / 3 - 0.5).margin(5 * 1000 * std::sqrt(4.0 / 45 / B)));
+  // With t_min the draws stay in [t_min, T).
+  cfg.t_min = 500;
+  make_training_batch(s, cfg, x0.data(), 2000, 1, ObjectiveMasks{}, r3, &b);
+  for (int t : b.t) REQUIRE((t >= 500 && t < 1000));
+  cfg.t_min = 0;
+  cfg.t_power = 0.5;
+  CHECK_THROWS_AS(make_training_batch(s, cfg, x0.data(), 4, 1, ObjectiveMasks{}, r3, &b), InputError);
+}
