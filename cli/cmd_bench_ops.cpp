@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "cli/args.h"
@@ -210,7 +211,7 @@ void report_bench_ops(const std::vector<Row>& rows, int threads, const std::stri
     std::sort(v.begin(), v.end());
     return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
   };
-  const double adamw_ms = rows.back().ours.median_s * 1e3;
+  const double adamw_ms = !rows.empty() && rows.back().group == "adamw.step" ? rows.back().ours.median_s * 1e3 : 0.0;
   std::printf("\nsummary: linear forward median ratio %.3f, linear backward median ratio %.3f "
               "(target >= 0.90); adamw step %.2f ms over 5.4 M params (target <= 6 ms)\n",
               median(fr), median(br), adamw_ms);
@@ -237,6 +238,7 @@ int run_bench_ops(const std::vector<std::string>& args) {
   std::string json_path;
   int threads = 2;
   bool quick = false;
+  std::string only;
   ArgParser p("bench ops",
               "Measures the framework's core ops (linear forward/backward GEMMs, batch-1 linear forwards,\n"
               "attention-sized batched products, fused attention, layer norm, AdamW) beside plain Eigen calls\n"
@@ -247,6 +249,8 @@ int run_bench_ops(const std::vector<std::string>& args) {
   p.option("--json", &json_path, "FILE", "also write the results as JSON (atomically)");
   p.option("--threads", &threads, "N", "threads for both sides");
   p.flag("--quick", &quick, "one shape per group and fewer repeats (smoke test)");
+  p.option("--only", &only, "GROUPS",
+           "comma-separated groups to run: linear, b1, bmm, attention, layer_norm, adamw (default: all)");
   if (!p.parse(args)) return 0;
   if (threads < 1) throw UsageError("caslayout bench ops: --threads must be >= 1");
   set_num_threads(threads);
@@ -262,14 +266,21 @@ int run_bench_ops(const std::vector<std::string>& args) {
               "ratio");
   std::vector<int64_t> ds = quick ? std::vector<int64_t>{256} : std::vector<int64_t>{128, 256, 512};
   std::vector<int64_t> ms = quick ? std::vector<int64_t>{2048} : std::vector<int64_t>{1024, 2048, 4096, 8192};
-  for (int64_t d : ds)
-    for (int64_t m : ms) bench_linear(m, d, rng, rows);
-
-  bench_linear_b1_shapes(quick, rng, rows);
-  bench_bmm(rng, rows);
-  bench_attention(rng, rows);
-  bench_layer_norm(rng, rows);
-  bench_adamw(rng, rows);
+  std::istringstream groups(only);
+  for (std::string g; std::getline(groups, g, ',');)
+    if (g != "linear" && g != "b1" && g != "bmm" && g != "attention" && g != "layer_norm" && g != "adamw")
+      throw UsageError("caslayout bench ops: --only: unknown group '" + g + "'");
+  const auto runs = [&](const std::string& group) {
+    return only.empty() || ("," + only + ",").find("," + group + ",") != std::string::npos;
+  };
+  if (runs("linear"))
+    for (int64_t d : ds)
+      for (int64_t m : ms) bench_linear(m, d, rng, rows);
+  if (runs("b1")) bench_linear_b1_shapes(quick, rng, rows);
+  if (runs("bmm")) bench_bmm(rng, rows);
+  if (runs("attention")) bench_attention(rng, rows);
+  if (runs("layer_norm")) bench_layer_norm(rng, rows);
+  if (runs("adamw")) bench_adamw(rng, rows);
   report_bench_ops(rows, threads, json_path);
   return 0;
 }

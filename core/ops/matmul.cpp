@@ -1,95 +1,9 @@
 #include "core/ops/matmul.h"
 
 #include "core/error.h"
-#include "core/ops/gemm_kernels.h"
 #include "core/parallel.h"
 
 namespace caslayout {
-
-namespace {
-
-using Stride = Eigen::OuterStride<>;
-using CMap = Eigen::Map<const RowMatrix, 0, Stride>;
-using MMap = Eigen::Map<RowMatrix, 0, Stride>;
-
-// C[r0:r1, c0:c1] = alpha op(A)[r0:r1, :] op(B)[:, c0:c1] + beta C[...] [+ bias[c0:c1]
-// on every row], single-threaded.
-void gemm_block(bool ta, bool tb, int64_t r0, int64_t r1, int64_t c0, int64_t c1, int64_t K,
-                float alpha, const float* A, int64_t lda, const float* B, int64_t ldb, float beta,
-                float* C, int64_t ldc, const float* bias) {
-  const int64_t m = r1 - r0, n = c1 - c0;
-  if (m <= 0 || n <= 0) return;
-  if (gemm_kernels::available()) {
-    gemm_kernels::gemm(ta, tb, m, n, K, alpha, ta ? A + r0 : A + r0 * lda, lda, tb ? B + c0 * ldb : B + c0, ldb,
-                       beta, C + r0 * ldc + c0, ldc, bias ? bias + c0 : nullptr);
-    return;
-  }
-  MMap c(C + r0 * ldc + c0, m, n, Stride(ldc));
-  if (bias) {
-    // Eigen fallback: bias first, then accumulate the product onto it.
-    Eigen::Map<const Eigen::RowVectorXf> bv(bias + c0, n);
-    if (beta == 0.f) c.rowwise() = bv;
-    else c = (beta * c).rowwise() + bv;
-    beta = 1.f;
-  }
-  if (K == 0) {
-    if (beta == 0.f) c.setZero();
-    else c *= beta;
-    return;
-  }
-  auto run = [&](const auto& a, const auto& b) {
-    if (beta == 0.f) {
-      c.noalias() = alpha * (a * b);
-    } else {
-      if (beta != 1.f) c *= beta;
-      c.noalias() += alpha * (a * b);
-    }
-  };
-  // op(A) rows r0..r1: stored rows (no transpose) or stored columns (transpose).
-  if (!ta && !tb) run(CMap(A + r0 * lda, m, K, Stride(lda)), CMap(B + c0, K, n, Stride(ldb)));
-  else if (!ta && tb) run(CMap(A + r0 * lda, m, K, Stride(lda)), CMap(B + c0 * ldb, n, K, Stride(ldb)).transpose());
-  else if (ta && !tb) run(CMap(A + r0, K, m, Stride(lda)).transpose(), CMap(B + c0, K, n, Stride(ldb)));
-  else run(CMap(A + r0, K, m, Stride(lda)).transpose(), CMap(B + c0 * ldb, n, K, Stride(ldb)).transpose());
-}
-
-}  // namespace
-
-void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
-          int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc,
-          bool allow_threads) {
-  gemm_bias(trans_a, trans_b, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, nullptr, allow_threads);
-}
-
-void gemm_bias(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A,
-               int64_t lda, const float* B, int64_t ldb, float beta, float* C, int64_t ldc, const float* bias,
-               bool allow_threads) {
-  const int threads = allow_threads ? num_threads() : 1;
-  // Below ~1 MFLOP a fork/join costs more than it saves.
-  const bool split = threads > 1 && !omp_in_parallel() && 2.0 * M * N * K >= 1.0e6;
-  if (!split) {
-    gemm_block(trans_a, trans_b, 0, M, 0, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
-    return;
-  }
-  // Split the larger output dim: each thread packs its share of one operand and
-  // all of the other (rows: all of B, K×N; columns: all of A, M×K), so the
-  // duplicated packing is the smaller one.
-  const bool by_rows = M >= N;
-  const int64_t extent = by_rows ? M : N;
-  const int parts = static_cast<int>(std::min<int64_t>(threads, extent));
-  // Chunk boundaries on the kernel's register tiles keep every tile whole.
-  const int64_t q = by_rows ? gemm_kernels::tile_rows() : gemm_kernels::tile_cols();
-#pragma omp parallel num_threads(parts)
-  {
-    const int64_t t = omp_get_thread_num();
-    auto edge = [&](int64_t i) {
-      int64_t e = extent * i / parts;
-      return i == parts ? extent : std::min(extent, (e + q - 1) / q * q);
-    };
-    const int64_t b = edge(t), e = edge(t + 1);
-    if (by_rows) gemm_block(trans_a, trans_b, b, e, 0, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
-    else gemm_block(trans_a, trans_b, 0, M, b, e, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
-  }
-}
 
 Var matmul(const Var& a, const Var& b, bool trans_a, bool trans_b) {
   CL_CHECK(a.value().ndim() == 2 && b.value().ndim() == 2, "matmul: needs 2-D operands, got ",

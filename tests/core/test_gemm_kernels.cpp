@@ -40,6 +40,11 @@ void serial_gemm(const GemmCase& c, const float* A, int64_t lda, const float* B,
   gemm_bias(c.ta, c.tb, c.M, c.N, c.K, c.alpha, A, lda, B, ldb, c.beta, C, ldc, bias, false);
 }
 
+void threaded_gemm(const GemmCase& c, const float* A, int64_t lda, const float* B, int64_t ldb, float* C,
+                   int64_t ldc, const float* bias) {
+  gemm_bias(c.ta, c.tb, c.M, c.N, c.K, c.alpha, A, lda, B, ldb, c.beta, C, ldc, bias, true);
+}
+
 float alpha_of(int v) { return v % 3 == 0 ? 1.f : (v % 3 == 1 ? 0.75f : -1.5f); }
 float beta_of(int v) { return v % 4 == 0 ? 0.f : (v % 4 == 1 ? 1.f : (v % 4 == 2 ? 0.f : -0.5f)); }
 
@@ -99,6 +104,37 @@ TEST_CASE("gemm at every kernel level: K, column and row blocking, threaded spli
           });
           if (!err.empty()) FAIL(gk::level_name(l) << " threads=" << threads << ": " << str(g) << ": " << err);
         }
+  }
+  set_num_threads(saved_threads);
+}
+
+TEST_CASE("gemm split over K (weight-gradient shapes) at every kernel level: β accumulation, odd K, bias",
+          "[core]") {
+  const int saved_threads = num_threads();
+  set_num_threads(2);
+  EachLevel each(true);
+  // (M, N, K): K ≥ 2·max(M, N) takes the K split (odd K, ragged tiles, K below
+  // and past one 256-deep chunk per thread); the last two stay on the row split.
+  const int64_t split[][3] = {{40, 24, 1001}, {13, 130, 2049}, {96, 97, 777}, {7, 300, 1537}};
+  const int64_t rows[][3] = {{130, 120, 250}, {200, 64, 300}};
+  for (auto& s : split) REQUIRE(gemm_split(s[0], s[1], s[2], 2) == GemmSplit::k);
+  for (auto& s : rows) REQUIRE(gemm_split(s[0], s[1], s[2], 2) == GemmSplit::output);
+  for (gk::Level l : each.levels) {
+    gk::set_level(l);
+    int v = 0;
+    for (auto& s : split)
+      for (int f = 0; f < 4; ++f, ++v)
+        for (float beta : {0.f, 1.f, -0.5f}) {
+          // dW += dYᵀ·X is (ta, !tb); every flag goes through the same split.
+          const GemmCase g{s[0], s[1], s[2], (f & 1) == 0, (f & 2) != 0, alpha_of(v), beta, v % 2 == 1};
+          const std::string err = gemm_error(g, threaded_gemm);
+          if (!err.empty()) FAIL(gk::level_name(l) << ": " << str(g) << ": " << err);
+        }
+    for (auto& s : rows) {
+      const GemmCase g{s[0], s[1], s[2], true, false, 1.f, 1.f, false};
+      const std::string err = gemm_error(g, threaded_gemm);
+      if (!err.empty()) FAIL(gk::level_name(l) << ": " << str(g) << ": " << err);
+    }
   }
   set_num_threads(saved_threads);
 }
