@@ -201,10 +201,17 @@ Var attention_core(const Operands& ops, const Dims& dm, const Masks& mk) {
   {
     float* op = out.data();
     float* pp = keep_p ? probs.data() : nullptr;
+    // P is always computed in the thread's 64-byte aligned scratch and, with grad,
+    // copied out afterwards: Eigen rounds a row differently depending on its
+    // address (core/allocator.h), and a (b, h) block of probs starts wherever
+    // i·Nq·Nk floats put it, so computing in place made the output depend on
+    // whether grad was on (by 1.6e-7 in an SSE2 build).
     parallel_for(pairs, bh_grain(dm), [&](int64_t begin, int64_t end) {
-      float* local = pp ? nullptr : scratch(static_cast<size_t>(pn));
-      for (int64_t i = begin; i < end; ++i)
-        attention_forward_bh(op, pp ? pp + i * pn : local, qp, kp, vp, dm, mk, i / dm.h, i % dm.h, scale);
+      float* local = scratch(static_cast<size_t>(pn));
+      for (int64_t i = begin; i < end; ++i) {
+        attention_forward_bh(op, local, qp, kp, vp, dm, mk, i / dm.h, i % dm.h, scale);
+        if (pp) std::copy(local, local + pn, pp + i * pn);
+      }
     });
   }
   if (!keep_p) return make_result("attention", out, ops.inputs, nullptr);
