@@ -2,7 +2,9 @@
 // core/ops/gemm_kernels.h. Compiled with -mavx512f -mavx512dq -mavx512bw
 // -mavx512vl -mfma (core/CMakeLists.txt) and called only on a CPU that has them.
 // gemm_kernels_isa.h says why this file uses no std templates or header-inline
-// library code and keeps everything in an anonymous namespace.
+// library code and keeps everything in an anonymous namespace. The blocking
+// loops around the kernels below are gemm_kernels_driver.h's, shared with the
+// AVX2 level; this file holds what differs: register kernels, packing, tile sizes.
 #include <immintrin.h>
 
 #include <cstdint>
@@ -18,8 +20,7 @@ namespace caslayout::gemm_kernels::isa {
 
 namespace {
 
-int64_t min64(int64_t a, int64_t b) { return a < b ? a : b; }
-int64_t max64(int64_t a, int64_t b) { return a > b ? a : b; }
+#include "core/ops/gemm_kernels_driver.h"
 
 __mmask16 tail_mask(int64_t n) { return n >= 16 ? __mmask16(0xFFFF) : __mmask16((1u << n) - 1u); }
 
@@ -311,122 +312,9 @@ constexpr KernelDot kKernelsDot[4][4] = {
     {kernel_dot<3, 1>, kernel_dot<3, 2>, kernel_dot<3, 3>, kernel_dot<3, 4>},
     {kernel_dot<4, 1>, kernel_dot<4, 2>, kernel_dot<4, 3>, kernel_dot<4, 4>}};
 
-// ---- entry points (the dispatcher checked M, N > 0, K > 0, alpha != 0) -------
-
-// Rows of A that gemm_small_tb hands to the dot-product kernel: all of a tiny M,
-// or the few rows past the last full chunk (M = 33: one), which would waste most
-// of a 16-row tile.
-int64_t dot_rows(int64_t M) {
-  const int64_t rem = M % kIw;
-  if (M <= kDotMaxM) return M;
-  return (M > kIw && rem > 0 && rem <= kDotMaxM) ? rem : 0;
-}
-
-int64_t small_tb_scratch(int64_t M, int64_t K) { return (M - dot_rows(M) + kIw - 1) / kIw * kIw * K; }
-
-void gemm_dot_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
-                 int64_t ldb, float beta, float* C, int64_t ldc, const float* bias) {
-  // Outer loop over 4-row blocks of B: each block is read from memory once and
-  // reused from L1 by all of A's row tiles (A itself, M×K, stays in L1/L2).
-  for (int64_t j0 = 0; j0 < N; j0 += 4) {
-    const int nr = static_cast<int>(min64(4, N - j0));
-    const float* bj = B + j0 * ldb;
-    const float* biasj = bias ? bias + j0 : nullptr;
-    for (int64_t i0 = 0; i0 < M; i0 += 4) {
-      const int mr = static_cast<int>(min64(4, M - i0));
-      kKernelsDot[mr - 1][nr - 1](K, A + i0 * lda, lda, bj, ldb, alpha, beta, C + i0 * ldc + j0, ldc, biasj);
-    }
-  }
-}
-
-// scratch: small_tb_scratch(M, K) floats for the packed xᵀ.
-void gemm_small_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
-                   int64_t ldb, float beta, float* C, int64_t ldc, const float* bias, float* scratch) {
-  const int64_t m0 = M - dot_rows(M);
-  if (m0 < M) gemm_dot_tb(M - m0, N, K, alpha, A + m0 * lda, lda, B, ldb, beta, C + m0 * ldc, ldc, bias);
-  if (m0 == 0) return;
-  M = m0;
-  const int64_t chunks = (M + kIw - 1) / kIw;
-  float* at = scratch;
-  for (int64_t c = 0; c < chunks; ++c)
-    pack_at(at + c * K * kIw, A + c * kIw * lda, lda, static_cast<int>(min64(kIw, M - c * kIw)), K);
-  // 12 rows of B at a time (12 KiB at K = 256), reused from L1 by every chunk of A.
-  for (int64_t j0 = 0; j0 < N; j0 += kJr) {
-    const int jr = static_cast<int>(min64(kJr, N - j0));
-    for (int64_t c = 0; c < chunks; ++c) {
-      const int rows = static_cast<int>(min64(kIw, M - c * kIw));
-      const KernelTb kern = rows > 16 ? kKernelsTb<2>[jr - 1] : kKernelsTb<1>[jr - 1];
-      kern(K, at + c * K * kIw, B + j0 * ldb, ldb, alpha, beta, C + c * kIw * ldc + j0, ldc, rows,
-           bias ? bias + j0 : nullptr);
-    }
-  }
-}
-
-bool takes_small_path(bool trans_a, bool trans_b, int64_t M, int64_t K) {
-  return !trans_a && trans_b && M <= kSmallMaxM && M * K <= kSmallMaxMK;
-}
-
 // Column block: its packed K chunk (256 × nc) stays in L2 (≤ 512 KiB).
 int64_t column_block(int64_t N) { return min64((N + kNr - 1) / kNr * kNr, 512); }
 constexpr int64_t kMc = 120;  // rows of A packed at once (10 tiles; ≤ 120 KiB)
-
-int64_t gemm_scratch(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K) {
-  if (takes_small_path(trans_a, trans_b, M, K)) return small_tb_scratch(M, K);
-  return kKcNn * column_block(N) + kKcNn * kMc;
-}
-
-// dst (kl × mr, k-major) = op(A) rows [0, mr) of one tile, op(A)(i, k) = src[i·a_rs + k·a_ks].
-void pack_a_tile(float* dst, const float* src, int64_t a_rs, int64_t a_ks, int mr, int64_t kl) {
-  if (a_rs == 1) {
-    for (int64_t k = 0; k < kl; ++k)
-      for (int i = 0; i < mr; ++i) dst[k * mr + i] = src[k * a_ks + i];
-  } else {
-    pack_tile_rows(dst, mr, src, a_rs, mr, mr, kl);
-  }
-}
-
-// scratch: gemm_scratch(...) floats (the packed B chunk, then the packed A block).
-void gemm(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda,
-          const float* B, int64_t ldb, float beta, float* C, int64_t ldc, const float* bias, float* scratch) {
-  if (takes_small_path(trans_a, trans_b, M, K)) {
-    gemm_small_tb(M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias, scratch);
-    return;
-  }
-  // op(A)(i, k) = A[i·a_rs + k·a_ks]
-  const int64_t a_rs = trans_a ? 1 : lda, a_ks = trans_a ? lda : 1;
-  const int64_t nc = column_block(N);
-  float* bp = scratch;
-  float* ap = scratch + kKcNn * nc;  // 64-byte aligned: kKcNn · nc is a multiple of 16
-  for (int64_t j0 = 0; j0 < N; j0 += nc) {
-    const int64_t nw = min64(nc, N - j0);
-    const int64_t panels = (nw + kNr - 1) / kNr;
-    for (int64_t k0 = 0; k0 < K; k0 += kKcNn) {
-      const int64_t kl = min64(kKcNn, K - k0);
-      const float bk = k0 == 0 ? beta : 1.f;
-      for (int64_t p = 0; p < panels; ++p) {
-        const int64_t w = min64(kNr, nw - p * kNr);
-        if (trans_b) pack_panel_trans(bp + p * kl * kNr, B, ldb, j0 + p * kNr, w, k0, kl);
-        else pack_panel(bp + p * kl * kNr, B, ldb, j0 + p * kNr, w, k0, kl);
-      }
-      for (int64_t i0 = 0; i0 < M; i0 += kMc) {
-        const int64_t mw = min64(kMc, M - i0);
-        for (int64_t t = 0; t < mw; t += kMr)
-          pack_a_tile(ap + t * kl, A + (i0 + t) * a_rs + k0 * a_ks, a_rs, a_ks, static_cast<int>(min64(kMr, mw - t)),
-                      kl);
-        for (int64_t p = 0; p < panels; ++p) {
-          const int64_t w = min64(kNr, nw - p * kNr);
-          const __mmask16 m0 = tail_mask(w), m1 = tail_mask(max64(0, w - 16));
-          const float* bpp = bp + p * kl * kNr;
-          for (int64_t t = 0; t < mw; t += kMr) {
-            const int mr = static_cast<int>(min64(kMr, mw - t));
-            kKernelsNn[mr](kl, ap + t * kl, bpp, alpha, bk, C + (i0 + t) * ldc + j0 + p * kNr, ldc, m0, m1,
-                           bias && k0 == 0 ? bias + j0 + p * kNr : nullptr);
-          }
-        }
-      }
-    }
-  }
-}
 
 // 12 independent accumulators: enough to cover 2-4 FMA pipes × 4-cycle latency.
 double fma_loop(int64_t iterations) {
@@ -445,9 +333,36 @@ double fma_loop(int64_t iterations) {
   return 2.0 * 16 * kAcc * static_cast<double>(iterations);
 }
 
+// The level as gemm_kernels_driver.h sees it.
+struct Avx512 {
+  static constexpr int kMr = isa::kMr, kNr = isa::kNr;
+  static constexpr int64_t kKc = kKcNn, kMc = isa::kMc, kPackSlack = 0;  // masked stores: no overrun
+  static constexpr int kIw = isa::kIw, kJr = isa::kJr;
+  static constexpr int64_t kSmallMaxM = isa::kSmallMaxM, kSmallMaxMK = isa::kSmallMaxMK, kDotMaxM = isa::kDotMaxM;
+  static constexpr int kDotRows = 4, kDotCols = 4;
+  static int64_t column_block(int64_t N) { return isa::column_block(N); }
+  static void kernel_nn(int mr, int64_t kl, const float* Ap, const float* Bp, float alpha, float beta, float* C,
+                        int64_t ldc, int w, const float* bias) {
+    kKernelsNn[mr](kl, Ap, Bp, alpha, beta, C, ldc, tail_mask(w), tail_mask(max64(0, w - 16)), bias);
+  }
+  static void kernel_tb(int jr, int rows, int64_t K, const float* At, const float* B, int64_t ldb, float alpha,
+                        float beta, float* C, int64_t ldc, const float* bias) {
+    const KernelTb kern = rows > 16 ? kKernelsTb<2>[jr - 1] : kKernelsTb<1>[jr - 1];
+    kern(K, At, B, ldb, alpha, beta, C, ldc, rows, bias);
+  }
+  static void kernel_dot(int mr, int nr, int64_t K, const float* A, int64_t lda, const float* B, int64_t ldb,
+                         float alpha, float beta, float* C, int64_t ldc, const float* bias) {
+    kKernelsDot[mr - 1][nr - 1](K, A, lda, B, ldb, alpha, beta, C, ldc, bias);
+  }
+  static constexpr auto pack_panel = isa::pack_panel;
+  static constexpr auto pack_panel_trans = isa::pack_panel_trans;
+  static constexpr auto pack_rows_t = isa::pack_tile_rows;
+  static constexpr auto pack_at = isa::pack_at;
+  static constexpr auto fma_loop = isa::fma_loop;
+};
+
 }  // namespace
 
-const Table kAvx512 = {"avx512",   kMr,           kNr,         gemm_scratch, gemm,
-                       small_tb_scratch, gemm_small_tb, gemm_dot_tb, fma_loop};
+const Table kAvx512 = make_table<Avx512>("avx512");
 
 }  // namespace caslayout::gemm_kernels::isa
