@@ -36,7 +36,7 @@ int repeats = 15;
 double peak_gflops = 0;  // the CPU's FMA peak on the bench's threads (0: not measured)
 
 // The FMA peak of `threads` threads: each runs the register-only FMA loop at the
-// CPU's widest vector width (gemm_kernels::fma_loop) at the same time; the best
+// vector width of the kernel level in use (gemm_kernels::fma_loop) at the same time; the best
 // of several rounds, as GFLOP/s of all threads together. 0 without SIMD kernels.
 double measure_fma_peak(int threads) {
   constexpr int64_t kIterations = 10000000;  // ~30-60 ms per round

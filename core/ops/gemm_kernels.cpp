@@ -161,13 +161,19 @@ void gemm_dot_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, i
   t.dot_tb(M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias);
 }
 
+namespace {
+// The level whose vector width fma_loop uses: the one in use, or the CPU's widest
+// when the level in use is generic (Eigen then runs at the build's width).
+Level fma_level() { return level() == Level::generic ? best_level() : level(); }
+}  // namespace
+
 double fma_loop(int64_t iterations) {
-  const isa::Table* t = table_of(best_level());
+  const isa::Table* t = table_of(fma_level());
   return t ? t->fma_loop(iterations) : 0.0;
 }
 
 int fma_lanes() {
-  switch (best_level()) {
+  switch (fma_level()) {
     case Level::avx512: return 16;
     case Level::avx2: return 8;
     case Level::generic: break;

@@ -58,11 +58,13 @@ void gemm_small_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A,
 void gemm_dot_tb(int64_t M, int64_t N, int64_t K, float alpha, const float* A, int64_t lda, const float* B,
                  int64_t ldb, float beta, float* C, int64_t ldc, const float* bias = nullptr);
 
-// A register-only loop of `iterations` rounds of independent FMAs at the widest
-// vector width of the CPU (best_level(), whatever level is in use); returns the
-// flops executed. Timed on every thread, it measures the FMA peak. 0 on generic.
+// A register-only loop of `iterations` rounds of independent FMAs at the vector
+// width of the level in use (CASLAYOUT_KERNELS=avx2 on an AVX-512 CPU: 8 lanes,
+// the peak the AVX2 kernels can reach), or at the CPU's widest when the level in
+// use is generic; returns the flops executed. Timed on every thread, it measures
+// the FMA peak. 0 on a CPU without kernels.
 double fma_loop(int64_t iterations);
-// Lanes of that widest vector (16, 8, or 1 for generic).
+// Lanes of that vector (16, 8, or 1 on a CPU without kernels).
 int fma_lanes();
 
 }  // namespace caslayout::gemm_kernels

@@ -166,11 +166,17 @@ TEST_CASE("small-M x·Wᵀ kernels at every kernel level, at every M they may be
   }
 }
 
-TEST_CASE("fma_loop runs at the CPU's widest vector width", "[core]") {
-  const double flops = gk::fma_loop(1000);
-  if (gk::best_level() == gk::Level::generic) {
-    REQUIRE(flops == 0.0);
-  } else {
+TEST_CASE("fma_loop runs at the vector width of the level in use (generic: the CPU's widest)", "[core]") {
+  EachLevel each(true);
+  for (gk::Level l : each.levels) {
+    gk::set_level(l);
+    const double flops = gk::fma_loop(1000);
+    if (gk::best_level() == gk::Level::generic) {
+      REQUIRE(flops == 0.0);
+      continue;
+    }
+    const gk::Level width = l == gk::Level::generic ? gk::best_level() : l;
+    REQUIRE(gk::fma_lanes() == (width == gk::Level::avx512 ? 16 : 8));
     const double per_round = flops / 1000 / (2.0 * gk::fma_lanes());  // independent FMAs per round
     REQUIRE(per_round >= 8);
     REQUIRE(per_round == std::floor(per_round));
