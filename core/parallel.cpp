@@ -9,8 +9,10 @@ thread_local bool t_serial = false;
 
 int num_threads() {
   if (t_serial) return 1;
-  return g_threads > 0 ? g_threads : omp_get_max_threads();
+  return configured_threads();
 }
+int configured_threads() { return g_threads > 0 ? g_threads : omp_get_max_threads(); }
+bool in_serial_region() { return t_serial; }
 void set_num_threads(int n) {
   g_threads = n;
   if (n > 0) omp_set_num_threads(n);

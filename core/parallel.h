@@ -12,6 +12,10 @@ namespace caslayout {
 // inside a SerialRegion on this thread.
 int num_threads();
 void set_num_threads(int n);
+// The set_num_threads value (or OpenMP's default), whether or not this thread is
+// in a SerialRegion; and whether it is.
+int configured_threads();
+bool in_serial_region();
 
 // While alive (and enabled), every parallel_for and gemm started on this thread
 // runs serially. For work too small to amortise one fork/join per op, e.g. a

@@ -15,6 +15,7 @@
 #include "core/allocator.h"
 #include "core/ops/gemm_kernels.h"
 #include "core/ops/matmul.h"
+#include "core/pair_thread.h"
 #include "core/parallel.h"
 
 namespace caslayout {
@@ -142,16 +143,39 @@ void gemm_split_k(const Product& p, int threads) {
   }
 }
 
+// Inside a SerialRegion (batch-1 sampling), split the output columns in two
+// halves, one on core/pair_thread.h's helper: the split lands on a register
+// tile's column boundary and every output element is computed by the same
+// kernel with the same summation order as without the split (both the packed
+// and the small-M paths treat columns independently), so the result has the
+// same bits as the serial product.
+void gemm_pair_columns(const Product& p) {
+  const int64_t q = gemm_kernels::tile_cols();
+  const int64_t mid = (p.N / 2 + q - 1) / q * q;
+  auto half = [&](int which) {
+    if (which == 0) gemm_block(p, 0, p.M, 0, mid, 0, p.K, p.C, p.ldc, p.beta, p.bias);
+    else gemm_block(p, 0, p.M, mid, p.N, 0, p.K, p.C, p.ldc, p.beta, p.bias);
+  };
+  run_pair(half);
+}
+
 // Split over K when K is at least this many times the larger output dim: the
 // row split then duplicates the packing and the memory stream of a K×N operand
 // that outweighs the (parts − 1)·M·N partials the K split writes and sums ...
 constexpr int64_t kSplitKRatio = 2;
 // ... and when the partials stay small (16 MiB in all).
 constexpr int64_t kSplitKMaxPartial = int64_t{1} << 22;
+// The pair split pays from about 1.5 µs of work (a hand-off costs a fraction of a µs).
+constexpr double kPairMinFlops = 1.2e5;
 
 }  // namespace
 
 GemmSplit gemm_split(int64_t M, int64_t N, int64_t K, int threads) {
+  // (Our kernels only: Eigen's blocking depends on N, so its halves could round
+  // differently from the whole.)
+  if (threads <= 1 && gemm_kernels::available() && N >= 2 * gemm_kernels::tile_cols() &&
+      2.0 * M * N * K >= kPairMinFlops && pair_available())
+    return GemmSplit::pair;
   // Below ~1 MFLOP a fork/join costs more than it saves.
   if (threads <= 1 || omp_in_parallel() || 2.0 * M * N * K < 1.0e6) return GemmSplit::serial;
   if (K >= kSplitKRatio * std::max(M, N) && M * N * (threads - 1) <= kSplitKMaxPartial) return GemmSplit::k;
@@ -170,8 +194,9 @@ void gemm_bias(bool trans_a, bool trans_b, int64_t M, int64_t N, int64_t K, floa
   const Product p{trans_a, trans_b, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc, bias};
   if (M <= 0 || N <= 0) return;
   const int threads = allow_threads ? num_threads() : 1;
-  switch (gemm_split(M, N, K, threads)) {
+  switch (allow_threads ? gemm_split(M, N, K, threads) : GemmSplit::serial) {
     case GemmSplit::serial: return gemm_block(p, 0, M, 0, N, 0, K, C, ldc, beta, bias);
+    case GemmSplit::pair: return gemm_pair_columns(p);
     case GemmSplit::output: return gemm_split_output(p, threads);
     case GemmSplit::k: return gemm_split_k(p, threads);
   }

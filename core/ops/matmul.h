@@ -17,9 +17,10 @@ Var linear(const Var& x, const Var& w, const Var& bias = Var());
 
 // How gemm() runs an M×N×K product on `threads` threads (core/ops/gemm_parallel.cpp):
 // serially (small products, or inside a parallel region), split by output rows or
-// columns, or split over K with per-thread partials summed at the end (K much
-// larger than the output: the weight gradient dYᵀ·X).
-enum class GemmSplit { serial, output, k };
+// columns, split over K with per-thread partials summed at the end (K much
+// larger than the output: the weight gradient dYᵀ·X), or, on one thread inside a
+// SerialRegion, split in two column halves with core/pair_thread.h's helper.
+enum class GemmSplit { serial, output, k, pair };
 GemmSplit gemm_split(int64_t M, int64_t N, int64_t K, int threads);
 
 // Raw GEMM used by the ops above and by fused kernels:
