@@ -8,6 +8,7 @@
 #include "cli/command.h"
 #include "core/cpu_features.h"
 #include "core/ops/gemm_kernels.h"
+#include "core/pair_thread.h"
 #include "train/distributed.h"
 
 namespace caslayout::cli {
@@ -30,6 +31,8 @@ int run_version(const std::vector<std::string>& args) {
             << "  cpu: " << (cpu_features().brand.empty() ? "unknown" : cpu_features().brand) << "\n"
             << "  gemm kernels: " << gemm_kernels::level_name() << " (this CPU runs: " << kernel_levels()
             << "; CASLAYOUT_KERNELS=<level> picks one)\n"
+            << "  batch-1 helper thread (GEMM column and attention head halves in a SerialRegion): "
+            << (pair_enabled() ? "on with 2+ threads (CASLAYOUT_PAIR=0 turns it off)" : "off (CASLAYOUT_PAIR=0)") << "\n"
             << "  mpi data-parallel training: "
             << (train::Communicator::built_with_mpi() ? "built in (mpirun -np N caslayout train ...)"
                                                       : "not built (install libopenmpi-dev and rebuild)")

@@ -7,6 +7,7 @@
 
 #include "core/allocator.h"
 #include "core/error.h"
+#include "core/pair_thread.h"
 #include "core/parallel.h"
 
 namespace caslayout {
@@ -206,13 +207,22 @@ Var attention_core(const Operands& ops, const Dims& dm, const Masks& mk) {
     // address (core/allocator.h), and a (b, h) block of probs starts wherever
     // i·Nq·Nk floats put it, so computing in place made the output depend on
     // whether grad was on (by 1.6e-7 in an SSE2 build).
-    parallel_for(pairs, bh_grain(dm), [&](int64_t begin, int64_t end) {
+    auto run = [&](int64_t begin, int64_t end) {
       float* local = scratch(static_cast<size_t>(pn));
       for (int64_t i = begin; i < end; ++i) {
         attention_forward_bh(op, local, qp, kp, vp, dm, mk, i / dm.h, i % dm.h, scale);
         if (pp) std::copy(local, local + pn, pp + i * pn);
       }
-    });
+    };
+    if (pairs >= 2 && pair_available()) {
+      // Batch 1 in a SerialRegion: half of the (b, h) pairs on the helper thread
+      // (core/pair_thread.h); each pair is computed alone, in its thread's own
+      // aligned scratch, so the bits do not depend on the split.
+      auto half = [&](int which) { which == 0 ? run(0, pairs / 2) : run(pairs / 2, pairs); };
+      run_pair(half);
+    } else {
+      parallel_for(pairs, bh_grain(dm), run);
+    }
   }
   if (!keep_p) return make_result("attention", out, ops.inputs, nullptr);
 

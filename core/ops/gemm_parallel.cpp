@@ -165,8 +165,9 @@ void gemm_pair_columns(const Product& p) {
 constexpr int64_t kSplitKRatio = 2;
 // ... and when the partials stay small (16 MiB in all).
 constexpr int64_t kSplitKMaxPartial = int64_t{1} << 22;
-// The pair split pays from about 1.5 µs of work (a hand-off costs a fraction of a µs).
-constexpr double kPairMinFlops = 1.2e5;
+// The pair split pays from about 1 µs of work (a hand-off costs a fraction of a µs;
+// an M = 1 product of a 128×128 weight, 32 kFLOP, streams 64 KiB).
+constexpr double kPairMinFlops = 3.0e4;
 
 }  // namespace
 

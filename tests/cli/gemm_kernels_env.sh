@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The GEMM kernel level: `version` names it, CASLAYOUT_KERNELS picks any level the
-# CPU runs, and an unknown level or one the CPU lacks exits 2 with a message.
+# CPU runs, and an unknown level or one the CPU lacks exits 2 with a message; and the
+# batch-1 helper thread (core/pair_thread.h) is on unless CASLAYOUT_PAIR=0.
 set -u
 bin="$1"
 fail() { echo "FAIL: $*"; exit 1; }
@@ -21,4 +22,7 @@ for l in avx512 avx2; do
     grep -q "cannot run the $l kernels" <<<"$out" || fail "the refusal of $l says why"
   fi
 done
+# The batch-1 helper thread: on by default, CASLAYOUT_PAIR=0 turns it off.
+grep -q "batch-1 helper thread.*: on" <<<"$info" || fail "version says the batch-1 helper thread is on"
+CASLAYOUT_PAIR=0 "$bin" version | grep -q "batch-1 helper thread.*: off" || fail "CASLAYOUT_PAIR=0 turns it off"
 echo ok

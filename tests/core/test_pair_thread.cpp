@@ -10,13 +10,16 @@
 #include <thread>
 #include <vector>
 
+#include "core/ops/attention.h"
 #include "core/ops/gemm_kernels.h"
 #include "core/ops/matmul.h"
 #include "core/pair_thread.h"
 #include "core/parallel.h"
 #include "core/rng.h"
+#include "tests/core/op_test_util.h"
 
 using namespace caslayout;
+using namespace caslayout::test;
 namespace gk = caslayout::gemm_kernels;
 
 namespace {
@@ -76,7 +79,7 @@ TEST_CASE("pair split of a GEMM in a SerialRegion: the serial product's bits at 
           };
           set_pair_enabled(true);
           const bool split = gemm_split(M, N, K, num_threads()) == GemmSplit::pair;
-          REQUIRE(split == (2.0 * M * N * K >= 1.2e5 && N >= 2 * gk::tile_cols()));
+          REQUIRE(split == (2.0 * M * N * K >= 3.0e4 && N >= 2 * gk::tile_cols()));
           const std::vector<float> with = run(true), without = run(false);
           INFO(gk::level_name(l) << " M=" << M << " N=" << N << " K=" << K << " ta=" << ta << " tb=" << tb);
           REQUIRE(std::memcmp(with.data(), without.data(), with.size() * sizeof(float)) == 0);
@@ -165,5 +168,23 @@ TEST_CASE("run_pair: an absent helper or a second caller runs both halves on the
     // helper may have taken B's half 1, but never A's thread.
     REQUIRE(second_where[0] == b_id);
     REQUIRE(second_where[1] != std::this_thread::get_id());
+  }
+}
+
+TEST_CASE("pair split of attention's (b, h) pairs in a SerialRegion: the same bits as without", "[core]") {
+  PairScope scope;
+  SerialRegion serial;
+  for (int64_t nk : {1, 9, 64}) {
+    const Var q = rv({1, 9, 128}, 11), k = rv({1, nk, 128}, 12), v = rv({1, nk, 128}, 13);
+    Tensor key_mask({1, nk});
+    for (int64_t j = 0; j < nk; ++j) key_mask[j] = j % 3 == 2 ? 0.f : 1.f;
+    for (const Tensor& km : {Tensor(), key_mask}) {
+      set_pair_enabled(true);
+      const Tensor with = attention(q, k, v, 8, km).value();
+      set_pair_enabled(false);
+      const Tensor without = attention(q, k, v, 8, km).value();
+      INFO("nk=" << nk << " mask=" << km.defined());
+      REQUIRE(std::memcmp(with.data(), without.data(), static_cast<size_t>(with.numel()) * sizeof(float)) == 0);
+    }
   }
 }
