@@ -2,11 +2,13 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <vector>
 
 #include "core/allocator.h"
 #include "core/error.h"
+#include "core/ops/gemm_kernels.h"
 #include "core/pair_thread.h"
 #include "core/parallel.h"
 
@@ -89,9 +91,38 @@ void masked_softmax_rows(float* s, const Dims& dm, const Masks& mk, int64_t b) {
   }
 }
 
+// The per-(b, h) products on our kernels (attention_uses_kernels()): Eigen built
+// for SSE2 only (no -march=native) runs them at a quarter of the AVX-512 width.
+bool default_uses_kernels() {
+#if defined(__AVX2__)
+  return false;
+#else
+  return gemm_kernels::available();
+#endif
+}
+std::atomic<bool> g_uses_kernels{default_uses_kernels()};
+// (A test may switch the kernel level to generic afterwards: Eigen then.)
+bool use_kernels() { return g_uses_kernels.load(std::memory_order_relaxed) && gemm_kernels::available(); }
+
+// C (m×n, ldc) = α·op(A)·op(B) + β·C on the kernels, this thread only.
+void kgemm(bool ta, bool tb, int64_t m, int64_t n, int64_t k, float alpha, const float* A, int64_t lda,
+           const float* B, int64_t ldb, float beta, float* C, int64_t ldc) {
+  gemm_kernels::gemm(ta, tb, m, n, k, alpha, A, lda, B, ldb, beta, C, ldc);
+}
+
 // Forward for one (b, h): P = softmax(Q·Kᵀ·scale) into p (Nq × Nk), O = P·V.
 void attention_forward_bh(float* out, float* p, const float* q, const float* k, const float* v,
                           const Dims& dm, const Masks& mk, int64_t b, int64_t h, float scale) {
+  if (use_kernels()) {
+    const float* qh = q + b * dm.nq * dm.lq + h * dm.d;
+    const float* kh = k + b * dm.nk * dm.lk + h * dm.d;
+    const float* vh = v + b * dm.nk * dm.lv + h * dm.dv;
+    kgemm(false, true, dm.nq, dm.nk, dm.d, scale, qh, dm.lq, kh, dm.lk, 0.f, p, dm.nk);
+    masked_softmax_rows(p, dm, mk, b);
+    kgemm(false, false, dm.nq, dm.dv, dm.nk, 1.f, p, dm.nk, vh, dm.lv, 0.f, out + b * dm.nq * dm.vc() + h * dm.dv,
+          dm.vc());
+    return;
+  }
   ConstBlock qb(q + b * dm.nq * dm.lq + h * dm.d, dm.nq, dm.d, Stride(dm.lq));
   ConstBlock kb(k + b * dm.nk * dm.lk + h * dm.d, dm.nk, dm.d, Stride(dm.lk));
   ConstBlock vb(v + b * dm.nk * dm.lv + h * dm.dv, dm.nk, dm.dv, Stride(dm.lv));
@@ -109,9 +140,13 @@ void attention_forward_bh(float* out, float* p, const float* q, const float* k, 
 void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, const float* p,
                            const float* q, const float* k, const float* v, const Dims& dm, int64_t b,
                            int64_t h, float scale) {
+  const bool kern = use_kernels();
+  const float* gh = dout + b * dm.nq * dm.vc() + h * dm.dv;
   ConstBlock pb(p, dm.nq, dm.nk, Stride(dm.nk));
-  ConstBlock gb(dout + b * dm.nq * dm.vc() + h * dm.dv, dm.nq, dm.dv, Stride(dm.vc()));
-  if (dv) {
+  ConstBlock gb(gh, dm.nq, dm.dv, Stride(dm.vc()));
+  if (dv && kern) {
+    kgemm(true, false, dm.nk, dm.dv, dm.nq, 1.f, p, dm.nk, gh, dm.vc(), 1.f, dv + b * dm.nk * dm.lv + h * dm.dv, dm.lv);
+  } else if (dv) {
     Block dvb(dv + b * dm.nk * dm.lv + h * dm.dv, dm.nk, dm.dv, Stride(dm.lv));
     dvb.noalias() += pb.transpose() * gb;
   }
@@ -119,7 +154,8 @@ void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, c
   ConstBlock vb(v + b * dm.nk * dm.lv + h * dm.dv, dm.nk, dm.dv, Stride(dm.lv));
   float* ds = scratch(static_cast<size_t>(dm.nq * dm.nk));
   Block dsb(ds, dm.nq, dm.nk, Stride(dm.nk));
-  dsb.noalias() = gb * vb.transpose();  // dP
+  if (kern) kgemm(false, true, dm.nq, dm.nk, dm.dv, 1.f, gh, dm.vc(), v + b * dm.nk * dm.lv + h * dm.dv, dm.lv, 0.f, ds, dm.nk);
+  else dsb.noalias() = gb * vb.transpose();  // dP
   for (int64_t i = 0; i < dm.nq; ++i) {
     const float* pr = p + i * dm.nk;
     float* dr = ds + i * dm.nk;
@@ -127,12 +163,18 @@ void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, c
     for (int64_t j = 0; j < dm.nk; ++j) dot += pr[j] * dr[j];
     for (int64_t j = 0; j < dm.nk; ++j) dr[j] = pr[j] * (dr[j] - dot) * scale;
   }
-  if (dq) {
+  if (dq && kern) {
+    kgemm(false, false, dm.nq, dm.d, dm.nk, 1.f, ds, dm.nk, k + b * dm.nk * dm.lk + h * dm.d, dm.lk, 1.f,
+          dq + b * dm.nq * dm.lq + h * dm.d, dm.lq);
+  } else if (dq) {
     ConstBlock kb(k + b * dm.nk * dm.lk + h * dm.d, dm.nk, dm.d, Stride(dm.lk));
     Block dqb(dq + b * dm.nq * dm.lq + h * dm.d, dm.nq, dm.d, Stride(dm.lq));
     dqb.noalias() += dsb * kb;
   }
-  if (dk) {
+  if (dk && kern) {
+    kgemm(true, false, dm.nk, dm.d, dm.nq, 1.f, ds, dm.nk, q + b * dm.nq * dm.lq + h * dm.d, dm.lq, 1.f,
+          dk + b * dm.nk * dm.lk + h * dm.d, dm.lk);
+  } else if (dk) {
     ConstBlock qb(q + b * dm.nq * dm.lq + h * dm.d, dm.nq, dm.d, Stride(dm.lq));
     Block dkb(dk + b * dm.nk * dm.lk + h * dm.d, dm.nk, dm.d, Stride(dm.lk));
     dkb.noalias() += dsb.transpose() * qb;
@@ -251,6 +293,9 @@ Var attention_core(const Operands& ops, const Dims& dm, const Masks& mk) {
 }
 
 }  // namespace
+
+void set_attention_uses_kernels(bool on) { g_uses_kernels.store(on && gemm_kernels::available()); }
+bool attention_uses_kernels() { return g_uses_kernels.load(); }
 
 Var attention(const Var& q, const Var& k, const Var& v, int heads, const Tensor& key_mask,
               const Tensor& attn_mask) {

@@ -31,4 +31,12 @@ Var attention_qkv(const Var& qkv, int heads, const Tensor& key_mask = Tensor(), 
 Var attention_kv(const Var& q, const Var& kv, int heads, const Tensor& key_mask = Tensor(),
                  const Tensor& attn_mask = Tensor());
 
+// Where the per-(b, h) products run: Eigen (default when Eigen itself is built
+// for AVX2 or wider) or the GEMM kernels of core/ops/gemm_kernels.h (default in
+// a build without -march=native, whose Eigen is SSE2-only, when the CPU has a
+// kernel level). Results agree to float rounding. Tests switch it; not to be
+// called while another thread runs attention.
+void set_attention_uses_kernels(bool on);
+bool attention_uses_kernels();
+
 }  // namespace caslayout

@@ -11,6 +11,7 @@
 #include "core/grad_check.h"
 #include "core/ops/attention.h"
 #include "core/ops/elementwise.h"
+#include "core/ops/gemm_kernels.h"
 #include "core/ops/matmul.h"
 #include "core/ops/shape_ops.h"
 #include "core/ops/softmax.h"
@@ -113,6 +114,20 @@ TEST_CASE("fused attention equals composed attention, forward and gradients", "[
       {"threaded cross with masks", 8, 16, 24, 4, 8, 8, true, 2},
   };
   for (const Case& c : cases) compare_fused_composed(c);
+  // The same with the per-(b, h) products on the GEMM kernels (the default of a
+  // build whose Eigen is SSE2-only), at every kernel level the CPU runs.
+  const bool saved = attention_uses_kernels();
+  const gemm_kernels::Level level = gemm_kernels::level();
+  for (gemm_kernels::Level l : {gemm_kernels::Level::avx512, gemm_kernels::Level::avx2}) {
+    if (!gemm_kernels::cpu_supports(l)) continue;
+    gemm_kernels::set_level(l);
+    set_attention_uses_kernels(true);
+    REQUIRE(attention_uses_kernels());
+    INFO("attention products on the " << gemm_kernels::level_name(l) << " kernels");
+    for (const Case& c : cases) compare_fused_composed(c);
+  }
+  gemm_kernels::set_level(level);
+  set_attention_uses_kernels(saved);
 }
 
 TEST_CASE("fused attention: finite-difference gradients with masks", "[grad]") {
