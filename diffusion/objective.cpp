@@ -15,6 +15,12 @@ int draw_training_index(const ObjectiveConfig& config, int num_train, RandomSour
   return config.t_min + std::min(n - 1, int(double(n) * std::pow(u, config.t_power)));
 }
 
+ObjectiveConfig fixed_time_objective(ObjectiveConfig config) {
+  config.t_min = 0;
+  config.t_power = 1.0;
+  return config;
+}
+
 template <typename S>
 void make_training_batch(const Schedule& schedule, const ObjectiveConfig& config, const S* x0,
                          size_t batch, size_t sample_size, const ObjectiveMasks& masks,

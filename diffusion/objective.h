@@ -54,6 +54,11 @@ struct ObjectiveBatch {
 // One training index of [t_min, T) (ObjectiveConfig::t_power); one uniform_index draw.
 int draw_training_index(const ObjectiveConfig& config, int num_train, RandomSource& rng);
 
+// The config with t_min 0 and t_power 1, so that the index drawn is the source's
+// uniform_index(T) itself: for callers that fix t through their RandomSource (the
+// x0 probe of train/latent_probe.cpp), whatever law the run trained with.
+ObjectiveConfig fixed_time_objective(ObjectiveConfig config);
+
 // Throws InputError on a bad config (t_min outside [0, T), t_power outside [1, 100]),
 // CL_CHECK on size mismatches.
 // Draws, in order: B training indices, then numel normals (one fill).

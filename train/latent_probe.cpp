@@ -197,7 +197,9 @@ LatentProbeReport probe_latents(RelationVaeTask& vae, StageTask& box, const Trai
   LatentSums sums;
   size_t rooms = data.num_rooms(Split::Train);
   if (opt.max_rooms > 0) rooms = std::min(rooms, static_cast<size_t>(opt.max_rooms));
-  const StageObjective obj{&box.schedule(), sopt.objective, sopt.time_input};
+  // FixedTime hands out t as the uniform draw, so the draw must be the plain one (a
+  // run with t_power 2 would otherwise be probed at t ≈ 0 and scored at t).
+  const StageObjective obj{&box.schedule(), diffusion::fixed_time_objective(sopt.objective), sopt.time_input};
   const int V = cfg.model.denoiser.vocab_size;
   NoGradGuard ng;
   for (size_t start = 0, k = 0; start < rooms; start += static_cast<size_t>(opt.batch_size), ++k) {

@@ -1,5 +1,6 @@
 // q_sample invariants and the pure-math training objective (masks, targets, t draws).
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -155,4 +156,33 @@ TEST_CASE("objective: t_power moves the draws to the low-noise levels; 1 is the 
   cfg.t_min = 0;
   cfg.t_power = 0.5;
   CHECK_THROWS_AS(make_training_batch(s, cfg, x0.data(), 4, 1, ObjectiveMasks{}, r3, &b), InputError);
+}
+
+namespace {
+// A source whose uniform draw is always t (how train/latent_probe.cpp fixes the timestep).
+struct AlwaysIndex final : RandomSource {
+  explicit AlwaysIndex(uint64_t t) : t(t) {}
+  void fill_normal(double* out, size_t n) override { std::fill(out, out + n, 0.0); }
+  void fill_normal(float* out, size_t n) override { std::fill(out, out + n, 0.0f); }
+  uint64_t uniform_index(uint64_t) override { return t; }
+  uint64_t t;
+};
+}  // namespace
+
+TEST_CASE("objective: fixed_time_objective makes a source that returns t draw t, whatever t_min and t_power",
+          "[objective]") {
+  const Schedule s;
+  std::vector<double> x0(4, 0.0);
+  ObjectiveBatch<double> b;
+  ObjectiveConfig cfg;
+  cfg.t_power = 2.0;
+  cfg.t_min = 10;
+  AlwaysIndex src(300);
+  // The trap the probe fell into: with t_power 2 the index 300 of 2^30 is u ≈ 3e-7, so t = t_min.
+  make_training_batch(s, cfg, x0.data(), 4, 1, ObjectiveMasks{}, src, &b);
+  for (int t : b.t) CHECK(t == 10);
+  make_training_batch(s, fixed_time_objective(cfg), x0.data(), 4, 1, ObjectiveMasks{}, src, &b);
+  for (int t : b.t) CHECK(t == 300);
+  const ObjectiveConfig f = fixed_time_objective(cfg);
+  CHECK(f.prediction == cfg.prediction);
 }
