@@ -46,13 +46,6 @@ Var predicted_x0(const Var& out, const StageTargets& st, const diffusion::Schedu
 
 }  // namespace
 
-nlohmann::json StageTask::geometry_phases_json() const {
-  nlohmann::json a = nlohmann::json::array();
-  for (const GeometryPhase& g : opt_.geometry_phases)
-    a.push_back({{"until_step", g.until_step}, {"floor_weight", g.floor_weight}, {"overlap_weight", g.overlap_weight}});
-  return a;
-}
-
 bool StageTask::uses_layout_terms() const {
   bool any = opt_.floor_weight > 0 || opt_.overlap_weight > 0;
   for (const GeometryPhase& g : opt_.geometry_phases) any = any || g.floor_weight > 0 || g.overlap_weight > 0;
@@ -185,7 +178,7 @@ nlohmann::json StageTask::header() const {
         {"floor_weight", opt_.floor_weight},
         {"overlap_weight", opt_.overlap_weight},
         {"geometry_alpha_power", opt_.geometry_alpha_power},
-        {"geometry_phases", geometry_phases_json()}}}};
+        {"geometry_phases", geometry_phases_to_json(opt_.geometry_phases)}}}};
   if (latent_source_) h["rel_latent"] = latent_source_->header();
   return h;
 }

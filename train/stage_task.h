@@ -83,7 +83,6 @@ class StageTask : public TrainTask {
   bool uses_layout_terms() const;
   // floor and overlap weights at the current step (the geometry phase it is in).
   std::pair<double, double> geometry_weights() const;
-  nlohmann::json geometry_phases_json() const;
   // loss_floor and loss_overlap of the box stage's x̂0, added into lt's total (weighted) and terms.
   void add_layout_terms(const TrainBatch& batch, const StageTargets& st, const Var& out, LossTerms* lt) const;
 

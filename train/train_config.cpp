@@ -399,6 +399,13 @@ TrainConfig load_train_config(const std::string& path) {
 
 // Over 80 lines on purpose: one assignment per config field, in the order of the config
 // schema (docs/training.md), so the resolved JSON reads against the parser above.
+nlohmann::json geometry_phases_to_json(const std::vector<GeometryPhase>& phases) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const GeometryPhase& g : phases)
+    a.push_back({{"until_step", g.until_step}, {"floor_weight", g.floor_weight}, {"overlap_weight", g.overlap_weight}});
+  return a;
+}
+
 nlohmann::json train_config_to_json(const TrainConfig& c) {
   using nlohmann::json;
   json stages = json::object();
@@ -408,9 +415,7 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
     if (s.prediction) stages[k]["prediction"] = diffusion::to_string(*s.prediction);
     if (s.cosine_restarts.size() == 1) stages[k]["cosine_restart_at"] = s.cosine_restarts.front();
     if (s.cosine_restarts.size() > 1) stages[k]["cosine_restart_at"] = s.cosine_restarts;
-    for (const GeometryPhase& g : s.geometry_phases)
-      stages[k]["geometry_phases"].push_back(
-          {{"until_step", g.until_step}, {"floor_weight", g.floor_weight}, {"overlap_weight", g.overlap_weight}});
+    if (!s.geometry_phases.empty()) stages[k]["geometry_phases"] = geometry_phases_to_json(s.geometry_phases);
   }
   const auto& g = c.augmentations;
   return json{

@@ -195,5 +195,7 @@ TrainConfig load_train_config(const std::string& path);
 
 // The resolved config as JSON (paths absolute as resolved, defaults filled in).
 nlohmann::json train_config_to_json(const TrainConfig& c);
+// [{"until_step", "floor_weight", "overlap_weight"}, ...] as the config and the checkpoint header write them.
+nlohmann::json geometry_phases_to_json(const std::vector<GeometryPhase>& phases);
 
 }  // namespace caslayout::train

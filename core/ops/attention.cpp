@@ -104,12 +104,6 @@ std::atomic<bool> g_uses_kernels{default_uses_kernels()};
 // (A test may switch the kernel level to generic afterwards: Eigen then.)
 bool use_kernels() { return g_uses_kernels.load(std::memory_order_relaxed) && gemm_kernels::available(); }
 
-// C (m×n, ldc) = α·op(A)·op(B) + β·C on the kernels, this thread only.
-void kgemm(bool ta, bool tb, int64_t m, int64_t n, int64_t k, float alpha, const float* A, int64_t lda,
-           const float* B, int64_t ldb, float beta, float* C, int64_t ldc) {
-  gemm_kernels::gemm(ta, tb, m, n, k, alpha, A, lda, B, ldb, beta, C, ldc);
-}
-
 // Forward for one (b, h): P = softmax(Q·Kᵀ·scale) into p (Nq × Nk), O = P·V.
 void attention_forward_bh(float* out, float* p, const float* q, const float* k, const float* v,
                           const Dims& dm, const Masks& mk, int64_t b, int64_t h, float scale) {
@@ -117,9 +111,9 @@ void attention_forward_bh(float* out, float* p, const float* q, const float* k, 
     const float* qh = q + b * dm.nq * dm.lq + h * dm.d;
     const float* kh = k + b * dm.nk * dm.lk + h * dm.d;
     const float* vh = v + b * dm.nk * dm.lv + h * dm.dv;
-    kgemm(false, true, dm.nq, dm.nk, dm.d, scale, qh, dm.lq, kh, dm.lk, 0.f, p, dm.nk);
+    gemm_kernels::gemm(false, true, dm.nq, dm.nk, dm.d, scale, qh, dm.lq, kh, dm.lk, 0.f, p, dm.nk);
     masked_softmax_rows(p, dm, mk, b);
-    kgemm(false, false, dm.nq, dm.dv, dm.nk, 1.f, p, dm.nk, vh, dm.lv, 0.f, out + b * dm.nq * dm.vc() + h * dm.dv,
+    gemm_kernels::gemm(false, false, dm.nq, dm.dv, dm.nk, 1.f, p, dm.nk, vh, dm.lv, 0.f, out + b * dm.nq * dm.vc() + h * dm.dv,
           dm.vc());
     return;
   }
@@ -145,7 +139,7 @@ void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, c
   ConstBlock pb(p, dm.nq, dm.nk, Stride(dm.nk));
   ConstBlock gb(gh, dm.nq, dm.dv, Stride(dm.vc()));
   if (dv && kern) {
-    kgemm(true, false, dm.nk, dm.dv, dm.nq, 1.f, p, dm.nk, gh, dm.vc(), 1.f, dv + b * dm.nk * dm.lv + h * dm.dv, dm.lv);
+    gemm_kernels::gemm(true, false, dm.nk, dm.dv, dm.nq, 1.f, p, dm.nk, gh, dm.vc(), 1.f, dv + b * dm.nk * dm.lv + h * dm.dv, dm.lv);
   } else if (dv) {
     Block dvb(dv + b * dm.nk * dm.lv + h * dm.dv, dm.nk, dm.dv, Stride(dm.lv));
     dvb.noalias() += pb.transpose() * gb;
@@ -154,7 +148,7 @@ void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, c
   ConstBlock vb(v + b * dm.nk * dm.lv + h * dm.dv, dm.nk, dm.dv, Stride(dm.lv));
   float* ds = scratch(static_cast<size_t>(dm.nq * dm.nk));
   Block dsb(ds, dm.nq, dm.nk, Stride(dm.nk));
-  if (kern) kgemm(false, true, dm.nq, dm.nk, dm.dv, 1.f, gh, dm.vc(), v + b * dm.nk * dm.lv + h * dm.dv, dm.lv, 0.f, ds, dm.nk);
+  if (kern) gemm_kernels::gemm(false, true, dm.nq, dm.nk, dm.dv, 1.f, gh, dm.vc(), v + b * dm.nk * dm.lv + h * dm.dv, dm.lv, 0.f, ds, dm.nk);
   else dsb.noalias() = gb * vb.transpose();  // dP
   for (int64_t i = 0; i < dm.nq; ++i) {
     const float* pr = p + i * dm.nk;
@@ -164,7 +158,7 @@ void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, c
     for (int64_t j = 0; j < dm.nk; ++j) dr[j] = pr[j] * (dr[j] - dot) * scale;
   }
   if (dq && kern) {
-    kgemm(false, false, dm.nq, dm.d, dm.nk, 1.f, ds, dm.nk, k + b * dm.nk * dm.lk + h * dm.d, dm.lk, 1.f,
+    gemm_kernels::gemm(false, false, dm.nq, dm.d, dm.nk, 1.f, ds, dm.nk, k + b * dm.nk * dm.lk + h * dm.d, dm.lk, 1.f,
           dq + b * dm.nq * dm.lq + h * dm.d, dm.lq);
   } else if (dq) {
     ConstBlock kb(k + b * dm.nk * dm.lk + h * dm.d, dm.nk, dm.d, Stride(dm.lk));
@@ -172,7 +166,7 @@ void attention_backward_bh(float* dq, float* dk, float* dv, const float* dout, c
     dqb.noalias() += dsb * kb;
   }
   if (dk && kern) {
-    kgemm(true, false, dm.nk, dm.d, dm.nq, 1.f, ds, dm.nk, q + b * dm.nq * dm.lq + h * dm.d, dm.lq, 1.f,
+    gemm_kernels::gemm(true, false, dm.nk, dm.d, dm.nq, 1.f, ds, dm.nk, q + b * dm.nq * dm.lq + h * dm.d, dm.lq, 1.f,
           dk + b * dm.nk * dm.lk + h * dm.d, dm.lk);
   } else if (dk) {
     ConstBlock qb(q + b * dm.nq * dm.lq + h * dm.d, dm.nq, dm.d, Stride(dm.lq));

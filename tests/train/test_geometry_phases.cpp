@@ -49,12 +49,7 @@ std::string config_error(const std::string& stages) {
   const std::string path = dir + "/c.json";
   std::ofstream(path) << "{\"room_type\": \"bedroom\", \"model\": \"" << testing::fixture("tiny_model.json")
                       << "\", \"stages\": {" << stages << "}}";
-  try {
-    load_train_config(path);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
+  return testing::load_error(path);
 }
 
 }  // namespace

@@ -23,15 +23,6 @@ std::string write_config(const std::string& name, const std::string& text) {
   return path;
 }
 
-std::string error_of(const std::string& path) {
-  try {
-    load_train_config(path);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "";
-}
-
 }  // namespace
 
 TEST_CASE("train config: every shipped config loads and matches its model", "[train][config]") {
@@ -78,18 +69,18 @@ TEST_CASE("train config: bad configs name the file, the field and the fix", "[tr
   auto cfg = [&](const std::string& body) {
     return "{\"room_type\": \"bedroom\", \"model\": \"" + model + "\"" + body + "}";
   };
-  std::string e = error_of(write_config("typo", cfg(", \"optimiser\": {}")));
+  std::string e = testing::load_error(write_config("typo", cfg(", \"optimiser\": {}")));
   REQUIRE(e.find("optimiser") != std::string::npos);
   REQUIRE(e.find("optimizer") != std::string::npos);  // did you mean
-  e = error_of(write_config("stage", cfg(", \"stages\": {\"boxes\": {\"steps\": 3}}")));
+  e = testing::load_error(write_config("stage", cfg(", \"stages\": {\"boxes\": {\"steps\": 3}}")));
   REQUIRE(e.find("/stages/boxes") != std::string::npos);
-  e = error_of(write_config("lr", cfg(", \"optimizer\": {\"lr\": -1}")));
+  e = testing::load_error(write_config("lr", cfg(", \"optimizer\": {\"lr\": -1}")));
   REQUIRE(e.find("/optimizer/lr") != std::string::npos);
-  e = error_of(write_config("room", "{\"room_type\": \"livingroom\", \"model\": \"" + model + "\"}"));
+  e = testing::load_error(write_config("room", "{\"room_type\": \"livingroom\", \"model\": \"" + model + "\"}"));
   REQUIRE(e.find("bedroom") != std::string::npos);
-  e = error_of(write_config("time", cfg(", \"diffusion\": {\"time_input\": \"seconds\"}")));
+  e = testing::load_error(write_config("time", cfg(", \"diffusion\": {\"time_input\": \"seconds\"}")));
   REQUIRE(e.find("seconds") != std::string::npos);
-  e = error_of(write_config("restart", cfg(", \"stages\": {\"vae\": {\"steps\": 100, \"cosine_restart_at\": 100}}")));
+  e = testing::load_error(write_config("restart", cfg(", \"stages\": {\"vae\": {\"steps\": 100, \"cosine_restart_at\": 100}}")));
   REQUIRE(e.find("/stages/vae/cosine_restart_at") != std::string::npos);
   const std::string cosine = ", \"lr_schedule\": {\"shape\": \"cosine\", \"warmup_steps\": 100}";
   const TrainConfig warm = load_train_config(write_config(
@@ -100,28 +91,28 @@ TEST_CASE("train config: bad configs name the file, the field and the fix", "[tr
   CHECK(twice.stages.at("vae").cosine_restarts == std::vector<int64_t>{150, 200});
   CHECK(train_config_to_json(twice)["stages"]["vae"]["cosine_restart_at"] == nlohmann::json::array({150, 200}));
   // Out of order: the error points at the entry.
-  e = error_of(write_config(
+  e = testing::load_error(write_config(
       "restarts_order", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": [200, 150]}}")));
   REQUIRE(e.find("/stages/vae/cosine_restart_at/1") != std::string::npos);
   REQUIRE(e.find("increasing") != std::string::npos);
-  e = error_of(write_config(
+  e = testing::load_error(write_config(
       "restarts_zero", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": [0]}}")));
   REQUIRE(e.find("/stages/vae/cosine_restart_at/0") != std::string::npos);
   // Sampled validation: sample_every a positive integer, keep_best a metric some stage logs.
   for (const char* bad : {"0", "-5", "2.5", "\"often\""}) {
     INFO(bad);
-    e = error_of(write_config("sample_every", cfg(std::string(", \"logging\": {\"sample_every\": ") + bad + "}")));
+    e = testing::load_error(write_config("sample_every", cfg(std::string(", \"logging\": {\"sample_every\": ") + bad + "}")));
     REQUIRE(e.find("/logging/sample_every") != std::string::npos);
     REQUIRE(e.find("positive integer") != std::string::npos);
   }
-  e = error_of(write_config("keep_best", cfg(", \"logging\": {\"keep_best\": \"r_outt\"}")));
+  e = testing::load_error(write_config("keep_best", cfg(", \"logging\": {\"keep_best\": \"r_outt\"}")));
   REQUIRE(e.find("/logging/keep_best") != std::string::npos);
   REQUIRE(e.find("r_outt") != std::string::npos);
   REQUIRE(e.find("r_out,") != std::string::npos);  // the valid names are listed
-  e = error_of(write_config("keep_best_stage", cfg(", \"logging\": {\"keep_best\": {\"type\": \"r_out\"}}")));
+  e = testing::load_error(write_config("keep_best_stage", cfg(", \"logging\": {\"keep_best\": {\"type\": \"r_out\"}}")));
   REQUIRE(e.find("/logging/keep_best/type") != std::string::npos);
   REQUIRE(e.find("tkl") != std::string::npos);
-  e = error_of(write_config("sample_sampler", cfg(", \"logging\": {\"sample_sampler\": \"euler\"}")));
+  e = testing::load_error(write_config("sample_sampler", cfg(", \"logging\": {\"sample_sampler\": \"euler\"}")));
   REQUIRE(e.find("/logging/sample_sampler") != std::string::npos);
   const TrainConfig kb = load_train_config(write_config("keep_best_ok", cfg(", \"logging\": {\"keep_best\": \"r_out\"}")));
   CHECK(kb.keep_best_for("cotrain") == "r_out");
@@ -129,12 +120,12 @@ TEST_CASE("train config: bad configs name the file, the field and the fix", "[tr
   CHECK(kb.keep_best_for("type").empty());
   CHECK(kb.sample_every == 250);
   // A stage too short for its schedule fails at load, naming the stage (not inside the trainer).
-  e = error_of(write_config("short", cfg(cosine + ", \"stages\": {\"cotrain\": {\"steps\": 100}}")));
+  e = testing::load_error(write_config("short", cfg(cosine + ", \"stages\": {\"cotrain\": {\"steps\": 100}}")));
   REQUIRE(e.find("/stages/cotrain/steps") != std::string::npos);
   REQUIRE(e.find("warmup_steps (100)") != std::string::npos);
-  e = error_of(write_config("early", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": 50}}")));
+  e = testing::load_error(write_config("early", cfg(cosine + ", \"stages\": {\"vae\": {\"steps\": 300, \"cosine_restart_at\": 50}}")));
   REQUIRE(e.find("/stages/vae/cosine_restart_at") != std::string::npos);
-  e = error_of(write_config("flat", cfg(", \"stages\": {\"vae\": {\"steps\": 100, \"cosine_restart_at\": 40}}")));
+  e = testing::load_error(write_config("flat", cfg(", \"stages\": {\"vae\": {\"steps\": 100, \"cosine_restart_at\": 40}}")));
   REQUIRE(e.find("\"cosine\"") != std::string::npos);
   TrainConfig ok = load_train_config(write_config("nosteps", cfg("")));
   REQUIRE_THROWS_WITH(ok.stage("type"), Catch::Contains("\"steps\""));
@@ -157,11 +148,11 @@ TEST_CASE("train config: a stage may predict something other than diffusion.pred
   CHECK(j["stages"]["cotrain"]["prediction"] == "v");
   CHECK_FALSE(j["stages"]["type"].contains("prediction"));
   // Bad values and the vae stage (no diffusion) name the field.
-  std::string e = error_of(write_config("pred_bad", cfg("\"cotrain\": {\"steps\": 10, \"prediction\": \"score\"}")));
+  std::string e = testing::load_error(write_config("pred_bad", cfg("\"cotrain\": {\"steps\": 10, \"prediction\": \"score\"}")));
   CHECK(e.find("/stages/cotrain/prediction") != std::string::npos);
   CHECK(e.find("epsilon, x0 or v") != std::string::npos);
-  e = error_of(write_config("pred_type", cfg("\"cotrain\": {\"steps\": 10, \"prediction\": 1}")));
+  e = testing::load_error(write_config("pred_type", cfg("\"cotrain\": {\"steps\": 10, \"prediction\": 1}")));
   CHECK(e.find("/stages/cotrain/prediction") != std::string::npos);
-  e = error_of(write_config("pred_vae", cfg("\"vae\": {\"steps\": 10, \"prediction\": \"v\"}")));
+  e = testing::load_error(write_config("pred_vae", cfg("\"vae\": {\"steps\": 10, \"prediction\": \"v\"}")));
   CHECK(e.find("/stages/vae/prediction") != std::string::npos);
 }

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <string>
 
+#include "core/error.h"
 #include "core/parallel.h"
 #include "train/train_config.h"
 
@@ -21,6 +22,16 @@ inline std::string scratch_dir(const std::string& name) {
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;
+}
+
+// The InputError message of loading the config at path, or "" when it loads.
+inline std::string load_error(const std::string& path) {
+  try {
+    load_train_config(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 // One thread for the bit-exact tests; restores the previous count.
