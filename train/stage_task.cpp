@@ -52,10 +52,22 @@ bool StageTask::uses_layout_terms() const {
   return any && spec_.noised.has(diffusion::Field::Translation) && spec_.noised.has(diffusion::Field::Rotation);
 }
 
-std::pair<double, double> StageTask::geometry_weights() const {
+const GeometryPhase* StageTask::current_phase() const {
   for (const GeometryPhase& g : opt_.geometry_phases)
-    if (step_ < g.until_step) return {g.floor_weight, g.overlap_weight};
-  return {opt_.floor_weight, opt_.overlap_weight};
+    if (step_ < g.until_step) return &g;
+  return nullptr;
+}
+
+std::pair<double, double> StageTask::geometry_weights() const {
+  const GeometryPhase* g = current_phase();
+  return g ? std::pair{g->floor_weight, g->overlap_weight} : std::pair{opt_.floor_weight, opt_.overlap_weight};
+}
+
+diffusion::ObjectiveConfig StageTask::current_objective() const {
+  diffusion::ObjectiveConfig o = opt_.objective;
+  const GeometryPhase* g = current_phase();
+  if (g && g->t_power) o.t_power = *g->t_power;
+  return o;
 }
 
 void StageTask::add_layout_terms(const TrainBatch& batch, const StageTargets& st, const Var& out, LossTerms* lt) const {
@@ -103,7 +115,7 @@ LossTerms StageTask::loss(const TrainBatch& batch, const TaskRandom& r) {
 }
 
 LossTerms StageTask::loss_with(const TrainBatch& batch, const TaskRandom& r, const Var& rel_latent) {
-  StageObjective obj{&schedule_, opt_.objective, opt_.time_input, static_cast<float>(opt_.size_weight)};
+  StageObjective obj{&schedule_, current_objective(), opt_.time_input, static_cast<float>(opt_.size_weight)};
   StageTargets st =
       make_stage_targets(spec_, batch.nodes, model_.denoiser.vocab_size, obj, rel_latent, r.noise);
   diffusion::DenoiserOutput out = net_->forward(st.input, nullptr, net_->training() ? &r.rng : nullptr);

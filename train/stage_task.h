@@ -81,8 +81,12 @@ class StageTask : public TrainTask {
 
  private:
   bool uses_layout_terms() const;
-  // floor and overlap weights at the current step (the geometry phase it is in).
+  // The phase the current step is in; null past the last (the losses' and diffusion's values hold).
+  const GeometryPhase* current_phase() const;
+  // floor and overlap weights at the current step.
   std::pair<double, double> geometry_weights() const;
+  // The objective at the current step: the phase's t_power, if it has one.
+  diffusion::ObjectiveConfig current_objective() const;
   // loss_floor and loss_overlap of the box stage's x̂0, added into lt's total (weighted) and terms.
   void add_layout_terms(const TrainBatch& batch, const StageTargets& st, const Var& out, LossTerms* lt) const;
 

@@ -167,7 +167,7 @@ std::vector<int64_t> get_restarts(const JsonCursor& s) {
   return out;
 }
 
-// stages.<box stage>.geometry_phases: a list of {until_step, floor_weight, overlap_weight},
+// stages.<box stage>.geometry_phases: a list of {until_step, floor_weight, overlap_weight[, t_power]},
 // until_step increasing and within the stage's steps.
 std::vector<GeometryPhase> get_geometry_phases(const JsonCursor& a, int64_t steps) {
   if (!a.is_array())
@@ -177,7 +177,7 @@ std::vector<GeometryPhase> get_geometry_phases(const JsonCursor& a, int64_t step
   for (size_t i = 0; i < a.size(); ++i) {
     JsonCursor p = a.at(i);
     if (!p.is_object()) p.fail("expected {\"until_step\": N, \"floor_weight\": w, \"overlap_weight\": w}, got " + data::json_excerpt(p.raw()));
-    p.reject_unknown_keys({"until_step", "floor_weight", "overlap_weight"});
+    p.reject_unknown_keys({"until_step", "floor_weight", "overlap_weight", "t_power"});
     if (!p.has("until_step")) p.fail("expected \"until_step\"");
     GeometryPhase g;
     g.until_step = get_int(p, "until_step", 0, 1);
@@ -186,6 +186,7 @@ std::vector<GeometryPhase> get_geometry_phases(const JsonCursor& a, int64_t step
       p.at("until_step").fail("expected a step above the previous phase's " + std::to_string(out.back().until_step));
     g.floor_weight = get_num(p, "floor_weight", 0.0, 0, 1e6);
     g.overlap_weight = get_num(p, "overlap_weight", 0.0, 0, 1e6);
+    if (p.has("t_power")) g.t_power = get_num(p, "t_power", 1.0, 1, 100);
     out.push_back(g);
   }
   return out;
@@ -197,7 +198,8 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
     if (std::find(names.begin(), names.end(), k) == names.end())
       o.at(k).fail("unknown stage \"" + k + "\" (expected type, property, relation_latent, box, vae or cotrain)");
     JsonCursor s = o.at(k);
-    s.reject_unknown_keys({"steps", "batch_size", "init_vae", "cosine_restart_at", "prediction", "geometry_phases"});
+    s.reject_unknown_keys(
+        {"steps", "batch_size", "init_vae", "cosine_restart_at", "prediction", "t_power", "geometry_phases"});
     StageRun r;
     r.steps = get_int(s, "steps", 0, 1);
     if (!s.has("steps")) s.fail("expected \"steps\"");
@@ -217,6 +219,10 @@ void parse_stages(const JsonCursor& o, TrainConfig& c) {
       } catch (const std::exception&) {
         s.at("prediction").fail("expected epsilon, x0 or v, got " + data::json_excerpt(s.at("prediction").raw()));
       }
+    }
+    if (s.has("t_power")) {
+      if (k == "vae") s.at("t_power").fail("the vae stage is not a diffusion stage: it draws no training index");
+      r.t_power = get_num(s, "t_power", 1.0, 1, 100);
     }
     if (s.has("geometry_phases")) {
       if (k != "box" && k != "cotrain") s.at("geometry_phases").fail("only the box stage (box, cotrain) has geometric losses");
@@ -309,6 +315,7 @@ diffusion::ObjectiveConfig TrainConfig::objective_for(const std::string& task) c
   diffusion::ObjectiveConfig o = objective;
   auto it = stages.find(task);
   if (it != stages.end() && it->second.prediction) o.prediction = *it->second.prediction;
+  if (it != stages.end() && it->second.t_power) o.t_power = *it->second.t_power;
   return o;
 }
 
@@ -401,8 +408,10 @@ TrainConfig load_train_config(const std::string& path) {
 // schema (docs/training.md), so the resolved JSON reads against the parser above.
 nlohmann::json geometry_phases_to_json(const std::vector<GeometryPhase>& phases) {
   nlohmann::json a = nlohmann::json::array();
-  for (const GeometryPhase& g : phases)
+  for (const GeometryPhase& g : phases) {
     a.push_back({{"until_step", g.until_step}, {"floor_weight", g.floor_weight}, {"overlap_weight", g.overlap_weight}});
+    if (g.t_power) a.back()["t_power"] = *g.t_power;
+  }
   return a;
 }
 
@@ -413,6 +422,7 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
     stages[k] = {{"steps", s.steps}, {"batch_size", s.batch_size}};
     if (!s.init_vae.empty()) stages[k]["init_vae"] = s.init_vae;
     if (s.prediction) stages[k]["prediction"] = diffusion::to_string(*s.prediction);
+    if (s.t_power) stages[k]["t_power"] = *s.t_power;
     if (s.cosine_restarts.size() == 1) stages[k]["cosine_restart_at"] = s.cosine_restarts.front();
     if (s.cosine_restarts.size() > 1) stages[k]["cosine_restart_at"] = s.cosine_restarts;
     if (!s.geometry_phases.empty()) stages[k]["geometry_phases"] = geometry_phases_to_json(s.geometry_phases);

@@ -55,6 +55,9 @@ enum class CotrainLatent { Sample, Mean };
 struct GeometryPhase {
   int64_t until_step = 0;
   double floor_weight = 0.0, overlap_weight = 0.0;
+  // The training-index law's power within the phase (diffusion.t_power); unset = the run's.
+  // The kept bedroom line drew t uniformly up to step 3000, then with p = 2 (docs/training.md).
+  std::optional<double> t_power;
 };
 
 struct StageRun {
@@ -76,10 +79,14 @@ struct StageRun {
   // at (SNR + 1) instead of SNR, which makes the box stage read its relation latents
   // where the layout's gist is decided (docs/training.md, "v-prediction ...").
   std::optional<diffusion::PredictionType> prediction;
+  // The training-index law's power for this stage, when it differs from diffusion.t_power
+  // (JSON "t_power", [1, 100]): the bedroom box stage trains with p = 2, its type and
+  // property stages with the uniform draw (docs/training.md, "Session 14").
+  std::optional<double> t_power;
   // Box-stage geometric weights that hold before a step (JSON geometry_phases:
-  // [{"until_step": N, "floor_weight": w, "overlap_weight": w}, ...], until_step
-  // increasing); from the last phase's until_step on, losses.floor_weight and
-  // losses.overlap_weight hold. The shipped bedroom set's cotrain ran floor 3 and
+  // [{"until_step": N, "floor_weight": w, "overlap_weight": w, "t_power": p}, ...],
+  // until_step increasing, t_power optional); from the last phase's until_step on,
+  // losses.floor_weight, losses.overlap_weight and diffusion.t_power hold. The shipped bedroom set's cotrain ran floor 3 and
   // overlap 1 up to step 12000, then floor 1 and no overlap (docs/training.md).
   std::vector<GeometryPhase> geometry_phases;
 };

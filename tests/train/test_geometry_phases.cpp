@@ -61,7 +61,7 @@ TEST_CASE("geometry phases: the weights hold before their step, the losses' afte
   cfg.floor_weight = 0.0;  // after the phase: no geometric term at all
   cfg.overlap_weight = 0.0;
   cfg.stages["cotrain"].steps = 6;
-  cfg.stages["cotrain"].geometry_phases = {GeometryPhase{3, 1.0, 2.0}};
+  cfg.stages["cotrain"].geometry_phases = {GeometryPhase{3, 1.0, 2.0, std::nullopt}};
   TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
   const std::string dir = testing::scratch_dir("geometry_phases");
   std::vector<StepRecord> first = run_cotrain(cfg, data, dir, 2, false);
@@ -108,4 +108,62 @@ TEST_CASE("geometry phases: the config reads them and bad ones name the field", 
   CHECK(e.find("until_step") != std::string::npos);
   e = config_error("\"cotrain\": {\"steps\": 10, \"geometry_phases\": {\"until_step\": 5}}");
   CHECK(e.find("expected a list") != std::string::npos);
+}
+
+TEST_CASE("geometry phases: a phase's t_power draws the training index, the stage's holds after it", "[train][config]") {
+  testing::OneThread one;
+  TrainConfig cfg = testing::tiny_config();
+  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
+  const TrainBatch batch = data.train_batch(0, 4);
+  // Three tasks with the same weights: the run's law p = 100 (t near 0), p = 1, and p = 1 with
+  // a phase of p = 100 up to step 5. One loss each on the same batch and the same draws.
+  auto loss_at = [&](StageTaskOptions so, int64_t step) {
+    Rng init(3);
+    StageTask task(diffusion::stage_spec_by_name("type"), cfg.model, so, init);
+    task.set_training(false);  // no dropout: the loss depends on the weights and draws only
+    task.begin_step(step);
+    diffusion::SeededRandom noise(7);
+    Rng rng(8);
+    return task.loss(batch, TaskRandom{noise, rng}).total.value()[0];
+  };
+  StageTaskOptions plain = stage_task_options(cfg, "type");
+  plain.objective.t_power = 1.0;
+  StageTaskOptions low = plain;
+  low.objective.t_power = 100.0;
+  StageTaskOptions phased = plain;
+  GeometryPhase g{5, 0.0, 0.0, 100.0};
+  phased.geometry_phases = {g};
+  const float l_plain = loss_at(plain, 0), l_low = loss_at(low, 0);
+  REQUIRE(l_plain != Approx(l_low).epsilon(1e-4));  // the law matters on this batch
+  CHECK(loss_at(phased, 0) == l_low);
+  CHECK(loss_at(phased, 4) == l_low);
+  CHECK(loss_at(phased, 5) == l_plain);
+
+  // Read from a config (the run's p, a stage's own p, a phase's p) and written back into the
+  // resolved config; bad values name the field.
+  const std::string dir = testing::scratch_dir("geometry_phases_tp");
+  const std::string path = dir + "/c.json";
+  std::ofstream(path) << "{\"room_type\": \"bedroom\", \"model\": \"" << testing::fixture("tiny_model.json")
+                      << "\", \"diffusion\": {\"t_power\": 2}, \"stages\": {\"type\": {\"steps\": 100}, "
+                         "\"cotrain\": {\"steps\": 100, \"t_power\": 3, \"geometry_phases\": [{\"until_step\": 10, \"t_power\": 1}, {\"until_step\": 50}]}}}";
+  const TrainConfig c = load_train_config(path);
+  const auto& ph = c.stage("cotrain").geometry_phases;
+  REQUIRE(ph.size() == 2);
+  CHECK(ph[0].t_power == 1.0);
+  CHECK_FALSE(ph[1].t_power.has_value());
+  const auto j = train_config_to_json(c)["stages"]["cotrain"]["geometry_phases"];
+  CHECK(j[0]["t_power"] == 1.0);
+  CHECK_FALSE(j[1].contains("t_power"));
+  CHECK(c.objective_for("type").t_power == 2.0);
+  CHECK(c.objective_for("cotrain").t_power == 3.0);
+  CHECK(stage_task_options(c, "cotrain").objective.t_power == 3.0);
+  CHECK(train_config_to_json(c)["stages"]["cotrain"]["t_power"] == 3.0);
+  CHECK_FALSE(train_config_to_json(c)["stages"]["type"].contains("t_power"));
+  std::string e =
+      config_error("\"cotrain\": {\"steps\": 10, \"geometry_phases\": [{\"until_step\": 5, \"t_power\": 0.5}]}");
+  CHECK(e.find("/stages/cotrain/geometry_phases/0/t_power") != std::string::npos);
+  e = config_error("\"cotrain\": {\"steps\": 10, \"t_power\": 101}");
+  CHECK(e.find("/stages/cotrain/t_power") != std::string::npos);
+  e = config_error("\"vae\": {\"steps\": 10, \"t_power\": 2}");
+  CHECK(e.find("/stages/vae/t_power") != std::string::npos);
 }
