@@ -63,23 +63,41 @@ void add_pose_grad(const PoseGrad& pg, const Pose& p, double scale, int t_off, i
   g[r_off + 1] += static_cast<float>(scale * (pg.c * p.dc1 + pg.s * p.ds1));
 }
 
-// How far (x, y) lies outside the polygon (0 inside), and the unit direction
-// away from the closest boundary point (the distance's gradient) when outside.
-double outside_distance(const Polygon& poly, double x, double y, double* gx, double* gy) {
-  *gx = *gy = 0;
-  if (point_in_polygon(poly, x, y)) return 0;
-  double best = INFINITY, bx = x, by = y;
+// The boundary point of the polygon closest to (x, y), and its squared distance.
+double nearest_edge_point(const Polygon& poly, double x, double y, double* bx, double* by) {
+  double best = INFINITY;
+  *bx = x, *by = y;
   for (size_t i = 0, n = poly.size(), j = n - 1; i < n; j = i++) {
     const double ax = poly[j][0], ay = poly[j][1], ex = poly[i][0] - ax, ey = poly[i][1] - ay;
     const double len2 = ex * ex + ey * ey;
     const double u = len2 > 0 ? std::clamp(((x - ax) * ex + (y - ay) * ey) / len2, 0.0, 1.0) : 0.0;
     const double qx = ax + u * ex, qy = ay + u * ey;
     const double d2 = (x - qx) * (x - qx) + (y - qy) * (y - qy);
-    if (d2 < best) best = d2, bx = qx, by = qy;
+    if (d2 < best) best = d2, *bx = qx, *by = qy;
   }
-  const double d = std::sqrt(best);
+  return best;
+}
+
+// How far (x, y) lies outside the polygon (0 inside), and the unit direction
+// away from the closest boundary point (the distance's gradient) when outside.
+double outside_distance(const Polygon& poly, double x, double y, double* gx, double* gy) {
+  *gx = *gy = 0;
+  if (point_in_polygon(poly, x, y)) return 0;
+  double bx, by;
+  const double d = std::sqrt(nearest_edge_point(poly, x, y, &bx, &by));
   if (d > 0) *gx = (x - bx) / d, *gy = (y - by) / d;
   return d;
+}
+
+// The distance of (x, y) to the polygon's edge, positive outside and negative
+// inside, and its gradient (a unit vector, 0 on the edge itself).
+double signed_edge_distance(const Polygon& poly, double x, double y, double* gx, double* gy) {
+  double bx, by;
+  const double d = std::sqrt(nearest_edge_point(poly, x, y, &bx, &by));
+  const double sign = point_in_polygon(poly, x, y) ? -1.0 : 1.0;
+  *gx = *gy = 0;
+  if (d > 0) *gx = sign * (x - bx) / d, *gy = sign * (y - by) / d;
+  return sign * d;
 }
 
 // Footprint corner k (counter-clockwise: −−, +−, ++, −+ in local (x, y)) with
@@ -111,6 +129,28 @@ double slot_floor_penalty(const Polygon& floor, const Pose& pred, const Pose& tr
     pg->y += 0.25 * gy;
     pg->c += 0.25 * (gx * ua + gy * vb);
     pg->s += 0.25 * (gx * vb - gy * ua);
+  }
+  return sum;
+}
+
+// Σ over the 4 corners whose real position lies within kWallNear of the floor's
+// edge of |sd(predicted) − sd(real)| / 4 (sd: signed_edge_distance), and its pose gradient.
+double slot_wall_penalty(const Polygon& floor, const Pose& pred, const Pose& truth, const Box& bx, PoseGrad* pg) {
+  double sum = 0;
+  for (int k = 0; k < 4; ++k) {
+    double px, py, tx, ty, gx, gy, unused_x, unused_y;
+    corner(truth, bx, k, &tx, &ty);
+    const double real = signed_edge_distance(floor, tx, ty, &unused_x, &unused_y);
+    if (std::abs(real) > kWallNear) continue;
+    corner(pred, bx, k, &px, &py);
+    const double diff = signed_edge_distance(floor, px, py, &gx, &gy) - real;
+    sum += 0.25 * std::abs(diff);
+    const double sg = diff > 0 ? 0.25 : (diff < 0 ? -0.25 : 0.0);
+    const double ua = kCornerX[k] * bx.a, vb = kCornerY[k] * bx.b;
+    pg->x += sg * gx;
+    pg->y += sg * gy;
+    pg->c += sg * (gx * ua + gy * vb);
+    pg->s += sg * (gx * vb - gy * ua);
   }
   return sum;
 }
@@ -232,6 +272,27 @@ double floor_penalty(const LayoutPenaltyBatch& pb, const float* v, int64_t W, in
       PoseGrad pg;
       total += w * slot_floor_penalty(floor, pred, true_pose(&pb.truth[s * 8]), true_box(&pb.truth[s * 8]),
                                       pb.hinge_on_truth, &pg);
+      if (grad) add_pose_grad(pg, pred, w * scale, t_off, r_off, pb, grad + s * W);
+    }
+  }
+  return total;
+}
+
+double wall_penalty(const LayoutPenaltyBatch& pb, const float* v, int64_t W, int t_off, int r_off, float* grad,
+                    double scale) {
+  check_arrays(pb, W, t_off, r_off, "wall_penalty");
+  CL_CHECK(pb.hinge_on_truth, "wall_penalty: needs the real layout (hinge_on_truth)");
+  double total = 0;
+  for (int b = 0; b < pb.B; ++b) {
+    const Polygon& floor = pb.floors[static_cast<size_t>(b)];
+    if (floor.size() < 3 || pb.weight[static_cast<size_t>(b)] == 0) continue;
+    const double w = pb.weight[static_cast<size_t>(b)] / pb.divisor;
+    for (int i = 0; i < pb.N; ++i) {
+      const size_t s = static_cast<size_t>(b) * pb.N + i;
+      if (!pb.free[s]) continue;
+      const Pose pred = predicted_pose(v + s * W, t_off, r_off, pb);
+      PoseGrad pg;
+      total += w * slot_wall_penalty(floor, pred, true_pose(&pb.truth[s * 8]), true_box(&pb.truth[s * 8]), &pg);
       if (grad) add_pose_grad(pg, pred, w * scale, t_off, r_off, pb, grad + s * W);
     }
   }

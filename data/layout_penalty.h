@@ -3,6 +3,9 @@
 // docs/training.md "Geometric losses"). The ε objective treats a centimetre
 // through a wall like a centimetre along it; these two terms do not:
 //  - floor:   how far the furniture footprints' corners leave the floor polygon,
+//  - wall:    for the corners that stand at a wall in the real room, how far the
+//             predicted corner's distance to the floor's edge differs from the
+//             real one, on either side (training only: it needs the real room);
 //  - overlap: how deep pairs of furniture boxes (axis-aligned boxes of the
 //             upright OBBs, as the IoU metric) reach into each other: the
 //             product of the penetration depths along X, Y and Z over the
@@ -29,6 +32,11 @@ namespace caslayout::data {
 // footprints 0.005 % small, and a bounded gradient as r → 0 (x̂0's rotations are
 // not unit vectors).
 constexpr double kLayoutRotationEps = 1e-4;
+
+// A real footprint corner within this distance (metres) of the floor's edge, inside or
+// outside, stands at a wall: the wall term holds the predicted corner at its distance.
+// It covers the wall-contact metric's 5 cm and the rasterised floors' few centimetres.
+constexpr double kWallNear = 0.15;
 
 struct LayoutPenaltyBatch {
   int B = 0, N = 0;
@@ -59,5 +67,8 @@ double floor_penalty(const LayoutPenaltyBatch& pb, const float* x0, int64_t W, i
                      double scale = 1.0);
 double overlap_penalty(const LayoutPenaltyBatch& pb, const float* x0, int64_t W, int t_off, int r_off,
                        float* grad, double scale = 1.0);
+// Needs pb.hinge_on_truth (the real layout is the target).
+double wall_penalty(const LayoutPenaltyBatch& pb, const float* x0, int64_t W, int t_off, int r_off, float* grad,
+                    double scale = 1.0);
 
 }  // namespace caslayout::data

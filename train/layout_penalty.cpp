@@ -31,6 +31,10 @@ Var floor_penalty(const Var& x0, int t_off, int r_off, const data::LayoutPenalty
   return penalty_op("floor_penalty", data::floor_penalty, x0, t_off, r_off, pb);
 }
 
+Var wall_penalty(const Var& x0, int t_off, int r_off, const data::LayoutPenaltyBatch& pb) {
+  return penalty_op("wall_penalty", data::wall_penalty, x0, t_off, r_off, pb);
+}
+
 Var overlap_penalty(const Var& x0, int t_off, int r_off, const data::LayoutPenaltyBatch& pb) {
   return penalty_op("overlap_penalty", data::overlap_penalty, x0, t_off, r_off, pb);
 }

@@ -13,5 +13,7 @@ namespace caslayout::train {
 // backpropagates into x0 only.
 Var floor_penalty(const Var& x0, int t_off, int r_off, const data::LayoutPenaltyBatch& pb);
 Var overlap_penalty(const Var& x0, int t_off, int r_off, const data::LayoutPenaltyBatch& pb);
+// The corners at a wall in the real room held at their distance to it (data::wall_penalty).
+Var wall_penalty(const Var& x0, int t_off, int r_off, const data::LayoutPenaltyBatch& pb);
 
 }  // namespace caslayout::train

@@ -19,6 +19,7 @@ StageTaskOptions stage_task_options(const TrainConfig& cfg, const std::string& t
   o.size_weight = cfg.size_weight;
   o.floor_weight = cfg.floor_weight;
   o.overlap_weight = cfg.overlap_weight;
+  o.wall_weight = cfg.wall_weight;
   o.geometry_alpha_power = cfg.geometry_alpha_power;
   const auto it = cfg.stages.find(task);
   if (it != cfg.stages.end()) o.geometry_phases = it->second.geometry_phases;
@@ -47,8 +48,9 @@ Var predicted_x0(const Var& out, const StageTargets& st, const diffusion::Schedu
 }  // namespace
 
 bool StageTask::uses_layout_terms() const {
-  bool any = opt_.floor_weight > 0 || opt_.overlap_weight > 0;
-  for (const GeometryPhase& g : opt_.geometry_phases) any = any || g.floor_weight > 0 || g.overlap_weight > 0;
+  bool any = opt_.floor_weight > 0 || opt_.overlap_weight > 0 || opt_.wall_weight > 0;
+  for (const GeometryPhase& g : opt_.geometry_phases)
+    any = any || g.floor_weight > 0 || g.overlap_weight > 0 || g.wall_weight > 0;
   return any && spec_.noised.has(diffusion::Field::Translation) && spec_.noised.has(diffusion::Field::Rotation);
 }
 
@@ -58,9 +60,10 @@ const GeometryPhase* StageTask::current_phase() const {
   return nullptr;
 }
 
-std::pair<double, double> StageTask::geometry_weights() const {
+std::array<double, 3> StageTask::geometry_weights() const {
   const GeometryPhase* g = current_phase();
-  return g ? std::pair{g->floor_weight, g->overlap_weight} : std::pair{opt_.floor_weight, opt_.overlap_weight};
+  if (g) return {g->floor_weight, g->overlap_weight, g->wall_weight};
+  return {opt_.floor_weight, opt_.overlap_weight, opt_.wall_weight};
 }
 
 diffusion::ObjectiveConfig StageTask::current_objective() const {
@@ -83,12 +86,14 @@ void StageTask::add_layout_terms(const TrainBatch& batch, const StageTargets& st
   const data::LayoutPenaltyBatch pb = data::make_layout_penalty_batch(batch.nodes, *opt_.furniture, alpha_bar);
   const Var x0 = predicted_x0(out, st, schedule_, opt_.objective.prediction);
   using Penalty = Var (*)(const Var&, int, int, const data::LayoutPenaltyBatch&);
-  const auto [floor_weight, overlap_weight] = geometry_weights();
+  const auto [floor_weight, overlap_weight, wall_weight] = geometry_weights();
   const struct {
     const char* name;
     double weight;
     Penalty penalty;
-  } terms[2] = {{"loss_floor", floor_weight, floor_penalty}, {"loss_overlap", overlap_weight, overlap_penalty}};
+  } terms[3] = {{"loss_floor", floor_weight, floor_penalty},
+                {"loss_overlap", overlap_weight, overlap_penalty},
+                {"loss_wall", wall_weight, wall_penalty}};
   for (const auto& [name, weight, penalty] : terms) {
     if (weight <= 0) continue;
     Var v = penalty(x0, t_off, r_off, pb);
@@ -189,6 +194,7 @@ nlohmann::json StageTask::header() const {
         {"size_weight", opt_.size_weight},
         {"floor_weight", opt_.floor_weight},
         {"overlap_weight", opt_.overlap_weight},
+        {"wall_weight", opt_.wall_weight},
         {"geometry_alpha_power", opt_.geometry_alpha_power},
         {"geometry_phases", geometry_phases_to_json(opt_.geometry_phases)}}}};
   if (latent_source_) h["rel_latent"] = latent_source_->header();

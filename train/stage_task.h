@@ -11,6 +11,7 @@
 // loss_overlap).
 // Stages that read relation latents take them from a LatentSource (the frozen,
 // co-trained encoder) or, while co-training, from loss_with()'s argument.
+#include <array>
 #include <memory>
 #include <optional>
 #include <string>
@@ -41,10 +42,10 @@ struct StageTaskOptions {
   diffusion::TimeInput time_input = diffusion::TimeInput::Index;
   double recon_weight = 1.0;
   double size_weight = 1.0;
-  double floor_weight = 0.0, overlap_weight = 0.0;
+  double floor_weight = 0.0, overlap_weight = 0.0, wall_weight = 0.0;
   double geometry_alpha_power = 1.0;
-  // Weights that hold before a step (StageRun::geometry_phases); floor_weight and
-  // overlap_weight above hold after the last phase.
+  // Weights that hold before a step (StageRun::geometry_phases); the weights above
+  // hold after the last phase.
   std::vector<GeometryPhase> geometry_phases;
   // The normaliser's furniture bounds (x̂0 back to metres); required by the geometric terms.
   std::optional<data::Bounds> furniture;
@@ -83,11 +84,11 @@ class StageTask : public TrainTask {
   bool uses_layout_terms() const;
   // The phase the current step is in; null past the last (the losses' and diffusion's values hold).
   const GeometryPhase* current_phase() const;
-  // floor and overlap weights at the current step.
-  std::pair<double, double> geometry_weights() const;
+  // floor, overlap and wall weights at the current step.
+  std::array<double, 3> geometry_weights() const;
   // The objective at the current step: the phase's t_power, if it has one.
   diffusion::ObjectiveConfig current_objective() const;
-  // loss_floor and loss_overlap of the box stage's x̂0, added into lt's total (weighted) and terms.
+  // loss_floor, loss_overlap and loss_wall of the box stage's x̂0, added into lt's total (weighted) and terms.
   void add_layout_terms(const TrainBatch& batch, const StageTargets& st, const Var& out, LossTerms* lt) const;
 
   diffusion::StageSpec spec_;

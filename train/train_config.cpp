@@ -134,7 +134,8 @@ void parse_diffusion(const JsonCursor& o, TrainConfig& c) {
 
 void parse_losses(const JsonCursor& o, TrainConfig& c) {
   o.reject_unknown_keys({"recon_weight", "size_weight", "cotrain_vae_weight", "cotrain_box_weight", "cotrain_latent",
-                         "cotrain_noisy_vae_weight", "floor_weight", "overlap_weight", "geometry_alpha_power"});
+                         "cotrain_noisy_vae_weight", "floor_weight", "overlap_weight", "wall_weight",
+                         "geometry_alpha_power"});
   c.recon_weight = get_num(o, "recon_weight", c.recon_weight, 0, 1e6);
   c.size_weight = get_num(o, "size_weight", c.size_weight, 0, 1e6);
   c.cotrain_vae_weight = get_num(o, "cotrain_vae_weight", c.cotrain_vae_weight, 0, 1e6);
@@ -142,6 +143,7 @@ void parse_losses(const JsonCursor& o, TrainConfig& c) {
   c.cotrain_noisy_vae_weight = get_num(o, "cotrain_noisy_vae_weight", c.cotrain_noisy_vae_weight, 0, 1e6);
   c.floor_weight = get_num(o, "floor_weight", c.floor_weight, 0, 1e6);
   c.overlap_weight = get_num(o, "overlap_weight", c.overlap_weight, 0, 1e6);
+  c.wall_weight = get_num(o, "wall_weight", c.wall_weight, 0, 1e6);
   c.geometry_alpha_power = get_num(o, "geometry_alpha_power", c.geometry_alpha_power, 0, 100);
   std::string l = o.get_string("cotrain_latent", "sample");
   if (l != "sample" && l != "mean") o.at("cotrain_latent").fail("expected \"sample\" or \"mean\", got \"" + l + "\"");
@@ -167,7 +169,7 @@ std::vector<int64_t> get_restarts(const JsonCursor& s) {
   return out;
 }
 
-// stages.<box stage>.geometry_phases: a list of {until_step, floor_weight, overlap_weight[, t_power]},
+// stages.<box stage>.geometry_phases: a list of {until_step, floor_weight, overlap_weight, wall_weight[, t_power]},
 // until_step increasing and within the stage's steps.
 std::vector<GeometryPhase> get_geometry_phases(const JsonCursor& a, int64_t steps) {
   if (!a.is_array())
@@ -177,7 +179,7 @@ std::vector<GeometryPhase> get_geometry_phases(const JsonCursor& a, int64_t step
   for (size_t i = 0; i < a.size(); ++i) {
     JsonCursor p = a.at(i);
     if (!p.is_object()) p.fail("expected {\"until_step\": N, \"floor_weight\": w, \"overlap_weight\": w}, got " + data::json_excerpt(p.raw()));
-    p.reject_unknown_keys({"until_step", "floor_weight", "overlap_weight", "t_power"});
+    p.reject_unknown_keys({"until_step", "floor_weight", "overlap_weight", "wall_weight", "t_power"});
     if (!p.has("until_step")) p.fail("expected \"until_step\"");
     GeometryPhase g;
     g.until_step = get_int(p, "until_step", 0, 1);
@@ -186,6 +188,7 @@ std::vector<GeometryPhase> get_geometry_phases(const JsonCursor& a, int64_t step
       p.at("until_step").fail("expected a step above the previous phase's " + std::to_string(out.back().until_step));
     g.floor_weight = get_num(p, "floor_weight", 0.0, 0, 1e6);
     g.overlap_weight = get_num(p, "overlap_weight", 0.0, 0, 1e6);
+    g.wall_weight = get_num(p, "wall_weight", 0.0, 0, 1e6);
     if (p.has("t_power")) g.t_power = get_num(p, "t_power", 1.0, 1, 100);
     out.push_back(g);
   }
@@ -409,7 +412,10 @@ TrainConfig load_train_config(const std::string& path) {
 nlohmann::json geometry_phases_to_json(const std::vector<GeometryPhase>& phases) {
   nlohmann::json a = nlohmann::json::array();
   for (const GeometryPhase& g : phases) {
-    a.push_back({{"until_step", g.until_step}, {"floor_weight", g.floor_weight}, {"overlap_weight", g.overlap_weight}});
+    a.push_back({{"until_step", g.until_step},
+                 {"floor_weight", g.floor_weight},
+                 {"overlap_weight", g.overlap_weight},
+                 {"wall_weight", g.wall_weight}});
     if (g.t_power) a.back()["t_power"] = *g.t_power;
   }
   return a;
@@ -490,6 +496,7 @@ nlohmann::json train_config_to_json(const TrainConfig& c) {
         {"cotrain_noisy_vae_weight", c.cotrain_noisy_vae_weight},
         {"floor_weight", c.floor_weight},
         {"overlap_weight", c.overlap_weight},
+        {"wall_weight", c.wall_weight},
         {"geometry_alpha_power", c.geometry_alpha_power},
         {"cotrain_latent", c.cotrain_latent == CotrainLatent::Mean ? "mean" : "sample"}}},
       {"stages", stages},

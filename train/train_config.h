@@ -54,7 +54,7 @@ enum class CotrainLatent { Sample, Mean };
 
 struct GeometryPhase {
   int64_t until_step = 0;
-  double floor_weight = 0.0, overlap_weight = 0.0;
+  double floor_weight = 0.0, overlap_weight = 0.0, wall_weight = 0.0;
   // The training-index law's power within the phase (diffusion.t_power); unset = the run's.
   // The kept bedroom line drew t uniformly up to step 3000, then with p = 2 (docs/training.md).
   std::optional<double> t_power;
@@ -84,9 +84,9 @@ struct StageRun {
   // property stages with the uniform draw (docs/training.md, "Session 14").
   std::optional<double> t_power;
   // Box-stage geometric weights that hold before a step (JSON geometry_phases:
-  // [{"until_step": N, "floor_weight": w, "overlap_weight": w, "t_power": p}, ...],
-  // until_step increasing, t_power optional); from the last phase's until_step on,
-  // losses.floor_weight, losses.overlap_weight and diffusion.t_power hold. The shipped bedroom set's cotrain ran floor 3 and
+  // [{"until_step": N, "floor_weight": w, "overlap_weight": w, "wall_weight": w, "t_power": p},
+  // ...], until_step increasing, weights default 0, t_power optional); from the last phase's
+  // until_step on, the losses' weights and the stage's t_power hold. The shipped bedroom set's cotrain ran floor 3 and
   // overlap 1 up to step 12000, then floor 1 and no overlap (docs/training.md).
   std::vector<GeometryPhase> geometry_phases;
 };
@@ -158,7 +158,7 @@ struct TrainConfig {
   // session 7). 0 = off, the paper's loss.
   double cotrain_noisy_vae_weight = 0.0;
   // The box stage's geometric terms on x̂0 (train/layout_penalty.h); 0 = off (docs/design/cascade.md's loss).
-  double floor_weight = 0.0, overlap_weight = 0.0;
+  double floor_weight = 0.0, overlap_weight = 0.0, wall_weight = 0.0;
   double geometry_alpha_power = 1.0;  // each room's geometric terms weighted by ᾱ_t^p
   CotrainLatent cotrain_latent = CotrainLatent::Sample;
 
@@ -202,7 +202,7 @@ TrainConfig load_train_config(const std::string& path);
 
 // The resolved config as JSON (paths absolute as resolved, defaults filled in).
 nlohmann::json train_config_to_json(const TrainConfig& c);
-// [{"until_step", "floor_weight", "overlap_weight"}, ...] as the config and the checkpoint header write them.
+// [{"until_step", "floor_weight", "overlap_weight", "wall_weight"[, "t_power"]}, ...] as the config and the checkpoint header write them.
 nlohmann::json geometry_phases_to_json(const std::vector<GeometryPhase>& phases);
 
 }  // namespace caslayout::train

@@ -61,7 +61,7 @@ TEST_CASE("geometry phases: the weights hold before their step, the losses' afte
   cfg.floor_weight = 0.0;  // after the phase: no geometric term at all
   cfg.overlap_weight = 0.0;
   cfg.stages["cotrain"].steps = 6;
-  cfg.stages["cotrain"].geometry_phases = {GeometryPhase{3, 1.0, 2.0, std::nullopt}};
+  cfg.stages["cotrain"].geometry_phases = {GeometryPhase{3, 1.0, 2.0, 0.0, std::nullopt}};
   TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{true, true, "", ""}, nullptr);
   const std::string dir = testing::scratch_dir("geometry_phases");
   std::vector<StepRecord> first = run_cotrain(cfg, data, dir, 2, false);
@@ -131,7 +131,7 @@ TEST_CASE("geometry phases: a phase's t_power draws the training index, the stag
   StageTaskOptions low = plain;
   low.objective.t_power = 100.0;
   StageTaskOptions phased = plain;
-  GeometryPhase g{5, 0.0, 0.0, 100.0};
+  GeometryPhase g{5, 0.0, 0.0, 0.0, 100.0};
   phased.geometry_phases = {g};
   const float l_plain = loss_at(plain, 0), l_low = loss_at(low, 0);
   REQUIRE(l_plain != Approx(l_low).epsilon(1e-4));  // the law matters on this batch

@@ -53,6 +53,7 @@ const double k = 1 / std::sqrt(1 + data::kLayoutRotationEps);
 
 double floor_of(const Scene& s) { return floor_penalty(Var(s.x0), 0, 3, s.pb).value()[0]; }
 double overlap_of(const Scene& s) { return overlap_penalty(Var(s.x0), 0, 3, s.pb).value()[0]; }
+double wall_of(const Scene& s) { return wall_penalty(Var(s.x0), 0, 3, s.pb).value()[0]; }
 
 }  // namespace
 
@@ -106,6 +107,34 @@ TEST_CASE("layout penalty: penetration depths over the smaller box, beyond the r
   CHECK(overlap_of(s) == 0);
 }
 
+TEST_CASE("layout penalty: a corner at a wall in the real room is held at its distance, from either side",
+          "[train][layout_penalty]") {
+  // A wardrobe with its back (+X side) 2 cm from the +X wall, and a table in the middle.
+  Scene s(1, {{{2.0 - 0.02 - 0.3, 0.5, 0.5, 0, 0.3, 0.6, 1.0}}, {{-0.5, 0, 0.4, 0, 0.5, 0.5, 0.4}}});
+  CHECK(wall_of(s) == Approx(0).margin(1e-4));  // float x0, footprints 0.005 % small
+  // 20 cm off the wall: its two back corners (the ones within 15 cm of it in the real room) each
+  // 0.2 m further in; the front corners and the table are not at a wall. (0.2 + 0.2) / 4 over 2 objects.
+  s.set(0, 0, {2.0 - 0.22 - 0.3, 0.5, 0.5, 0, 0.3, 0.6, 1.0}, false);
+  CHECK(wall_of(s) == Approx(2 * 0.2 / 4 / 2).epsilon(1e-4));
+  // 10 cm through it: the same corners 0.12 m out against 0.02 m in.
+  s.set(0, 0, {2.0 + 0.10 - 0.3, 0.5, 0.5, 0, 0.3, 0.6, 1.0}, false);
+  CHECK(wall_of(s) == Approx(2 * 0.12 / 4 / 2).epsilon(1e-3));
+  // The table moved anywhere inside costs nothing: no corner of it stands at a wall.
+  s.set(0, 0, {2.0 - 0.02 - 0.3, 0.5, 0.5, 0, 0.3, 0.6, 1.0}, false);
+  s.set(0, 1, {0.5, -0.5, 0.4, 0.7, 0.5, 0.5, 0.4}, false);
+  CHECK(wall_of(s) == Approx(0).margin(1e-4));
+  // Kept objects and rooms without a floor plan get no term; it needs the real layout.
+  s.set(0, 0, {2.0 - 0.22 - 0.3, 0.5, 0.5, 0, 0.3, 0.6, 1.0}, false);
+  s.pb.free[0] = 0;
+  CHECK(wall_of(s) == 0);
+  s.pb.free[0] = 1;
+  s.pb.floors[0].clear();
+  CHECK(wall_of(s) == 0);
+  s.pb.floors[0] = data::Polygon{{-2, -2}, {2, -2}, {2, 2}, {-2, 2}};
+  s.pb.hinge_on_truth = false;
+  CHECK_THROWS(wall_of(s));
+}
+
 TEST_CASE("layout penalty: room weights, kept objects and rooms without a floor plan", "[train][layout_penalty]") {
   Scene s(2, {{{0, 0, 0.5, 0, 0.5, 0.5, 0.5}}, {{1.5, 0, 0.5, 0, 0.25, 0.25, 0.25}}});
   s.set(0, 1, {0.1, 0, 0.5, 0, 0.25, 0.25, 0.25}, false);
@@ -146,6 +175,7 @@ TEST_CASE("layout penalty: finite-difference gradients", "[train][layout_penalty
   s.pb.weight = {0.8, 0.5};
   REQUIRE(floor_of(s) > 0);
   REQUIRE(overlap_of(s) > 0);
+  REQUIRE(wall_of(s) > 0);
   GradCheckOptions opt;
   opt.eps_scale = 1e-3;
   auto pb = s.pb;
@@ -157,4 +187,8 @@ TEST_CASE("layout penalty: finite-difference gradients", "[train][layout_penalty
                       {Var(s.x0, true)}, opt);
   INFO(o.text);
   CHECK(o.ok);
+  auto w = grad_check("wall_penalty", [&](std::vector<Var>& in) { return wall_penalty(in[0], 0, 3, pb); },
+                      {Var(s.x0, true)}, opt);
+  INFO(w.text);
+  CHECK(w.ok);
 }
