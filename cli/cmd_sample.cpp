@@ -2,6 +2,7 @@
 // (infer/pipeline.h) on floor plans, rooms or relation graphs; outputs through
 // infer/sample_output.h. Everything is read and sampled before anything is
 // written, so a bad input leaves no files behind (exit 2).
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -34,7 +35,7 @@ StageId parse_stage(const std::string& flag, const std::string& name) {
 
 struct Flags : RequestFlags {
   std::string models, out = "out/samples", sampler = "unipc", format = "room", mesh = "obj";
-  std::string model_table, first_stage, last_stage, compliance_json, spacing;
+  std::string model_table, first_stage, last_stage, compliance_json, spacing, box_sampler;
   int steps = 0, seed = 0, batch = 16, threads = 1, render_px = 256;
   int refine_steps = 40;
   int refine_restarts = infer::RefineOptions{}.restarts;
@@ -113,6 +114,9 @@ void add_flags(ArgParser& p, Task task, Flags& f) {
   p.option("--spacing", &f.spacing, "NAME",
            "where the steps fall (docs/design/samplers.md): leading, trailing, linspace, lu, karras or logsnr "
            "(lu, karras, logsnr: dpm++ and unipc only; default: the preset's)");
+  p.option("--box-sampler", &f.box_sampler, "PRESET[:STEPS]",
+           "the box stage's own sampler preset with its default spacing, e.g. ddpm:15 (default: --sampler, --steps "
+           "and --spacing as the other stages)");
   p.option("--seed", &f.seed, "S", "random seed (sample k of a run always gets the same noise)");
   p.option("--batch", &f.batch, "B", "scenes per network batch");
   p.option("--threads", &f.threads, "T", "worker threads (0 = all cores)");
@@ -163,6 +167,25 @@ void check_flags(Task task, Flags& f) {
   if (f.mesh == "none") f.mesh = "";
 }
 
+// --box-sampler PRESET[:STEPS]: a preset with its own spacing, optionally its step count.
+diffusion::SamplerConfig box_sampler_config(const std::string& text) {
+  const size_t colon = text.find(':');
+  diffusion::SamplerConfig sc;
+  try {
+    sc = diffusion::sampler_preset(text.substr(0, colon));
+  } catch (const InputError& e) {
+    throw UsageError(std::string("--box-sampler: ") + e.what());
+  }
+  if (colon == std::string::npos) return sc;
+  const std::string steps = text.substr(colon + 1);
+  char* end = nullptr;
+  const long n = std::strtol(steps.c_str(), &end, 10);
+  if (steps.empty() || *end != '\0' || n < 1 || n > 1000)
+    throw UsageError("--box-sampler: expected PRESET[:STEPS] with 1 <= STEPS <= 1000, found \"" + text + "\"");
+  sc.num_steps = static_cast<int>(n);
+  return sc;
+}
+
 infer::PipelineOptions pipeline_options(Task task, const Flags& f) {
   diffusion::SamplerConfig sc;
   try {
@@ -180,6 +203,7 @@ infer::PipelineOptions pipeline_options(Task task, const Flags& f) {
   }
   infer::PipelineOptions po;
   po.sampler = sc;
+  if (!f.box_sampler.empty()) po.box_sampler = box_sampler_config(f.box_sampler);
   po.seed = static_cast<uint64_t>(static_cast<uint32_t>(f.seed));
   po.batch = f.batch;
   po.clip_x0 = !f.no_clip;
@@ -249,7 +273,9 @@ int run_task(Task task, const std::vector<std::string>& args) {
   std::vector<infer::SceneRequest> requests = infer::make_requests(ti);
   if (!f.quiet)
     std::cerr << "sample " << infer::task_name(task) << ": " << requests.size() << " scenes (" << ti.rooms.size()
-              << " rooms x " << f.n << "), " << diffusion::describe(po.sampler) << ", batch " << f.batch << ", seed "
+              << " rooms x " << f.n << "), " << diffusion::describe(po.sampler)
+              << (po.box_sampler ? ", box stage " + diffusion::describe(*po.box_sampler) : std::string())
+              << ", batch " << f.batch << ", seed "
               << f.seed << "\n";
   if (!f.quiet) po.progress = &std::cerr;
 

@@ -281,7 +281,8 @@ diffusion::ModelFn<float> stage_model_fn(const StageModel& sm, StageInput& si, c
 }
 
 diffusion::SamplerConfig stage_sampler_config(const PipelineOptions& opt, const StageModel& sm, bool s3) {
-  diffusion::SamplerConfig cfg = opt.sampler;
+  const bool box = sm.spec->id == diffusion::StageId::Box;
+  diffusion::SamplerConfig cfg = box && opt.box_sampler ? *opt.box_sampler : opt.sampler;
   cfg.prediction = sm.prediction;
   // Every field lives in [-1, 1] (one-hots, min-max scaled boxes, cos/sin) or is
   // standardised (S3 latents): clipping x0̂ keeps the early, high-noise estimates

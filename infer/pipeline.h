@@ -22,6 +22,7 @@
 //    of feature codes (symmetry_ties); after decoding, relation refinement moves the
 //    furniture towards the graph's edges (refine; infer/relation_refine.h).
 #include <cstdint>
+#include <optional>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -38,6 +39,10 @@ namespace caslayout::infer {
 
 struct PipelineOptions {
   diffusion::SamplerConfig sampler = diffusion::sampler_preset("unipc");
+  // The box stage's own sampler, when set (`--box-sampler`): its last, low-noise steps decide
+  // whether an object stands at the wall, and there a stochastic sampler does better than an
+  // ODE solver at the same step count (docs/training.md, "Session 15").
+  std::optional<diffusion::SamplerConfig> box_sampler;
   uint64_t seed = 0;
   int batch = 16;
   diffusion::StageId first = diffusion::StageId::Type;

@@ -319,3 +319,29 @@ TEST_CASE("pipeline: a bad batch size is bad input naming the option, not a CLI 
   CHECK(e.find("batch") != std::string::npos);
   CHECK(e.find("--batch") == std::string::npos);
 }
+
+TEST_CASE("pipeline: the box stage's own sampler changes S4's poses only", "[infer]") {
+  const ModelSet& ms = testing::tiny_models();
+  TaskInput ti;
+  ti.rooms = testing::sample_bedrooms("test", 3);
+  auto req = make_requests(ti);
+  PipelineOptions plain = fast_options("unipc", 6), same = plain, ddpm = plain;
+  same.box_sampler = diffusion::sampler_preset("unipc");
+  same.box_sampler->num_steps = 6;
+  ddpm.box_sampler = diffusion::sampler_preset("ddpm");
+  ddpm.box_sampler->num_steps = 6;
+  const auto a = run_pipeline(ms, req, plain), b = run_pipeline(ms, req, same), c = run_pipeline(ms, req, ddpm);
+  REQUIRE(a.rooms.size() == c.rooms.size());
+  int moved = 0;
+  for (size_t i = 0; i < a.rooms.size(); ++i) {
+    REQUIRE(a.rooms[i].objects.size() == c.rooms[i].objects.size());
+    for (size_t k = 0; k < a.rooms[i].objects.size(); ++k) {
+      const auto &oa = a.rooms[i].objects[k], &ob = b.rooms[i].objects[k], &oc = c.rooms[i].objects[k];
+      CHECK(oa.obb.cx == ob.obb.cx);  // the same sampler given twice: the same bits
+      CHECK(oa.label == oc.label);    // classes and sizes come from S1 and S2
+      CHECK(oa.obb.hx == oc.obb.hx);
+      moved += oa.obb.cx != oc.obb.cx;
+    }
+  }
+  CHECK(moved > 0);
+}
