@@ -22,6 +22,7 @@ Usage: scripts/quality_run.sh [options] MODELS_DIR DATA_DIR ROOM_TYPE OUT_DIR
 Options:
   --bin PATH        caslayout binary (default: $CASLAYOUT_BIN or build/caslayout)
   --guidance W      also generate with --layout-guidance W (reported beside the networks alone)
+  --box-sampler S   also generate with `sample --box-sampler S` (e.g. ddpm:15; reported beside)
   --skip PARTS      comma list of parts to skip: gen, graph, vae (reuses their earlier outputs)
   --threads T       threads for sampling and eval (default 1)
   --help            this text
@@ -37,6 +38,7 @@ EOF
 src="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${CASLAYOUT_BIN:-$src/build/caslayout}"
 guidance=""
+box_sampler=""
 skip=""
 threads=1
 pos=()
@@ -45,6 +47,7 @@ while [[ $# -gt 0 ]]; do
     --help|-h) usage; exit 0 ;;
     --bin) bin="$2"; shift 2 ;;
     --guidance) guidance="$2"; shift 2 ;;
+    --box-sampler) box_sampler="$2"; shift 2 ;;
     --skip) skip="$2"; shift 2 ;;
     --threads) threads="$2"; shift 2 ;;
     -*) echo "quality_run.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
@@ -65,6 +68,8 @@ case "$room_type" in bedroom|livingroom|diningroom) ;; *)
 esac
 [[ -z "$guidance" || "$guidance" =~ ^[0-9]*\.?[0-9]+$ ]] ||
   { echo "quality_run.sh: --guidance expects a non-negative number, got \"$guidance\"" >&2; exit 2; }
+[[ -z "$box_sampler" || "$box_sampler" =~ ^[a-z0-9+-]+(:[0-9]+)?$ ]] ||
+  { echo "quality_run.sh: --box-sampler expects PRESET[:STEPS], got \"$box_sampler\"" >&2; exit 2; }
 mkdir -p "$out"; out="$(realpath "$out")"
 cd "$src" || exit 2  # relation configs are found relative to the repository
 export OMP_NUM_THREADS="$threads"
@@ -92,6 +97,7 @@ if ! skipped gen; then
   eval_set "$data:test" "$out/real_test.json"
   generate model
   [[ -n "$guidance" ]] && generate "guided" --layout-guidance "$guidance"
+  [[ -n "$box_sampler" ]] && generate "box_sampler" --box-sampler "$box_sampler"
 fi
 
 if ! skipped graph; then
@@ -110,9 +116,9 @@ if ! skipped vae; then
   done
 fi
 
-python3 - "$out" "$room_type" "$models" <<'EOF' | tee "$out/summary.md"
+python3 - "$out" "$room_type" "$models" "$box_sampler" <<'EOF' | tee "$out/summary.md"
 import glob, json, os, sys
-out, room, models = sys.argv[1:4]
+out, room, models, box_sampler = sys.argv[1:5]
 rout_bar = {"bedroom": 35.0, "livingroom": 20.0, "diningroom": 16.0}[room]
 def load(p):
     return json.load(open(p)) if os.path.exists(p) else None
@@ -125,14 +131,17 @@ real = load(os.path.join(out, "real_test.json"))
 tkl_real = val(real, "tkl")[0]
 print(f"# {room}: issue #21 scorecard for {models}\n")
 print("Test split, one sample per floor plan, UniPC-15, seed 0; `eval --real <tree>:train`.\n")
-print("| figure | networks alone | guided | real | bar | holds |")
-print("|---|---|---|---|---|---|")
+bs_label = f"box stage {box_sampler or '—'}"
+print(f"| figure | networks alone | guided | {bs_label} | real | bar | holds |")
+print("|---|---|---|---|---|---|---|")
 gen, gd = load(os.path.join(out, "model", "eval.json")), load(os.path.join(out, "guided", "eval.json"))
+bs = load(os.path.join(out, "box_sampler", "eval.json")) if box_sampler else None
 def row(label, key, scale, bar_text, test):
     g, ref = val(gen, key)
     q, _ = val(gd, key)
+    b, _ = val(bs, key)
     f = lambda v: "—" if v is None else f"{v * scale:.2f}"
-    print(f"| {label} | {f(g)} | {f(q)} | {f(ref)} | {bar_text} | {mark(None if g is None else test(g * scale, ref))} |")
+    print(f"| {label} | {f(g)} | {f(q)} | {f(b)} | {f(ref)} | {bar_text} | {mark(None if g is None else test(g * scale, ref))} |")
 row("R_out exact %", "r_out_exact", 100, f"≤ {rout_bar:g}", lambda v, r: v <= rout_bar)
 row("IoU AABB %", "iou_aabb", 100, "≤ 0.7", lambda v, r: v <= 0.7)
 tkl_bar = None if tkl_real is None else 2 * tkl_real * 100
@@ -145,10 +154,10 @@ row("into a wall % (context)", "wall_cross", 100, "no bar", lambda v, r: None)
 def per_room(d, side):
     s = (d or {}).get(side) or {}
     return s["objects"] / s["rooms"] if s.get("rooms") else None
-g, q, r = per_room(gen, "generated"), per_room(gd, "generated"), per_room(gen, "real")
+g, q, b, r = per_room(gen, "generated"), per_room(gd, "generated"), per_room(bs, "generated"), per_room(gen, "real")
 f = lambda v: "—" if v is None else f"{v:.2f}"
 ok = None if g is None or r is None else abs(g - r) <= 0.1 * r
-print(f"| objects per room | {f(g)} | {f(q)} | {f(r)} (test {f(per_room(real, 'generated'))}) | ±10 % | {mark(ok)} |")
+print(f"| objects per room | {f(g)} | {f(q)} | {f(b)} | {f(r)} (test {f(per_room(real, 'generated'))}) | ±10 % | {mark(ok)} |")
 print()
 gr = os.path.join(out, "graph")
 if os.path.isdir(gr):
