@@ -13,6 +13,13 @@ namespace {
 // high noise and to w·σ_t²/α_t² near the clean end.
 constexpr double kTranslationStd = 0.5;
 
+// Each scene's penalty gradient is scaled down to at most this L2 norm (scaled units)
+// before the step. The overlap term divides by the smaller box's volume, so a nightstand
+// touching a bed has a gradient in the tens: unclipped, W = 1 threw such objects across the
+// room at the high-noise steps and cut graph compliance from 72 to 46 % on the session-15
+// bedroom box stage (docs/inference.md, "Layout guidance").
+constexpr double kSceneGradClip = 1.0;
+
 }  // namespace
 
 data::LayoutPenaltyBatch layout_guidance_batch(const ModelSet& ms, const std::vector<SceneState*>& scenes,
@@ -65,6 +72,8 @@ std::unique_ptr<diffusion::X0Guidance<float>> make_layout_guidance(const data::L
   gc.rule = diffusion::GuidanceRule::Damped;
   gc.weight = weight;
   gc.data_std = kTranslationStd;
+  gc.grad_clip_norm = kSceneGradClip;
+  gc.sample_size = numel / static_cast<size_t>(std::max(1, pb.B));
   return std::make_unique<diffusion::X0Guidance<float>>(gc, loss_grad, numel);
 }
 
