@@ -257,9 +257,14 @@ LayoutPenaltyBatch make_layout_penalty_batch(const NodeBatch& nb, const Bounds& 
   return pb;
 }
 
-double floor_penalty(const LayoutPenaltyBatch& pb, const float* v, int64_t W, int t_off, int r_off, float* grad,
-                     double scale) {
-  check_arrays(pb, W, t_off, r_off, "floor_penalty");
+namespace {
+
+// Σ over the rooms with a floor polygon and their predicted objects of the room's weight
+// times term(floor, predicted pose, true pose, box, &pose gradient), over pb.divisor; the
+// gradient chained into grad when asked.
+template <typename SlotTerm>
+double sum_over_floor_slots(const LayoutPenaltyBatch& pb, const float* v, int64_t W, int t_off, int r_off,
+                            float* grad, double scale, SlotTerm term) {
   double total = 0;
   for (int b = 0; b < pb.B; ++b) {
     const Polygon& floor = pb.floors[static_cast<size_t>(b)];
@@ -270,33 +275,30 @@ double floor_penalty(const LayoutPenaltyBatch& pb, const float* v, int64_t W, in
       if (!pb.free[s]) continue;
       const Pose pred = predicted_pose(v + s * W, t_off, r_off, pb);
       PoseGrad pg;
-      total += w * slot_floor_penalty(floor, pred, true_pose(&pb.truth[s * 8]), true_box(&pb.truth[s * 8]),
-                                      pb.hinge_on_truth, &pg);
+      total += w * term(floor, pred, true_pose(&pb.truth[s * 8]), true_box(&pb.truth[s * 8]), &pg);
       if (grad) add_pose_grad(pg, pred, w * scale, t_off, r_off, pb, grad + s * W);
     }
   }
   return total;
 }
 
+}  // namespace
+
+double floor_penalty(const LayoutPenaltyBatch& pb, const float* v, int64_t W, int t_off, int r_off, float* grad,
+                     double scale) {
+  check_arrays(pb, W, t_off, r_off, "floor_penalty");
+  return sum_over_floor_slots(pb, v, W, t_off, r_off, grad, scale,
+                              [&pb](const Polygon& floor, const Pose& pred, const Pose& truth, const Box& bx,
+                                    PoseGrad* pg) {
+                                return slot_floor_penalty(floor, pred, truth, bx, pb.hinge_on_truth, pg);
+                              });
+}
+
 double wall_penalty(const LayoutPenaltyBatch& pb, const float* v, int64_t W, int t_off, int r_off, float* grad,
                     double scale) {
   check_arrays(pb, W, t_off, r_off, "wall_penalty");
   CL_CHECK(pb.hinge_on_truth, "wall_penalty: needs the real layout (hinge_on_truth)");
-  double total = 0;
-  for (int b = 0; b < pb.B; ++b) {
-    const Polygon& floor = pb.floors[static_cast<size_t>(b)];
-    if (floor.size() < 3 || pb.weight[static_cast<size_t>(b)] == 0) continue;
-    const double w = pb.weight[static_cast<size_t>(b)] / pb.divisor;
-    for (int i = 0; i < pb.N; ++i) {
-      const size_t s = static_cast<size_t>(b) * pb.N + i;
-      if (!pb.free[s]) continue;
-      const Pose pred = predicted_pose(v + s * W, t_off, r_off, pb);
-      PoseGrad pg;
-      total += w * slot_wall_penalty(floor, pred, true_pose(&pb.truth[s * 8]), true_box(&pb.truth[s * 8]), &pg);
-      if (grad) add_pose_grad(pg, pred, w * scale, t_off, r_off, pb, grad + s * W);
-    }
-  }
-  return total;
+  return sum_over_floor_slots(pb, v, W, t_off, r_off, grad, scale, slot_wall_penalty);
 }
 
 double overlap_penalty(const LayoutPenaltyBatch& pb, const float* v, int64_t W, int t_off, int r_off, float* grad,
