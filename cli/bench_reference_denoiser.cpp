@@ -35,7 +35,8 @@ RefDenoiser::RefDenoiser(const RefDenoiserConfig& c, Rng& rng)
   register_module("outp", outp_);
 }
 
-std::vector<nn::KvCache> RefDenoiser::context_kv(const Var& ctx) const {
+std::vector<nn::KvCache> RefDenoiser::context_kv(const Var& ctx, int64_t n) const {
+  SerialRegion serial(ctx.size(0) * n <= cfg_.serial_tokens);
   std::vector<nn::KvCache> kvs;
   for (size_t i = 0; i < blocks_.size(); ++i) kvs.push_back(blocks_[i].compute_kv(0, ctx));
   return kvs;

@@ -33,7 +33,10 @@ nn::BlockConfig reference_block_config(const RefDenoiserConfig& c);
 class RefDenoiser : public nn::Module {
  public:
   RefDenoiser(const RefDenoiserConfig& c, Rng& rng);
-  std::vector<nn::KvCache> context_kv(const Var& ctx) const;
+  // n: the scene tokens of the forwards that will read the cache; the projections run on one
+  // thread when those forwards do (forward's SerialRegion), so that no OpenMP worker is left
+  // spinning on the second core while the batch-1 helper thread wants it.
+  std::vector<nn::KvCache> context_kv(const Var& ctx, int64_t n) const;
   // x: (B, N, F), t: (B) in [0, 1], ctx: (B, M, d) -> (B, N, F)
   Var forward(const Var& x, const Tensor& t, const Var& ctx, const std::vector<nn::KvCache>* kvs = nullptr) const;
   std::string type_name() const override { return "RefDenoiser"; }

@@ -79,7 +79,7 @@ Tensor ddim_sample(const RefDenoiser& model, const Var& ctx, int steps, int64_t 
   const int64_t B = ctx.size(0);
   Tensor x = normal({B, n, feat}, rng);
   std::vector<nn::KvCache> kvs;
-  if (cache) kvs = model.context_kv(ctx);
+  if (cache) kvs = model.context_kv(ctx, n);
   Tensor t({B});
   for (int i = 0; i < steps; ++i) {
     const float tc = 1.f - float(i) / steps, tn = 1.f - float(i + 1) / steps;
