@@ -6,9 +6,9 @@
 //   loss_recon = (1/m) Σ_i ‖B̂_i − B_i‖² over the m building-element slots (L_rc);
 //   total      = loss_eps + recon_weight · loss_recon;
 // the size channels' terms of loss_eps count size_weight times (1 = docs/design/cascade.md);
-// with floor_weight / overlap_weight > 0 the box stage adds the geometric terms
-// of train/layout_penalty.h on its x̂0, weighted by ᾱ_t^geometry_alpha_power (loss_floor,
-// loss_overlap).
+// with floor_weight / overlap_weight / wall_weight > 0 the box stage adds the geometric
+// terms of train/layout_penalty.h on its x̂0, weighted by ᾱ_t^geometry_alpha_power
+// (loss_floor, loss_overlap, loss_wall).
 // Stages that read relation latents take them from a LatentSource (the frozen,
 // co-trained encoder) or, while co-training, from loss_with()'s argument.
 #include <array>
