@@ -5,8 +5,8 @@
 
 #include "core/checkpoint_io.h"
 #include "core/error.h"
-#include "core/train_checkpoint.h"
 #include "core/rng.h"
+#include "core/train_checkpoint.h"
 #include "core/var.h"
 #include "data/json_cursor.h"
 #include "relation/vae_config.h"
@@ -224,7 +224,7 @@ void ModelSet::load_stage_file(StageId id, const std::string& p) {
   expect_task(r, name);
   adopt_data_header(r.meta(), p);
   const json& th = r.meta().at("task_header");
-  auto sm = build_stage(r, th, "/task_header", id, "model." + string_or(th, "network_prefix", "denoiser", p, "/task_header"));
+  auto sm = build_stage(r, th, "/task_header", id, inference_weights_prefix(r) + "." + string_or(th, "network_prefix", "denoiser", p, "/task_header"));
   if (id == StageId::Property) {
     const json& d = r.meta().at("data");
     const std::string fc = string_or(d, "feature_codes", "none", p, "/data");
@@ -247,11 +247,11 @@ void ModelSet::load_box_and_vae(const std::string& dir, bool want_box, bool want
     const json& th = r.meta().at("task_header");
     const json& bh = require(th, "box", cot, "/task_header");
     auto sm = build_stage(r, bh, "/task_header/box", StageId::Box,
-                          "model." + string_or(bh, "network_prefix", "denoiser", cot, "/task_header/box"));
+                          inference_weights_prefix(r) + "." + string_or(bh, "network_prefix", "denoiser", cot, "/task_header/box"));
     check_stage_model(*sm);
     stages_[box] = std::move(sm);
     const json& vh = require(th, "vae", cot, "/task_header");
-    vae_ = build_vae(r, vh, "/task_header/vae", "model." + string_or(vh, "network_prefix", "vae", cot, "/task_header/vae"));
+    vae_ = build_vae(r, vh, "/task_header/vae", inference_weights_prefix(r) + "." + string_or(vh, "network_prefix", "vae", cot, "/task_header/vae"));
     vae_path_ = cot;
   } else {
     if (fs::exists(boxp)) {
@@ -260,7 +260,7 @@ void ModelSet::load_box_and_vae(const std::string& dir, bool want_box, bool want
       adopt_data_header(r.meta(), boxp);
       const json& th = r.meta().at("task_header");
       auto sm = build_stage(r, th, "/task_header", StageId::Box,
-                            "model." + string_or(th, "network_prefix", "denoiser", boxp, "/task_header"));
+                            inference_weights_prefix(r) + "." + string_or(th, "network_prefix", "denoiser", boxp, "/task_header"));
       check_stage_model(*sm);
       stages_[box] = std::move(sm);
       expected_paths_[box] = boxp;
@@ -272,7 +272,7 @@ void ModelSet::load_box_and_vae(const std::string& dir, bool want_box, bool want
       expect_task(r, "vae");
       adopt_data_header(r.meta(), vaep);
       const json& th = r.meta().at("task_header");
-      vae_ = build_vae(r, th, "/task_header", "model." + string_or(th, "network_prefix", "vae", vaep, "/task_header"));
+      vae_ = build_vae(r, th, "/task_header", inference_weights_prefix(r) + "." + string_or(th, "network_prefix", "vae", vaep, "/task_header"));
       vae_path_ = vaep;
     }
   }

@@ -9,6 +9,7 @@
 
 #include "core/checkpoint_io.h"
 #include "core/error.h"
+#include "core/train_checkpoint.h"
 #include "diffusion/sampler_config.h"
 #include "diffusion/stage_spec.h"
 #include "eval/metric_bounds.h"
@@ -190,8 +191,8 @@ class LayoutValidator final : public train::SampledValidator {
 
   void append_x0_errors(const std::string& file, Scores* sc) {
     const CheckpointReader r(file);
-    box_->load_model(r, "model");
-    if (task_ == "cotrain") vae_->load_model(r, "model");
+    box_->load_model(r, inference_weights_prefix(r));
+    if (task_ == "cotrain") vae_->load_model(r, inference_weights_prefix(r));
     vae_->set_training(false);
     box_->set_training(false);
     train::LatentProbeOptions po;

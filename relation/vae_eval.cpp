@@ -4,6 +4,7 @@
 
 #include "core/checkpoint_io.h"
 #include "core/error.h"
+#include "core/train_checkpoint.h"
 #include "data/json_cursor.h"
 
 namespace caslayout::relation {
@@ -105,7 +106,7 @@ std::unique_ptr<RelationVae> load_vae_checkpoint(const std::string& path, VaeChe
       meta_error(path, "meta/task_header", "expected the checkpoint of a vae or cotrain task, found task \"" +
                                                th.value("task", std::string("?")) + "\"");
     meta.config = vae_config_from_json((*vh)["vae_config"], path + " meta/task_header/vae_config");
-    prefix = "model." + vh->value("network_prefix", std::string("vae"));
+    prefix = inference_weights_prefix(r) + "." + vh->value("network_prefix", std::string("vae"));
     if (!m.contains("data") || !m["data"].is_object()) meta_error(path, "meta/data", "expected the data block");
     const nlohmann::json& d = m["data"];
     if (!d.contains("normalizer") || !d.contains("slots") || !d.contains("vocab"))

@@ -4,6 +4,7 @@
 
 #include "core/checkpoint_io.h"
 #include "core/error.h"
+#include "core/train_checkpoint.h"
 #include "data/json_cursor.h"
 #include "data/normalize.h"
 #include "diffusion/sampler_config.h"
@@ -96,7 +97,7 @@ LatentProbeReport probe_latent_use(const TrainConfig& cfg_in, const std::string&
     sopt.objective.prediction = diffusion::parse_prediction_type(meta.at(pred).get<std::string>());
   StageTask box(diffusion::stage_spec_by_name("box"), cfg.model, sopt, init);
   CoTrainTask both(vae, box, 1.0, 1.0, CotrainLatent::Mean);
-  both.load_model(reader, "model");
+  both.load_model(reader, inference_weights_prefix(reader));
   both.set_training(false);
   return probe_latents(vae, box, cfg, *data, opt);
 }

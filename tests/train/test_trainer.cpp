@@ -10,6 +10,7 @@
 #include "core/checkpoint_io.h"
 #include "core/error.h"
 #include "core/ops/elementwise.h"
+#include "core/train_checkpoint.h"
 #include "diffusion/denoiser.h"
 #include "diffusion/denoiser_config.h"
 #include "train/recipe.h"
@@ -136,6 +137,33 @@ TEST_CASE("trainer: cosine warm restarts at R1, R2 are an R1-step run resumed to
   }
   REQUIRE(one_run.steps[8].lr > one_run.steps[7].lr);  // the restarts
   REQUIRE(one_run.steps[12].lr > one_run.steps[11].lr);
+}
+
+TEST_CASE("trainer: a step checkpoint's inference weights are its EMA weights, not the live ones", "[train][checkpoint]") {
+  TrainConfig cfg = testing::tiny_config();
+  TrainData data(cfg, cfg.model.denoiser.n_max, TrainDataOptions{false, true, "", ""}, nullptr);
+  const std::string dir = testing::scratch_dir("ema_prefix");
+  Run r = run_task("type", cfg, data, dir, 12, false, 0);
+  REQUIRE(r.result.status == RunStatus::Completed);
+  const CheckpointReader step(dir + "/step_00000012.ckpt"), model(dir + "/model.ckpt");
+  REQUIRE(inference_weights_prefix(step) == "ema");
+  REQUIRE(inference_weights_prefix(model) == "model");
+  // Both were written at step 12: the step file's EMA weights are the inference file's weights,
+  // and its live weights are something else.
+  int compared = 0, live_differs = 0;
+  for (const CheckpointEntry& e : model.entries()) {
+    REQUIRE(e.name.rfind("model.", 0) == 0);
+    const std::string rest = e.name.substr(6);
+    const Tensor want = model.read(e.name), ema = step.read("ema." + rest), live = step.read("model." + rest);
+    REQUIRE(want.numel() == ema.numel());
+    for (int64_t i = 0; i < want.numel(); ++i) REQUIRE(ema[i] == want[i]);
+    bool same = true;
+    for (int64_t i = 0; i < want.numel() && same; ++i) same = live[i] == want[i];
+    live_differs += !same;
+    ++compared;
+  }
+  CHECK(compared > 10);
+  CHECK(live_differs > 0);
 }
 
 TEST_CASE("trainer: checkpoints rebuild the network from the file alone", "[train][checkpoint]") {
