@@ -39,9 +39,9 @@ namespace caslayout::infer {
 
 struct PipelineOptions {
   diffusion::SamplerConfig sampler = diffusion::sampler_preset("unipc");
-  // The box stage's own sampler, when set (`--box-sampler`): its last, low-noise steps decide
-  // whether an object stands at the wall, and there a stochastic sampler does better than an
-  // ODE solver at the same step count (docs/training.md, "Session 15").
+  // The box stage's own sampler, when set (`--box-sampler`): S1 resolves its one-hot classes
+  // best with an ODE solver, while S4 may do better with a stochastic one (docs/training.md,
+  // "Session 15" has the measurements of both).
   std::optional<diffusion::SamplerConfig> box_sampler;
   uint64_t seed = 0;
   int batch = 16;
