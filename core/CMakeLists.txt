@@ -7,14 +7,18 @@ file(GLOB_RECURSE CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c
 # They skip the precompiled header: it is built with the project's flags, and a
 # PCH whose target options differ from the file's is refused or silently
 # ignored by the compiler.
-set(CASLAYOUT_ISA_KERNELS ${CMAKE_CURRENT_SOURCE_DIR}/ops/gemm_kernels_avx2.cpp
-                          ${CMAKE_CURRENT_SOURCE_DIR}/ops/gemm_kernels_avx512.cpp)
+# The same for the row kernels of the non-GEMM ops (core/ops/simd_ops_isa.h).
+set(CASLAYOUT_AVX2_FILES ${CMAKE_CURRENT_SOURCE_DIR}/ops/gemm_kernels_avx2.cpp
+                         ${CMAKE_CURRENT_SOURCE_DIR}/ops/simd_ops_avx2.cpp)
+set(CASLAYOUT_AVX512_FILES ${CMAKE_CURRENT_SOURCE_DIR}/ops/gemm_kernels_avx512.cpp
+                           ${CMAKE_CURRENT_SOURCE_DIR}/ops/simd_ops_avx512.cpp)
+set(CASLAYOUT_ISA_KERNELS ${CASLAYOUT_AVX2_FILES} ${CASLAYOUT_AVX512_FILES})
 # gemm_kernels.cpp references the ISA tables under `#if defined(__x86_64__)`: no
 # compile definition here, which would make the shared precompiled header unusable.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/ops/gemm_kernels_avx2.cpp PROPERTIES
+  set_source_files_properties(${CASLAYOUT_AVX2_FILES} PROPERTIES
                               COMPILE_OPTIONS "-mavx2;-mfma;-mno-avx512f" SKIP_PRECOMPILE_HEADERS ON)
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/ops/gemm_kernels_avx512.cpp PROPERTIES
+  set_source_files_properties(${CASLAYOUT_AVX512_FILES} PROPERTIES
                               COMPILE_OPTIONS "-mavx512f;-mavx512dq;-mavx512bw;-mavx512vl;-mfma"
                               SKIP_PRECOMPILE_HEADERS ON)
 else()

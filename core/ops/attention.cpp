@@ -9,6 +9,7 @@
 #include "core/allocator.h"
 #include "core/error.h"
 #include "core/ops/gemm_kernels.h"
+#include "core/ops/simd_ops.h"
 #include "core/pair_thread.h"
 #include "core/parallel.h"
 
@@ -23,8 +24,6 @@ using Block = Eigen::Map<RowMatrix, 0, Stride>;
 using ConstBlock = Eigen::Map<const RowMatrix, 0, Stride>;
 using RowArray = Eigen::Map<Eigen::Array<float, 1, Eigen::Dynamic>>;
 using ConstRowArray = Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>;
-// Subtracted from masked logits when taking the row max; far below any real logit.
-constexpr float kMaskedOffset = 1e30f;
 
 struct Dims {
   int64_t b, nq, nk, h, d, dv;
@@ -57,37 +56,24 @@ float* scratch_keep(size_t n) {
 }
 
 // In place on s (Nq × Nk, ld = Nk): masked softmax over each row. Disallowed
-// keys end with probability exactly 0; a row with no allowed key becomes all 0.
-// Masked logits are never sent through exp as -inf: Eigen's exp turns very
-// negative inputs into denormals, and denormal arithmetic made a 20%-masked
-// batch ~8x slower. Instead t = keep·(s − max) is 0 for masked keys, and
-// p = exp(t)·keep zeroes them exactly.
+// keys end with probability exactly 0; a row with no allowed key becomes all 0
+// (simd_ops_body.h has the row code, at the CPU's width in any build).
 void masked_softmax_rows(float* s, const Dims& dm, const Masks& mk, int64_t b) {
   const int64_t nk = dm.nk;
   const float* km = mk.key ? mk.key + b * nk : nullptr;
   const float* am = mk.attn ? mk.attn + b * mk.attn_bstride : nullptr;
   float* both = (km && am) ? scratch_keep(static_cast<size_t>(nk)) : nullptr;
+  const simd_ops::isa::Table& ops = simd_ops::table();
   for (int64_t i = 0; i < dm.nq; ++i) {
-    RowArray r(s + i * nk, nk);
+    float* r = s + i * nk;
     const float* keep = km;
     if (am) keep = am + i * nk;
     if (both) {
       RowArray(both, nk) = ConstRowArray(km, nk) * ConstRowArray(am + i * nk, nk);
       keep = both;
     }
-    if (!keep) {
-      r = (r - r.maxCoeff()).exp();
-      r *= 1.f / r.sum();
-      continue;
-    }
-    ConstRowArray kp(keep, nk);
-    if (kp.sum() == 0.f) {
-      r.setZero();
-      continue;
-    }
-    const float mx = (r + (kp - 1.f) * kMaskedOffset).maxCoeff();
-    r = (kp * (r - mx)).exp() * kp;
-    r *= 1.f / r.sum();
+    if (keep) ops.masked_softmax_row(r, keep, nk);
+    else ops.softmax_row(r, nk);
   }
 }
 

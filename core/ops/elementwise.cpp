@@ -1,9 +1,9 @@
 #include "core/ops/elementwise.h"
 
 #include <cmath>
-#include <unsupported/Eigen/SpecialFunctions>
 
 #include "core/error.h"
+#include "core/ops/simd_ops.h"
 #include "core/parallel.h"
 
 namespace caslayout {
@@ -272,33 +272,23 @@ Var relu(const Var& x) {
                   [](float v, float) { return v > 0.f ? 1.f : 0.f; });
 }
 
-namespace {
-constexpr float kInvSqrt2 = 0.70710678118654752f;
-constexpr float kInvSqrt2Pi = 0.39894228040143268f;
-}  // namespace
-
 // GELU on Eigen's vectorised erf (scalar std::erf costs ~17 ns per element here,
-// Eigen's ~0.2 ns at the same accuracy, ~4e-7).
+// Eigen's ~0.2 ns at the same accuracy, ~4e-7); simd_ops_body.h has the loops.
 Var gelu(const Var& x) {
   const Tensor& xv = x.value();
   Tensor y(xv.shape());
   const float* px = xv.data();
   float* py = y.data();
-  parallel_for(xv.numel(), kGrain, [&](int64_t lo, int64_t hi) {
-    ConstVecMap xs(px + lo, hi - lo);
-    VecMap(py + lo, hi - lo) = 0.5f * xs * (1.f + (xs * kInvSqrt2).erf());
-  });
+  const simd_ops::isa::Table& ops = simd_ops::table();
+  parallel_for(xv.numel(), kGrain, [&](int64_t lo, int64_t hi) { ops.gelu_forward(px + lo, py + lo, hi - lo); });
   return make_result("gelu", y, {x}, [xv](const Tensor& dy, GradInputs& in) {
     bool fresh = false;
     float* dx = in.grad_for_write(0, &fresh);
     if (!dx) return;
     const float *px2 = xv.data(), *pdy = dy.data();
+    const simd_ops::isa::Table& ops2 = simd_ops::table();
     parallel_for(xv.numel(), kGrain, [&](int64_t lo, int64_t hi) {
-      ConstVecMap xs(px2 + lo, hi - lo), g(pdy + lo, hi - lo);
-      // d/dx [x Φ(x)] = Φ(x) + x φ(x)
-      auto d = g * (0.5f * (1.f + (xs * kInvSqrt2).erf()) + xs * kInvSqrt2Pi * (-0.5f * xs.square()).exp());
-      if (fresh) VecMap(dx + lo, hi - lo) = d;
-      else VecMap(dx + lo, hi - lo) += d;
+      ops2.gelu_backward(px2 + lo, pdy + lo, dx + lo, hi - lo, fresh);
     });
   });
 }

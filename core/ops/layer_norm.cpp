@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/ops/simd_ops.h"
 #include "core/parallel.h"
 
 namespace caslayout {
@@ -14,38 +15,14 @@ namespace {
 
 int64_t row_grain(int64_t c) { return std::max<int64_t>(1, 16384 / std::max<int64_t>(c, 1)); }
 
-// x, y: (R, C); gamma, beta: (C) or null; mean, rstd: (R).
-// Corrected two-pass mean/variance per row (stable for rows with a large offset).
+// x, y: (R, C); gamma, beta: (C) or null; mean, rstd: (R). Row by row
+// (simd_ops_body.h: corrected two-pass mean/variance, at the CPU's width).
 void layer_norm_forward(float* y, float* mean, float* rstd, const float* x, const float* gamma,
                         const float* beta, int64_t rows, int64_t c, float eps) {
+  const simd_ops::isa::Table& ops = simd_ops::table();
   parallel_for(rows, row_grain(c), [&](int64_t b, int64_t e) {
-    for (int64_t r = b; r < e; ++r) {
-      const float* xr = x + r * c;
-      float* yr = y + r * c;
-      // Row reductions through Eigen: a plain `s += x[j]` loop is a serial float
-      // dependency chain (no reassociation without -ffast-math), ~7x slower.
-      Eigen::Map<const Eigen::ArrayXf> xa(xr, c);
-      const float inv_c = 1.f / static_cast<float>(c);
-      const float mu0 = xa.sum() * inv_c;
-      // Corrected two-pass: the second pass also sums x − mu0, which removes the
-      // rounding error of mu0 (large for rows with a big common offset).
-      const float d1 = (xa - mu0).sum();
-      const float d2 = (xa - mu0).square().sum();
-      const float mu = mu0 + d1 * inv_c;
-      const float var = std::max(0.f, (d2 - d1 * d1 * inv_c) * inv_c);
-      const float rs = 1.f / std::sqrt(var + eps);
-      mean[r] = mu;
-      rstd[r] = rs;
-      if (gamma && beta) {
-        for (int64_t j = 0; j < c; ++j) yr[j] = (xr[j] - mu) * rs * gamma[j] + beta[j];
-      } else if (gamma) {
-        for (int64_t j = 0; j < c; ++j) yr[j] = (xr[j] - mu) * rs * gamma[j];
-      } else if (beta) {
-        for (int64_t j = 0; j < c; ++j) yr[j] = (xr[j] - mu) * rs + beta[j];
-      } else {
-        for (int64_t j = 0; j < c; ++j) yr[j] = (xr[j] - mu) * rs;
-      }
-    }
+    for (int64_t r = b; r < e; ++r)
+      ops.layer_norm_row(y + r * c, mean + r, rstd + r, x + r * c, gamma, beta, c, eps);
   });
 }
 
