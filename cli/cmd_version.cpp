@@ -8,6 +8,7 @@
 #include "cli/command.h"
 #include "core/cpu_features.h"
 #include "core/ops/gemm_kernels.h"
+#include "core/ops/simd_ops.h"
 #include "core/pair_thread.h"
 #include "train/distributed.h"
 
@@ -31,6 +32,8 @@ int run_version(const std::vector<std::string>& args) {
             << "  cpu: " << (cpu_features().brand.empty() ? "unknown" : cpu_features().brand) << "\n"
             << "  gemm kernels: " << gemm_kernels::level_name() << " (this CPU runs: " << kernel_levels()
             << "; CASLAYOUT_KERNELS=<level> picks one)\n"
+            << "  softmax / GELU / LayerNorm row kernels: " << simd_ops::table().name
+            << " (generic: compiled with the build's flags, Eigen simd above; CASLAYOUT_SIMD_OPS=<level> overrides)\n"
             << "  batch-1 helper thread (GEMM column and attention head halves in a SerialRegion): "
             << (pair_enabled() ? "on with 2+ threads (CASLAYOUT_PAIR=0 turns it off)" : "off (CASLAYOUT_PAIR=0)") << "\n"
             << "  mpi data-parallel training: "
