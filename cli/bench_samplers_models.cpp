@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "cli/json_out.h"
+#include "cli/sampler_spec.h"
 #include "core/error.h"
 #include "data/room_json.h"
 #include "data/room_loader.h"
@@ -34,24 +35,9 @@ std::vector<SamplerRun> parse_sampler_list(const std::string& text) {
   std::string item;
   while (std::getline(ss, item, ',')) {
     if (item.empty()) continue;
-    const size_t colon = item.find(':');
-    const std::string name = item.substr(0, colon);
     SamplerRun r;
-    try {
-      r.config = diffusion::sampler_preset(name);
-    } catch (const InputError& e) {
-      throw InputError(SourceLoc{"", 0, 0, "--samplers"}, std::string(e.what()));
-    }
-    if (colon != std::string::npos) {
-      const std::string steps = item.substr(colon + 1);
-      char* end = nullptr;
-      const long n = std::strtol(steps.c_str(), &end, 10);
-      if (steps.empty() || *end != '\0' || n < 1 || n > 1000)
-        throw InputError(SourceLoc{"", 0, 0, "--samplers"},
-                         "expected PRESET[:STEPS] with 1 <= STEPS <= 1000, found \"" + item + "\"");
-      r.config.num_steps = static_cast<int>(n);
-    }
-    r.label = name + "-" + std::to_string(r.config.num_steps);
+    r.config = parse_sampler_spec(item, "--samplers");
+    r.label = item.substr(0, item.find(':')) + "-" + std::to_string(r.config.num_steps);
     out.push_back(r);
   }
   if (out.empty())

@@ -2,7 +2,6 @@
 // (infer/pipeline.h) on floor plans, rooms or relation graphs; outputs through
 // infer/sample_output.h. Everything is read and sampled before anything is
 // written, so a bad input leaves no files behind (exit 2).
-#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -12,6 +11,7 @@
 #include "cli/json_out.h"
 #include "cli/sample_input.h"
 #include "cli/sample_reports.h"
+#include "cli/sampler_spec.h"
 #include "core/parallel.h"
 #include "data/augment.h"
 #include "infer/model_set.h"
@@ -169,21 +169,11 @@ void check_flags(Task task, Flags& f) {
 
 // --box-sampler PRESET[:STEPS]: a preset with its own spacing, optionally its step count.
 diffusion::SamplerConfig box_sampler_config(const std::string& text) {
-  const size_t colon = text.find(':');
-  diffusion::SamplerConfig sc;
   try {
-    sc = diffusion::sampler_preset(text.substr(0, colon));
+    return parse_sampler_spec(text, "--box-sampler");
   } catch (const InputError& e) {
-    throw UsageError(std::string("--box-sampler: ") + e.what());
+    throw UsageError(e.what());
   }
-  if (colon == std::string::npos) return sc;
-  const std::string steps = text.substr(colon + 1);
-  char* end = nullptr;
-  const long n = std::strtol(steps.c_str(), &end, 10);
-  if (steps.empty() || *end != '\0' || n < 1 || n > 1000)
-    throw UsageError("--box-sampler: expected PRESET[:STEPS] with 1 <= STEPS <= 1000, found \"" + text + "\"");
-  sc.num_steps = static_cast<int>(n);
-  return sc;
 }
 
 infer::PipelineOptions pipeline_options(Task task, const Flags& f) {

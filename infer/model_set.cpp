@@ -51,6 +51,13 @@ std::string string_or(const json& obj, const std::string& key, const std::string
   return string_at(obj, key, file, ptr);
 }
 
+// The tensor prefix of the network a task header describes: the file's inference weights
+// ("model", or "ema" in a full training checkpoint) and the header's network_prefix.
+std::string network_tensors(const CheckpointReader& r, const json& th, const std::string& dflt, const std::string& file,
+                            const std::string& ptr) {
+  return inference_weights_prefix(r) + "." + string_or(th, "network_prefix", dflt, file, ptr);
+}
+
 diffusion::ScheduleConfig schedule_from_header(const json& d, const std::string& file, const std::string& ptr) {
   diffusion::ScheduleConfig sc;
   try {
@@ -224,7 +231,7 @@ void ModelSet::load_stage_file(StageId id, const std::string& p) {
   expect_task(r, name);
   adopt_data_header(r.meta(), p);
   const json& th = r.meta().at("task_header");
-  auto sm = build_stage(r, th, "/task_header", id, inference_weights_prefix(r) + "." + string_or(th, "network_prefix", "denoiser", p, "/task_header"));
+  auto sm = build_stage(r, th, "/task_header", id, network_tensors(r, th, "denoiser", p, "/task_header"));
   if (id == StageId::Property) {
     const json& d = r.meta().at("data");
     const std::string fc = string_or(d, "feature_codes", "none", p, "/data");
@@ -247,11 +254,11 @@ void ModelSet::load_box_and_vae(const std::string& dir, bool want_box, bool want
     const json& th = r.meta().at("task_header");
     const json& bh = require(th, "box", cot, "/task_header");
     auto sm = build_stage(r, bh, "/task_header/box", StageId::Box,
-                          inference_weights_prefix(r) + "." + string_or(bh, "network_prefix", "denoiser", cot, "/task_header/box"));
+                          network_tensors(r, bh, "denoiser", cot, "/task_header/box"));
     check_stage_model(*sm);
     stages_[box] = std::move(sm);
     const json& vh = require(th, "vae", cot, "/task_header");
-    vae_ = build_vae(r, vh, "/task_header/vae", inference_weights_prefix(r) + "." + string_or(vh, "network_prefix", "vae", cot, "/task_header/vae"));
+    vae_ = build_vae(r, vh, "/task_header/vae", network_tensors(r, vh, "vae", cot, "/task_header/vae"));
     vae_path_ = cot;
   } else {
     if (fs::exists(boxp)) {
@@ -260,7 +267,7 @@ void ModelSet::load_box_and_vae(const std::string& dir, bool want_box, bool want
       adopt_data_header(r.meta(), boxp);
       const json& th = r.meta().at("task_header");
       auto sm = build_stage(r, th, "/task_header", StageId::Box,
-                            inference_weights_prefix(r) + "." + string_or(th, "network_prefix", "denoiser", boxp, "/task_header"));
+                            network_tensors(r, th, "denoiser", boxp, "/task_header"));
       check_stage_model(*sm);
       stages_[box] = std::move(sm);
       expected_paths_[box] = boxp;
@@ -272,7 +279,7 @@ void ModelSet::load_box_and_vae(const std::string& dir, bool want_box, bool want
       expect_task(r, "vae");
       adopt_data_header(r.meta(), vaep);
       const json& th = r.meta().at("task_header");
-      vae_ = build_vae(r, th, "/task_header", inference_weights_prefix(r) + "." + string_or(th, "network_prefix", "vae", vaep, "/task_header"));
+      vae_ = build_vae(r, th, "/task_header", network_tensors(r, th, "vae", vaep, "/task_header"));
       vae_path_ = vaep;
     }
   }

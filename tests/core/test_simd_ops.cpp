@@ -54,80 +54,78 @@ std::vector<gk::Level> isa_levels() {
 
 const simd_ops::isa::Table& generic() { return *simd_ops::table_of(gk::Level::generic); }
 
+// check(table, n) for the table of every level isa_levels() lists and every row width 1..kMaxLen.
+template <typename Check>
+void for_each_level_and_width(Check check) {
+  for (gk::Level l : isa_levels()) {
+    const simd_ops::isa::Table& t = *simd_ops::table_of(l);
+    INFO("level " << t.name);
+    for (int64_t n = 1; n <= kMaxLen; ++n) {
+      INFO("n = " << n);
+      check(t, n);
+    }
+  }
+}
+
 }  // namespace
 
 TEST_CASE("simd_ops: softmax rows at every level match generic", "[core]") {
-  for (gk::Level l : isa_levels()) {
-    const simd_ops::isa::Table& t = *simd_ops::table_of(l);
-    INFO("level " << t.name);
-    for (int64_t n = 1; n <= kMaxLen; ++n) {
-      INFO("n = " << n);
-      const std::vector<float> s = uniform(n, 10 + n, -8.f, 8.f);
-      std::vector<float> want = s, got = s;
-      generic().softmax_row(want.data() + kOffset, n);
-      t.softmax_row(got.data() + kOffset, n);
+  for_each_level_and_width([](const simd_ops::isa::Table& t, int64_t n) {
+    const std::vector<float> s = uniform(n, 10 + n, -8.f, 8.f);
+    std::vector<float> want = s, got = s;
+    generic().softmax_row(want.data() + kOffset, n);
+    t.softmax_row(got.data() + kOffset, n);
+    require_close(got, want, n, 1e-6f);
+    for (bool none : {false, true}) {
+      const std::vector<float> keep = keep_mask(n, 20 + n, none);
+      want = s;
+      got = s;
+      generic().masked_softmax_row(want.data() + kOffset, keep.data() + kOffset, n);
+      t.masked_softmax_row(got.data() + kOffset, keep.data() + kOffset, n);
       require_close(got, want, n, 1e-6f);
-      for (bool none : {false, true}) {
-        const std::vector<float> keep = keep_mask(n, 20 + n, none);
-        want = s;
-        got = s;
-        generic().masked_softmax_row(want.data() + kOffset, keep.data() + kOffset, n);
-        t.masked_softmax_row(got.data() + kOffset, keep.data() + kOffset, n);
-        require_close(got, want, n, 1e-6f);
-        for (int64_t j = kOffset; j < kOffset + n; ++j)
-          if (keep[j] == 0.f) REQUIRE(got[j] == 0.f);
-      }
+      for (int64_t j = kOffset; j < kOffset + n; ++j)
+        if (keep[j] == 0.f) REQUIRE(got[j] == 0.f);
     }
-  }
+  });
 }
 
 TEST_CASE("simd_ops: GELU forward and backward at every level match generic", "[core]") {
-  for (gk::Level l : isa_levels()) {
-    const simd_ops::isa::Table& t = *simd_ops::table_of(l);
-    INFO("level " << t.name);
-    for (int64_t n = 1; n <= kMaxLen; ++n) {
-      INFO("n = " << n);
-      const std::vector<float> x = uniform(n, 30 + n, -6.f, 6.f), dy = uniform(n, 40 + n, -1.f, 1.f);
-      std::vector<float> want(x.size(), 0.f), got(x.size(), 0.f);
-      generic().gelu_forward(x.data() + kOffset, want.data() + kOffset, n);
-      t.gelu_forward(x.data() + kOffset, got.data() + kOffset, n);
-      // Eigen's erf is within ~2e-7 of the true value, times |x| ≤ 6 here, and the
-      // vector and scalar (tail) paths round differently.
-      constexpr float kGeluTol = 5e-6f;
-      require_close(got, want, n, kGeluTol);
-      for (bool assign : {true, false}) {
-        std::vector<float> want_dx = uniform(n, 50 + n, -1.f, 1.f), got_dx = want_dx;
-        generic().gelu_backward(x.data() + kOffset, dy.data() + kOffset, want_dx.data() + kOffset, n, assign);
-        t.gelu_backward(x.data() + kOffset, dy.data() + kOffset, got_dx.data() + kOffset, n, assign);
-        require_close(got_dx, want_dx, n, kGeluTol);
-      }
+  for_each_level_and_width([](const simd_ops::isa::Table& t, int64_t n) {
+    const std::vector<float> x = uniform(n, 30 + n, -6.f, 6.f), dy = uniform(n, 40 + n, -1.f, 1.f);
+    std::vector<float> want(x.size(), 0.f), got(x.size(), 0.f);
+    generic().gelu_forward(x.data() + kOffset, want.data() + kOffset, n);
+    t.gelu_forward(x.data() + kOffset, got.data() + kOffset, n);
+    // Eigen's erf is within ~2e-7 of the true value, times |x| ≤ 6 here, and the
+    // vector and scalar (tail) paths round differently.
+    constexpr float kGeluTol = 5e-6f;
+    require_close(got, want, n, kGeluTol);
+    for (bool assign : {true, false}) {
+      std::vector<float> want_dx = uniform(n, 50 + n, -1.f, 1.f), got_dx = want_dx;
+      generic().gelu_backward(x.data() + kOffset, dy.data() + kOffset, want_dx.data() + kOffset, n, assign);
+      t.gelu_backward(x.data() + kOffset, dy.data() + kOffset, got_dx.data() + kOffset, n, assign);
+      require_close(got_dx, want_dx, n, kGeluTol);
     }
-  }
+  });
 }
 
 TEST_CASE("simd_ops: LayerNorm rows at every level match generic", "[core]") {
-  for (gk::Level l : isa_levels()) {
-    const simd_ops::isa::Table& t = *simd_ops::table_of(l);
-    INFO("level " << t.name);
-    for (int64_t n = 1; n <= kMaxLen; ++n) {
-      INFO("n = " << n);
-      // A large common offset: the corrected two-pass variance must hold at every width.
-      const std::vector<float> x = uniform(n, 60 + n, 99.f, 101.f);
-      const std::vector<float> gamma = uniform(n, 70 + n, 0.5f, 1.5f), beta = uniform(n, 80 + n, -1.f, 1.f);
-      for (int affine = 0; affine < 4; ++affine) {
-        INFO("gamma " << (affine & 1) << ", beta " << (affine >> 1));
-        const float* g = (affine & 1) ? gamma.data() + kOffset : nullptr;
-        const float* b = (affine & 2) ? beta.data() + kOffset : nullptr;
-        std::vector<float> want(x.size(), 0.f), got(x.size(), 0.f);
-        float want_mean = 0.f, want_rstd = 0.f, got_mean = 0.f, got_rstd = 0.f;
-        generic().layer_norm_row(want.data() + kOffset, &want_mean, &want_rstd, x.data() + kOffset, g, b, n, 1e-5f);
-        t.layer_norm_row(got.data() + kOffset, &got_mean, &got_rstd, x.data() + kOffset, g, b, n, 1e-5f);
-        REQUIRE(std::fabs(got_mean - want_mean) <= 1e-6f * std::fabs(want_mean));
-        REQUIRE(std::fabs(got_rstd - want_rstd) <= 1e-3f * want_rstd);
-        require_close(got, want, n, 1e-3f);
-      }
+  for_each_level_and_width([](const simd_ops::isa::Table& t, int64_t n) {
+    // A large common offset: the corrected two-pass variance must hold at every width.
+    const std::vector<float> x = uniform(n, 60 + n, 99.f, 101.f);
+    const std::vector<float> gamma = uniform(n, 70 + n, 0.5f, 1.5f), beta = uniform(n, 80 + n, -1.f, 1.f);
+    for (int affine = 0; affine < 4; ++affine) {
+      INFO("gamma " << (affine & 1) << ", beta " << (affine >> 1));
+      const float* g = (affine & 1) ? gamma.data() + kOffset : nullptr;
+      const float* b = (affine & 2) ? beta.data() + kOffset : nullptr;
+      std::vector<float> want(x.size(), 0.f), got(x.size(), 0.f);
+      float want_mean = 0.f, want_rstd = 0.f, got_mean = 0.f, got_rstd = 0.f;
+      generic().layer_norm_row(want.data() + kOffset, &want_mean, &want_rstd, x.data() + kOffset, g, b, n, 1e-5f);
+      t.layer_norm_row(got.data() + kOffset, &got_mean, &got_rstd, x.data() + kOffset, g, b, n, 1e-5f);
+      REQUIRE(std::fabs(got_mean - want_mean) <= 1e-6f * std::fabs(want_mean));
+      REQUIRE(std::fabs(got_rstd - want_rstd) <= 1e-3f * want_rstd);
+      require_close(got, want, n, 1e-3f);
     }
-  }
+  });
 }
 
 TEST_CASE("simd_ops: the table in use follows the build and the GEMM level", "[core]") {

@@ -44,12 +44,17 @@ std::vector<StepRecord> run_cotrain(const TrainConfig& cfg, const TrainData& dat
   return out;
 }
 
+// A bedroom config on the tiny model with the given top-level keys after "model"
+// (e.g. "\"stages\": {...}"), written to a scratch folder of that name; its path.
+std::string tiny_config_file(const std::string& name, const std::string& keys) {
+  const std::string path = testing::scratch_dir(name) + "/c.json";
+  std::ofstream(path) << "{\"room_type\": \"bedroom\", \"model\": \"" << testing::fixture("tiny_model.json") << "\", "
+                      << keys << "}";
+  return path;
+}
+
 std::string config_error(const std::string& stages) {
-  const std::string dir = testing::scratch_dir("geometry_phases_bad");
-  const std::string path = dir + "/c.json";
-  std::ofstream(path) << "{\"room_type\": \"bedroom\", \"model\": \"" << testing::fixture("tiny_model.json")
-                      << "\", \"stages\": {" << stages << "}}";
-  return testing::load_error(path);
+  return testing::load_error(tiny_config_file("geometry_phases_bad", "\"stages\": {" + stages + "}"));
 }
 
 }  // namespace
@@ -84,12 +89,9 @@ TEST_CASE("geometry phases: the weights hold before their step, the losses' afte
 }
 
 TEST_CASE("geometry phases: the config reads them and bad ones name the field", "[train][config]") {
-  const std::string dir = testing::scratch_dir("geometry_phases_ok");
-  const std::string path = dir + "/c.json";
-  std::ofstream(path) << "{\"room_type\": \"bedroom\", \"model\": \"" << testing::fixture("tiny_model.json")
-                      << "\", \"stages\": {\"cotrain\": {\"steps\": 100, \"geometry_phases\": "
-                         "[{\"until_step\": 10, \"floor_weight\": 3, \"overlap_weight\": 1}, {\"until_step\": 50}]}}}";
-  const TrainConfig c = load_train_config(path);
+  const TrainConfig c = load_train_config(tiny_config_file(
+      "geometry_phases_ok", "\"stages\": {\"cotrain\": {\"steps\": 100, \"geometry_phases\": "
+                            "[{\"until_step\": 10, \"floor_weight\": 3, \"overlap_weight\": 1}, {\"until_step\": 50}]}}"));
   const auto& g = c.stage("cotrain").geometry_phases;
   REQUIRE(g.size() == 2);
   CHECK(g[0].until_step == 10);
@@ -141,12 +143,10 @@ TEST_CASE("geometry phases: a phase's t_power draws the training index, the stag
 
   // Read from a config (the run's p, a stage's own p, a phase's p) and written back into the
   // resolved config; bad values name the field.
-  const std::string dir = testing::scratch_dir("geometry_phases_tp");
-  const std::string path = dir + "/c.json";
-  std::ofstream(path) << "{\"room_type\": \"bedroom\", \"model\": \"" << testing::fixture("tiny_model.json")
-                      << "\", \"diffusion\": {\"t_power\": 2}, \"stages\": {\"type\": {\"steps\": 100}, "
-                         "\"cotrain\": {\"steps\": 100, \"t_power\": 3, \"geometry_phases\": [{\"until_step\": 10, \"t_power\": 1}, {\"until_step\": 50}]}}}";
-  const TrainConfig c = load_train_config(path);
+  const TrainConfig c = load_train_config(tiny_config_file(
+      "geometry_phases_tp", "\"diffusion\": {\"t_power\": 2}, \"stages\": {\"type\": {\"steps\": 100}, "
+                            "\"cotrain\": {\"steps\": 100, \"t_power\": 3, \"geometry_phases\": "
+                            "[{\"until_step\": 10, \"t_power\": 1}, {\"until_step\": 50}]}}"));
   const auto& ph = c.stage("cotrain").geometry_phases;
   REQUIRE(ph.size() == 2);
   CHECK(ph[0].t_power == 1.0);
