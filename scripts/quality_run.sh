@@ -6,7 +6,9 @@
 #      alone, then `eval --real TREE:train` (and again with --layout-guidance W if asked);
 #   3. graph-conditioned generation from the test rooms' own graphs, networks alone and
 #      refined (scripts/compliance_run.sh on all test rooms);
-#   4. the relation VAE's test edge accuracy, mean of five slot seeds (`vae eval`).
+#   4. the relation VAE's test edge accuracy, mean of five slot seeds (`vae eval`);
+#   5. TKL's noise at this sample size: TKL of 10 samples per test floor plan (METRICS.md's
+#      1000-scene protocol) and of random real train subsets as large as the test split.
 # OUT_DIR/summary.md has the table. Re-run it after every retraining.
 set -u
 
@@ -23,7 +25,8 @@ Options:
   --bin PATH        caslayout binary (default: $CASLAYOUT_BIN or build/caslayout)
   --guidance W      also generate with --layout-guidance W (reported beside the networks alone)
   --box-sampler S   also generate with `sample --box-sampler S` (e.g. ddpm:15; reported beside)
-  --skip PARTS      comma list of parts to skip: gen, graph, vae (reuses their earlier outputs)
+  --skip PARTS      comma list of parts to skip: gen, graph, vae, tkl (reuses their earlier outputs)
+  --tkl-draws K     real train subsets drawn for TKL's noise (default 12)
   --threads T       threads for sampling and eval (default 1)
   --help            this text
 
@@ -41,6 +44,7 @@ guidance=""
 box_sampler=""
 skip=""
 threads=1
+tkl_draws=12
 pos=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -50,6 +54,7 @@ while [[ $# -gt 0 ]]; do
     --box-sampler) box_sampler="$2"; shift 2 ;;
     --skip) skip="$2"; shift 2 ;;
     --threads) threads="$2"; shift 2 ;;
+    --tkl-draws) tkl_draws="$2"; shift 2 ;;
     -*) echo "quality_run.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
     *) pos+=("$1"); shift ;;
   esac
@@ -70,6 +75,8 @@ esac
   { echo "quality_run.sh: --guidance expects a non-negative number, got \"$guidance\"" >&2; exit 2; }
 [[ -z "$box_sampler" || "$box_sampler" =~ ^[a-z0-9+-]+(:[0-9]+)?$ ]] ||
   { echo "quality_run.sh: --box-sampler expects PRESET[:STEPS], got \"$box_sampler\"" >&2; exit 2; }
+[[ "$tkl_draws" =~ ^[0-9]+$ ]] ||
+  { echo "quality_run.sh: --tkl-draws expects a whole number, got \"$tkl_draws\"" >&2; exit 2; }
 mkdir -p "$out"; out="$(realpath "$out")"
 cd "$src" || exit 2  # relation configs are found relative to the repository
 export OMP_NUM_THREADS="$threads"
@@ -101,11 +108,45 @@ if ! skipped gen; then
 fi
 
 if ! skipped graph; then
-  n_test=$(awk -F, '$2=="test"' "$data"/*splits*.csv 2>/dev/null | wc -l)
-  [[ "$n_test" -gt 0 ]] || n_test=100000
-  log "graph-conditioned generation on $n_test test rooms"
-  "$src/scripts/compliance_run.sh" --bin "$bin" --rooms "$n_test" "$models" "$data" "$room_type" "$out/graph" \
+  log "graph-conditioned generation on the test rooms"
+  "$src/scripts/compliance_run.sh" --bin "$bin" --rooms "$( ((n_test > 0)) && echo "$n_test" || echo 100000)" "$models" "$data" "$room_type" "$out/graph" \
       > "$out/graph.txt" 2>&1 || { log "compliance run failed, see $out/graph.txt"; status=1; }
+fi
+
+# TKL on one sample per floor plan is dominated by which rare classes happen to be drawn: a class of
+# train frequency p that no sample shows costs p·ln(p/1e-6). So beside the bar's figure, measure the
+# same model on 10 samples per floor plan, and real train rooms in subsets of the test split's size.
+real_subset() {  # seed folder: symlinks to n_test random train rooms of the tree
+  local seed="$1" dir="$2" id room
+  rm -rf "$dir"; mkdir -p "$dir"
+  awk -F, '$2=="train" {print $1}' "$data"/*splits*.csv | shuf -n "$n_test" --random-source=<(yes "$seed") |
+    while read -r id; do
+      for room in "$data"/*_"$id"; do [[ -d "$room" ]] && ln -s "$room" "$dir/$(basename "$room")"; done
+    done
+}
+n_test=$(awk -F, '$2=="test"' "$data"/*splits*.csv 2>/dev/null | wc -l)
+if ! skipped tkl; then
+  log "TKL at 10 samples per test floor plan"
+  rm -rf "$out/tkl"; mkdir -p "$out/tkl"
+  if "$bin" sample generate --models "$models" --room "$data" --split test --n 10 --sampler unipc --steps 15 \
+      --seed 0 --threads "$threads" --mesh none --no-png --out "$out/tkl/samples" \
+      2> "$out/tkl/sample.log"; then
+    "$bin" eval --real "$data:train" --gen "$out/tkl/samples" --room-type "$room_type" --metrics tkl \
+        --json "$out/tkl/eval_n10.json" --quiet > "$out/tkl/eval_n10.txt" 2>&1 ||
+      { log "TKL eval of 10 samples per plan failed, see $out/tkl/eval_n10.txt"; status=1; }
+  else
+    log "sampling 10 per plan failed, see $out/tkl/sample.log"; status=1
+  fi
+  if [[ "$n_test" -gt 0 ]]; then
+    log "TKL of $tkl_draws real train subsets of $n_test rooms"
+    for ((k = 1; k <= tkl_draws; k++)); do
+      real_subset "$k" "$out/tkl/real_subset"
+      "$bin" eval --real "$data:train" --gen "$out/tkl/real_subset" --room-type "$room_type" --metrics tkl \
+          --json "$out/tkl/real_subset_$k.json" --quiet > /dev/null 2>&1 ||
+        { log "TKL eval of real subset $k failed"; status=1; }
+    done
+    rm -rf "$out/tkl/real_subset"
+  fi
 fi
 
 if ! skipped vae; then
@@ -159,6 +200,20 @@ f = lambda v: "—" if v is None else f"{v:.2f}"
 ok = None if g is None or r is None else abs(g - r) <= 0.1 * r
 print(f"| objects per room | {f(g)} | {f(q)} | {f(b)} | {f(r)} (test {f(per_room(real, 'generated'))}) | ±10 % | {mark(ok)} |")
 print()
+n10 = val(load(os.path.join(out, "tkl", "eval_n10.json")), "tkl")[0]
+subs = sorted(v for v in (val(load(p), "tkl")[0] for p in glob.glob(os.path.join(out, "tkl", "real_subset_*.json")))
+              if v is not None)
+if n10 is not None or subs:
+    print("TKL's noise (context, no bar): one sample per floor plan draws few objects of the rarest classes.\n")
+    if n10 is not None:
+        print(f"- the model, 10 samples per test floor plan (METRICS.md's 1000 scenes): TKL ×10² {100 * n10:.2f}")
+    if subs:
+        med = subs[len(subs) // 2] if len(subs) % 2 else (subs[len(subs) // 2 - 1] + subs[len(subs) // 2]) / 2
+        share = sum(1 for v in subs if tkl_bar is not None and 100 * v <= tkl_bar)
+        print(f"- {len(subs)} random subsets of the real train rooms, as many as the test split: TKL ×10² "
+              f"{100 * subs[0]:.2f} / {100 * med:.2f} / {100 * subs[-1]:.2f} (min / median / max); "
+              f"{share} of {len(subs)} under the bar")
+    print()
 gr = os.path.join(out, "graph")
 if os.path.isdir(gr):
     print("Graph-conditioned generation from the test rooms' own graphs (`scripts/compliance_run.sh`):\n")
