@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "cli/json_out.h"
-#include "cli/sampler_spec.h"
+#include "diffusion/sampler_spec.h"
 #include "core/error.h"
 #include "data/room_json.h"
 #include "data/room_loader.h"
@@ -36,7 +36,7 @@ std::vector<SamplerRun> parse_sampler_list(const std::string& text) {
   while (std::getline(ss, item, ',')) {
     if (item.empty()) continue;
     SamplerRun r;
-    r.config = parse_sampler_spec(item, "--samplers");
+    r.config = diffusion::parse_sampler_spec(item, "--samplers");
     r.label = item.substr(0, item.find(':')) + "-" + std::to_string(r.config.num_steps);
     out.push_back(r);
   }

@@ -11,7 +11,7 @@
 #include "cli/json_out.h"
 #include "cli/sample_input.h"
 #include "cli/sample_reports.h"
-#include "cli/sampler_spec.h"
+#include "diffusion/sampler_spec.h"
 #include "core/parallel.h"
 #include "data/augment.h"
 #include "infer/model_set.h"
@@ -170,7 +170,7 @@ void check_flags(Task task, Flags& f) {
 // --box-sampler PRESET[:STEPS]: a preset with its own spacing, optionally its step count.
 diffusion::SamplerConfig box_sampler_config(const std::string& text) {
   try {
-    return parse_sampler_spec(text, "--box-sampler");
+    return diffusion::parse_sampler_spec(text, "--box-sampler");
   } catch (const InputError& e) {
     throw UsageError(e.what());
   }

@@ -24,6 +24,7 @@
 #include "data/vocab.h"
 #include "data/zip_archive.h"
 #include "diffusion/sampler_config.h"
+#include "diffusion/sampler_spec.h"
 #include "infer/floor_plan_input.h"
 #include "infer/mesh_export.h"
 #include "infer/model_set.h"
@@ -311,10 +312,10 @@ struct Service::Impl {
   Prepared prepare(const std::string& body) const {
     data::JsonCursor c = parse_request(body);
     if (!c.is_object()) c.fail("expected a JSON object (docs/serve.md, POST /api/sample)");
-    c.reject_unknown_keys({"task", "models", "room", "no_floor_plan", "n", "sampler", "steps", "seed", "batch",
-                           "keep_objects", "guidance", "graph", "graph_from_room", "no_complete", "refine_steps",
-                           "refine_restarts", "no_symmetry_ties", "keep", "add", "layout_guidance", "no_clip",
-                           "first_stage", "last_stage"});
+    c.reject_unknown_keys({"task", "models", "room", "no_floor_plan", "n", "sampler", "steps", "box_sampler",
+                           "seed", "batch", "keep_objects", "guidance", "graph", "graph_from_room", "no_complete",
+                           "refine_steps", "refine_restarts", "no_symmetry_ties", "keep", "add", "layout_guidance",
+                           "no_clip", "first_stage", "last_stage"});
     Prepared p;
     if (!c.has("task")) fail_field("/task", "required: generate, rearrange, complete, graph or edit");
     try {
@@ -360,6 +361,13 @@ struct Service::Impl {
 
     infer::PipelineOptions& po = p.po;
     po.sampler = sc;
+    if (c.has("box_sampler")) {
+      try {
+        po.box_sampler = diffusion::parse_sampler_spec(c.at("box_sampler").as_string(), "box_sampler");
+      } catch (const InputError& e) {
+        c.at("box_sampler").fail(e.what());
+      }
+    }
     po.seed = static_cast<uint64_t>(static_cast<uint32_t>(p.seed));
     po.batch = batch;
     po.clip_x0 = !get_bool(c, "no_clip", false);
@@ -844,7 +852,8 @@ Reply Service::sample(const std::string& body) {
     for (const auto& r : res.rooms) samples.push_back({{"uid", r.uid}, {"room", room_doc(r)}});
     json out = {{"task", infer::task_name(p.task)},
                 {"models", p.m->name},
-                {"sampler", diffusion::describe(p.po.sampler)},
+                {"sampler", diffusion::describe(p.po.sampler) +
+                                (p.po.box_sampler ? "; box stage " + diffusion::describe(*p.po.box_sampler) : "")},
                 {"seed", p.seed},
                 {"samples", samples},
                 {"warnings", p.warnings}};

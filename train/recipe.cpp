@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/timer.h"
+#include "core/train_checkpoint.h"
 #include "data/normalize.h"
 #include "diffusion/stage_spec.h"
 #include "train/seeds.h"
@@ -112,7 +113,9 @@ void attach_frozen_latents(const TrainConfig& cfg, const RecipeOptions& opt, con
   const std::string path = vae_weights(opt.out_dir, name, &which);
   Rng unused(0);
   t->frozen_vae = std::make_unique<RelationVaeTask>(resolve_vae_config(cfg), data.vocab(), data.normalizer().elements, unused);
-  t->frozen_vae->load_model(CheckpointReader(path), "model");
+  // A step checkpoint linked in as <out>/cotrain/model.ckpt (to try S3 on a VAE mid-run) gives its EMA weights.
+  const CheckpointReader reader(path);
+  t->frozen_vae->load_model(reader, inference_weights_prefix(reader));
   t->frozen_vae->set_training(false);
   // S3 targets are standardised latents (docs/design/cascade.md §4); the box stage alone reads raw means.
   const bool standardise = t->stage->spec().noised.has(diffusion::Field::RelLatent);

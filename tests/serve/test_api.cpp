@@ -208,21 +208,27 @@ TEST_CASE("serve: generate gives what `caslayout sample generate` writes for the
     return;
   }
   const std::string id = first_room_id();
-  json req = fast_request("generate");
-  req["room"] = id;
-  int st = 0;
-  json api = post_json("/api/sample", req, &st);
-  REQUIRE(st == 200);
-  const fs::path out = web_root() / "cli_out";
-  const std::string cmd = bin + " sample generate --models " + kSrc + "/models/bedroom --room " + kSrc +
-                          "/samples/ssr3dfront/bedroom/" + id +
-                          " --n 2 --sampler ddim --steps 4 --seed 3 --no-png --no-contact-sheet --mesh none --quiet --out " +
-                          out.string() + " 2>/dev/null";
-  REQUIRE(std::system(cmd.c_str()) == 0);
-  for (int k = 0; k < 2; ++k) {
-    const json cli = json::parse(data::read_text_file((out / (id + "_" + std::to_string(k) + ".json")).string()));
-    INFO("sample " << k);
-    CHECK(cli == api["samples"][k]["room"]);
+  // The box stage's own sampler (request key box_sampler, CLI --box-sampler) must reach the pipeline alike.
+  for (const std::string box : {"", "ddpm:3"}) {
+    INFO("box_sampler \"" << box << "\"");
+    json req = fast_request("generate");
+    req["room"] = id;
+    if (!box.empty()) req["box_sampler"] = box;
+    int st = 0;
+    json api = post_json("/api/sample", req, &st);
+    REQUIRE(st == 200);
+    if (!box.empty()) CHECK(api["sampler"].get<std::string>().find("box stage ddpm") != std::string::npos);
+    const fs::path out = web_root() / ("cli_out" + std::string(box.empty() ? "" : "_box"));
+    const std::string cmd = bin + " sample generate --models " + kSrc + "/models/bedroom --room " + kSrc +
+                            "/samples/ssr3dfront/bedroom/" + id + " --n 2 --sampler ddim --steps 4 --seed 3" +
+                            (box.empty() ? "" : " --box-sampler " + box) +
+                            " --no-png --no-contact-sheet --mesh none --quiet --out " + out.string() + " 2>/dev/null";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    for (int k = 0; k < 2; ++k) {
+      const json cli = json::parse(data::read_text_file((out / (id + "_" + std::to_string(k) + ".json")).string()));
+      INFO("sample " << k);
+      CHECK(cli == api["samples"][k]["room"]);
+    }
   }
 }
 
@@ -430,6 +436,10 @@ TEST_CASE("serve: bad requests get 400 with the CLI's messages, and the server k
     CHECK(post_json("/api/sample", req, &st)["error"].get<std::string>().find("/sampler") != std::string::npos);
     CHECK(st == 400);
     req["sampler"] = "ddim";
+    req["box_sampler"] = "ddpm:0";
+    CHECK(post_json("/api/sample", req, &st)["error"].get<std::string>().find("/box_sampler") != std::string::npos);
+    CHECK(st == 400);
+    req.erase("box_sampler");
     req["models"] = "kitchen";
     CHECK(post_json("/api/sample", req, &st)["error"].get<std::string>().find("kitchen") != std::string::npos);
     CHECK(st == 400);

@@ -1,17 +1,17 @@
-#include "cli/sampler_spec.h"
+#include "diffusion/sampler_spec.h"
 
 #include <cstdlib>
 
 #include "core/error.h"
 
-namespace caslayout::cli {
+namespace caslayout::diffusion {
 
-diffusion::SamplerConfig parse_sampler_spec(const std::string& text, const std::string& option) {
+SamplerConfig parse_sampler_spec(const std::string& text, const std::string& option) {
   const SourceLoc at{"", 0, 0, option};
   const size_t colon = text.find(':');
-  diffusion::SamplerConfig sc;
+  SamplerConfig sc;
   try {
-    sc = diffusion::sampler_preset(text.substr(0, colon));
+    sc = sampler_preset(text.substr(0, colon));
   } catch (const InputError& e) {
     throw InputError(at, e.what());
   }
@@ -25,4 +25,4 @@ diffusion::SamplerConfig parse_sampler_spec(const std::string& text, const std::
   return sc;
 }
 
-}  // namespace caslayout::cli
+}  // namespace caslayout::diffusion

@@ -4,10 +4,10 @@
 
 #include "diffusion/sampler_config.h"
 
-namespace caslayout::cli {
+namespace caslayout::diffusion {
 
-// The preset (diffusion::sampler_preset) with its step count when one is given, 1 to 1000.
+// The preset (sampler_preset) with its step count when one is given, 1 to 1000.
 // Throws InputError located at `option` (its message reads "<option>: ...").
-diffusion::SamplerConfig parse_sampler_spec(const std::string& text, const std::string& option);
+SamplerConfig parse_sampler_spec(const std::string& text, const std::string& option);
 
-}  // namespace caslayout::cli
+}  // namespace caslayout::diffusion
