@@ -227,12 +227,16 @@ function showEdges() {
 }
 
 function params() {
+  const steps = Math.max(0, parseInt($('steps').value, 10) || 0);
+  const box = $('box-sampler').value;
   return {
     models: S.set.name,
     n: Math.max(1, parseInt($('n').value, 10) || 1),
     sampler: $('sampler').value,
-    steps: Math.max(0, parseInt($('steps').value, 10) || 0),
+    steps,
     seed: parseInt($('seed').value, 10) || 0,
+    // The box stage's preset at the same step count (its own preset's default when steps is 0).
+    ...(box ? { box_sampler: steps > 0 ? `${box}:${steps}` : box } : {}),
   };
 }
 
@@ -441,7 +445,10 @@ async function main() {
     S.models = m.models;
     S.elementColors = m.element_colors;
     for (const x of m.models) $('models').add(new Option(`${x.name} (${x.room_type})`, x.name));
-    for (const s of m.samplers) $('sampler').add(new Option(s, s));
+    for (const s of m.samplers) {
+      $('sampler').add(new Option(s, s));
+      $('box-sampler').add(new Option(s, s));
+    }
     $('sampler').value = 'unipc';
     try {
       const { SceneView } = await import('./view3d.js');

@@ -140,6 +140,15 @@ try {
   await checkDrawn('generated');
   await page.screenshot({ path: join(out, '1_generated.png') });
 
+  // The box stage's own sampler reaches the request (the answer names it), then back to the same one.
+  await page.selectOption('#box-sampler', 'ddpm');
+  await page.fill('#steps', '4');
+  await page.click('#generate');
+  await waitDone('generate:');
+  check((await status()).includes('box stage ddpm'), `the box stage sampled with ddpm: "${await status()}"`);
+  await page.selectOption('#box-sampler', '');
+  await page.fill('#steps', '0');
+
   // Drag the largest object by (+40, +30) px.
   const pick = await page.evaluate(() => {
     const S = window.caslayout.state();
