@@ -40,7 +40,7 @@ struct Flags : RequestFlags {
   int refine_steps = 40;
   int refine_restarts = infer::RefineOptions{}.restarts;
   double guidance = 1.0, layout_guidance = 0.0;
-  bool no_png = false, no_sheet = false, quiet = false, no_clip = false, no_ties = false;
+  bool no_png = false, no_sheet = false, quiet = false, no_clip = false, no_ties = false, project_latents = false;
 };
 const char* task_help(Task t) {
   switch (t) {
@@ -130,6 +130,9 @@ void add_flags(ArgParser& p, Task task, Flags& f) {
   p.option("--model-table", &f.model_table, "FILE", "3D-FUTURE model table: set each object's model id");
   p.option("--relations", &f.relations, "FILE", "relation config (default: configs/relations/<room type>.json)");
   p.flag("--no-clip", &f.no_clip, "do not clip x0 estimates to the data range (see docs/inference.md)");
+  p.flag("--project-latents", &f.project_latents,
+         "after the relation_latent stage, decode its latents into a graph with the relation VAE and encode that "
+         "graph again (scenes without an input graph; docs/inference.md)");
   p.option("--layout-guidance", &f.layout_guidance, "W",
            "guide the box stage's estimates out of walls and other objects with weight W (0 = off, the networks "
            "alone; docs/inference.md)");
@@ -197,6 +200,7 @@ infer::PipelineOptions pipeline_options(Task task, const Flags& f) {
   po.seed = static_cast<uint64_t>(static_cast<uint32_t>(f.seed));
   po.batch = f.batch;
   po.clip_x0 = !f.no_clip;
+  po.project_latents = f.project_latents;
   po.first = f.first_stage.empty() ? infer::task_first_stage(task) : parse_stage("--first-stage", f.first_stage);
   po.last = f.last_stage.empty() ? StageId::Box : parse_stage("--last-stage", f.last_stage);
   if (!po.stage_order_ok()) throw UsageError("--first-stage comes after --last-stage");

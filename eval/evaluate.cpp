@@ -95,9 +95,20 @@ void Builder::categories() {
   row("tkl", "TKL", "×10²", 100).gen = category_kl(p, q);
   if (in_.real_test && !in_.real_test->empty())
     row("tkl_test", "TKL (vs test only)", "×10²", 100).gen = category_kl(class_distribution(*in_.real_test, vocab), q);
-  nlohmann::json d;
-  for (int c = 0; c < vocab.num_classes(); ++c) d[vocab.classes[size_t(c)]] = {{"real", p[size_t(c)]}, {"gen", q[size_t(c)]}};
+  const CountHistogram hp = count_histograms(*in_.real, vocab), hq = count_histograms(*in_.gen, vocab);
+  auto& ck = row("count_kl", "count KL", "×10²", 100);
+  ck.gen = count_kl(hp, hq, p);
+  ck.note = "objects per room of each class (0/1/2/3+), weighted by class frequency";
+  nlohmann::json d, counts;
+  for (int c = 0; c < vocab.num_classes(); ++c) {
+    const size_t i = size_t(c);
+    d[vocab.classes[i]] = {{"real", p[i]}, {"gen", q[i]}};
+    counts[vocab.classes[i]] = {{"real", hp[i]}, {"gen", hq[i]}};
+  }
   details_["tkl"] = {{"direction", "KL(real || generated)"}, {"class_frequencies", d}};
+  details_["count_kl"] = {{"direction", "KL(real || generated) per class, weighted by the real class frequency"},
+                          {"bins", {"0", "1", "2", "3+"}},
+                          {"rooms_with_count", counts}};
 }
 
 void Builder::features() {

@@ -14,6 +14,7 @@
 #include "data/raster.h"
 #include "diffusion/conditioning.h"
 #include "diffusion/guidance.h"
+#include "infer/latent_projection.h"
 #include "infer/layout_guidance.h"
 #include "diffusion/sampler.h"
 #include "infer/scene_state.h"
@@ -519,6 +520,7 @@ void check_models(const ModelSet& models, const std::vector<SceneRequest>& reque
     }
   bool needs_vae = false;
   for (const auto& r : requests) needs_vae |= r.graph != nullptr || (r.guide_relations && opt.guidance_weight > 0);
+  needs_vae |= opt.project_latents && opt.runs(StageId::RelationLatent);
   if (needs_vae) models.vae();
 }
 
@@ -551,6 +553,7 @@ void run_batch(const StageContext& cx, std::vector<SceneState*>& batch, Pipeline
     const StageModel& sm = cx.models.stage(id);
     const GuidanceTarget guide = prepare_relation_stages(cx.models, cx.opt, id, batch);
     const bool ran = run_stage(cx, sm, batch, &guide, result);
+    if (ran && id == StageId::RelationLatent && cx.opt.project_latents) project_generated_latents(cx.models, batch);
     if (ran && id == StageId::Property && cx.opt.symmetry_ties)
       for (SceneState* sc : batch) result->symmetry_ties += tie_symmetric_sizes(*sc);
     if (id == StageId::Type)

@@ -60,6 +60,9 @@ struct PipelineOptions {
   // (docs/inference.md has the measurements). 0 = always use the --threads setting.
   int64_t serial_tokens = 64;
   double latent_clip = 5.0;
+  // After S3, scenes without an input graph get their latents projected through the
+  // relation VAE: decoded into a graph and encoded again (infer/latent_projection.h).
+  bool project_latents = false;
   double guidance_weight = 1.0;  // completion: relation-CE guidance of S3 (Damped rule)
   // > 0: S4's x̂0 guided out of walls and other objects with this weight (infer/layout_guidance.h).
   double layout_guidance = 0.0;

@@ -45,13 +45,7 @@ std::string class_list(const data::Vocab& v) {
   return s;
 }
 
-// Element nodes of a scene in the relation graphs' order (walls, doors, windows,
-// each in stored order), with the slot of each element.
-struct ElementNodes {
-  std::vector<Node> nodes;
-  std::vector<int> slots;
-  std::array<std::vector<int>, 3> by_kind;  // node positions (in `nodes`) per kind
-};
+}  // namespace
 
 ElementNodes element_nodes(const SceneState& sc) {
   std::vector<int> slot_of(sc.room.elements.size(), -1);
@@ -75,14 +69,16 @@ ElementNodes element_nodes(const SceneState& sc) {
   return en;
 }
 
+namespace {
+
 int kind_index(NodeKind k) { return k == NodeKind::Wall ? 0 : k == NodeKind::Door ? 1 : 2; }
+
+}  // namespace
 
 relation::VaeBatchSpec vae_spec(const ModelSet& ms) {
   relation::VaeBatchSpec spec = relation::vae_batch_spec(ms.vae().config(), ms.vocab(), ms.normalizer().elements);
   return spec;
 }
-
-}  // namespace
 
 namespace {
 

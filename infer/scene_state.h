@@ -51,6 +51,17 @@ struct SceneState {
   bool graph_encoded = false;
 };
 
+// Element nodes of a scene in the relation graphs' order (walls, doors, windows,
+// each in stored order), with the slot of each element.
+struct ElementNodes {
+  std::vector<relation::Node> nodes;
+  std::vector<int> slots;
+  std::array<std::vector<int>, 3> by_kind;  // node positions (in `nodes`) per kind
+};
+ElementNodes element_nodes(const SceneState& sc);
+// The VAE batch layout of the model set's relation VAE (InputError when it has none).
+relation::VaeBatchSpec vae_spec(const ModelSet& ms);
+
 // Throws InputError when the request does not fit the models or the stage range.
 SceneState make_scene_state(const ModelSet& models, const SceneRequest& req, const PipelineOptions& opt,
                             uint64_t seed);

@@ -188,6 +188,8 @@ row("IoU AABB %", "iou_aabb", 100, "≤ 0.7", lambda v, r: v <= 0.7)
 tkl_bar = None if tkl_real is None else 2 * tkl_real * 100
 row("TKL ×10²", "tkl", 100, "—" if tkl_bar is None else f"≤ {tkl_bar:.2f} (2 × real test {tkl_real * 100:.2f})",
     lambda v, r: tkl_bar is not None and v <= tkl_bar)
+row("count KL ×10² (context)", "count_kl", 100, "no bar; objects per room of each class (docs/design/metrics.md §3b)",
+    lambda v, r: None)
 row("SCA* %", "sca", 100, "≤ 65", lambda v, r: v <= 65)
 row("R_walk (paper) %", "r_walk", 100, "≥ real − 3", lambda v, r: r is not None and v >= 100 * r - 3)
 row("wall contact % (context)", "wall_contact", 100, "no bar; real furniture stands against walls", lambda v, r: None)

@@ -40,6 +40,34 @@ TEST_CASE("TKL of a set against itself is 0, and KL(p||q) otherwise", "[eval][tk
   CHECK_THROWS_AS(class_counts(room("x", rect(-1, -1, 1, 1), {obj("sofa_bed", box(0, 0, 1, 1))}), v), InputError);
 }
 
+TEST_CASE("count KL sees two beds per room where TKL does not", "[eval][tkl]") {
+  const auto& v = data::builtin_vocab("bedroom");
+  const int bed = v.class_index("double_bed"), ns = v.class_index("nightstand");
+  auto bed_room = [](const std::string& uid, int beds, int stands) {
+    std::vector<data::Object> o;
+    for (int k = 0; k < beds; ++k) o.push_back(obj("double_bed", box(0, 0, 1, 1)));
+    for (int k = 0; k < stands; ++k) o.push_back(obj("nightstand", box(1.5, 1.5, 0.2, 0.2)));
+    return room(uid, rect(-2, -2, 2, 2), o);
+  };
+  // Real: every room one bed and one nightstand. Generated: the same objects pooled
+  // (TKL 0), but half the rooms have two beds and the other half two nightstands.
+  const std::vector<data::Room> real = {bed_room("a", 1, 1), bed_room("b", 1, 1)};
+  const std::vector<data::Room> gen = {bed_room("g", 2, 0), bed_room("h", 0, 2)};
+  const auto p = class_distribution(real, v);
+  CHECK(category_kl(p, class_distribution(gen, v)) == Approx(0.0).margin(1e-12));
+  const CountHistogram hp = count_histograms(real, v), hq = count_histograms(gen, v);
+  CHECK(hp[size_t(bed)][1] == 1.0);
+  CHECK(hq[size_t(bed)][0] == 0.5);
+  CHECK(hq[size_t(bed)][2] == 0.5);
+  CHECK(count_kl(hp, hp, p) == 0.0);
+  // Each of the two classes: real all in bin 1, generated none there: ln(1 + 1e-6) - ln(1e-6), weight 1/2.
+  const double per_class = std::log(1 + 1e-6) - std::log(1e-6);
+  CHECK(count_kl(hp, hq, p) == Approx(per_class).epsilon(1e-9));
+  CHECK(hq[size_t(ns)][3] == 0.0);
+  // Four or more of a class land in the last bin.
+  CHECK(count_histograms({bed_room("x", 5, 0)}, v)[size_t(bed)][3] == 1.0);
+}
+
 TEST_CASE("FD of a set against itself is 0; a mean shift adds its squared norm", "[eval][fd]") {
   Eigen::MatrixXd x = gaussian(300, 6, 0.0, 7);
   CHECK(frechet_distance(x, x) == Approx(0.0).margin(1e-9));
