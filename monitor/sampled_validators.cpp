@@ -234,6 +234,7 @@ class TypeValidator final : public train::SampledValidator {
         rooms_(first_val_rooms(cfg, data)),
         train_classes_(eval::class_distribution(data.rooms(Split::Train), data.vocab())),
         train_objects_(mean_objects(data.rooms(Split::Train))),
+        train_counts_(eval::count_histograms(data.rooms(Split::Train), data.vocab())),
         set_(out_dir + "/type/.sample_set") {}
 
   Scores reference() override { return scores(rooms_); }
@@ -258,7 +259,8 @@ class TypeValidator final : public train::SampledValidator {
     const double per_room = mean_objects(rooms);
     return {{"tkl", eval::category_kl(train_classes_, eval::class_distribution(rooms, vocab_))},
             {"objects_per_room", per_room},
-            {"objects_error", std::fabs(per_room / train_objects_ - 1.0)}};
+            {"objects_error", std::fabs(per_room / train_objects_ - 1.0)},
+            {"count_kl", eval::count_kl(train_counts_, eval::count_histograms(rooms, vocab_), train_classes_)}};
   }
 
   const train::TrainConfig& cfg_;
@@ -266,6 +268,7 @@ class TypeValidator final : public train::SampledValidator {
   std::vector<data::Room> rooms_;
   std::vector<double> train_classes_;
   double train_objects_;
+  eval::CountHistogram train_counts_;
   LinkedModelSet set_;
 };
 

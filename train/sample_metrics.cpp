@@ -32,7 +32,10 @@ const std::map<std::string, std::vector<SampleMetricInfo>>& table() {
     std::map<std::string, std::vector<SampleMetricInfo>> m;
     m["type"] = {{"tkl", true, true, "KL(train class frequencies || sampled), nats"},
                  {"objects_per_room", false, true, "objects per sampled room"},
-                 {"objects_error", true, true, "|objects per room / the train rooms' - 1|"}};
+                 {"objects_error", true, true, "|objects per room / the train rooms' - 1|"},
+                 {"count_kl", true, true,
+                  "per class KL(train rooms' 0/1/2/3+ counts || sampled), weighted by class frequency, nats "
+                  "(docs/design/metrics.md §3b)"}};
     m["property"] = {{"size_error", true, true,
                       "mean over objects of the distance |ln s - ln s'| (averaged over the 3 half extents) to the "
                       "nearest train object s' of the same class"},

@@ -93,6 +93,7 @@ out="$("$bin" train score --config "$cfg" --checkpoint "$tmp/run/type/model.ckpt
   || fail "train score of the type stage: $out"
 grep -q "^sampled .*tkl" <<<"$out" || fail "train score prints the sampled tkl: $out"
 grep -q "^real .*objects_per_room" <<<"$out" || fail "train score prints the real rooms' values: $out"
+grep -q "^sampled .*count_kl" <<<"$out" || fail "train score prints the sampled count_kl: $out"
 "$bin" train score --config "$cfg" 2>/dev/null; [[ $? -eq 2 ]] || fail "train score without --checkpoint exits 2"
 out="$("$bin" train score --config "$cfg" --checkpoint "$tmp/run/type/model.ckpt" --sampler euler 2>&1)"; rc=$?
 [[ $rc -eq 2 ]] || fail "train score with an unknown sampler exits 2 (got $rc)"
