@@ -80,15 +80,16 @@ TEST_CASE("evaluate: a subset of metrics, a shifted set, bad inputs", "[eval][ev
   EvalConfig cfg;
   cfg.metrics = parse_metric_list("fd,tkl");
   EvalReport rep = evaluate(in, cfg);
-  CHECK(rep.rows.size() == 2);
+  CHECK(rep.rows.size() == 3);  // fd_occ, tkl, count_kl
   CHECK(find(rep, "fd_occ")->gen > 0.01);
   CHECK(find(rep, "tkl")->gen == Approx(0.0).margin(1e-12));  // same object lists
+  CHECK(find(rep, "count_kl")->gen == Approx(0.0).margin(1e-12));
   CHECK(find(rep, "tkl_test") == nullptr);
   // With a test part of the real set, FD and TKL are also given against it alone.
   std::vector<data::Room> test_part(gen.begin(), gen.begin() + 4);
   in.real_test = &test_part;
   EvalReport with_test = evaluate(in, cfg);
-  CHECK(with_test.rows.size() == 4);
+  CHECK(with_test.rows.size() == 5);
   CHECK(find(with_test, "fd_occ_test")->gen < find(with_test, "fd_occ")->gen);
   CHECK(find(with_test, "tkl_test")->gen == Approx(0.0).margin(1e-12));
   in.real_test = nullptr;
