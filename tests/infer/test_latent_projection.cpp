@@ -26,34 +26,44 @@ PipelineOptions options(bool project) {
   return opt;
 }
 
-// Rearrangement scenes of the bundled test bedrooms with random latents on every node, as if S3 had run.
-std::vector<SceneState> scenes_with_latents(const ModelSet& ms, const std::vector<SceneRequest>& req) {
+// Rearrangement scenes of the first n bundled test bedrooms with random latents on every node, as if
+// S3 had run. The scenes point into `req`, whose buffer a move of the struct keeps.
+struct Scenes {
+  std::vector<SceneRequest> req;
   std::vector<SceneState> sc;
+  std::vector<SceneState*> all() {
+    std::vector<SceneState*> b;
+    for (auto& s : sc) b.push_back(&s);
+    return b;
+  }
+};
+
+Scenes scenes_with_latents(const ModelSet& ms, size_t n) {
+  TaskInput ti;
+  ti.task = Task::Rearrange;
+  ti.rooms = testing::sample_bedrooms("test", n);
+  Scenes out;
+  out.req = make_requests(ti);
   Rng rng(11);
-  for (size_t k = 0; k < req.size(); ++k) {
-    sc.push_back(make_scene_state(ms, req[k], options(true), 100 + k));
-    for (Slot& s : sc.back().slots) {
+  for (size_t k = 0; k < out.req.size(); ++k) {
+    out.sc.push_back(make_scene_state(ms, out.req[k], options(true), 100 + k));
+    for (Slot& s : out.sc.back().slots) {
       if (!s.occupied()) continue;
       for (float& z : s.latent) z = static_cast<float>(rng.normal_double());
       s.latent_known = true;
     }
   }
-  return sc;
+  return out;
 }
 
 }  // namespace
 
 TEST_CASE("latent projection: each scene's latents become the encoder's means of its decoded graph", "[infer]") {
   const ModelSet& ms = testing::tiny_models();
-  TaskInput ti;
-  ti.task = Task::Rearrange;
-  ti.rooms = testing::sample_bedrooms("test", 3);
-  const auto req = make_requests(ti);
-  std::vector<SceneState> sc = scenes_with_latents(ms, req);
-  std::vector<SceneState*> batch;
-  for (auto& s : sc) batch.push_back(&s);
+  Scenes fx = scenes_with_latents(ms, 3);
+  std::vector<SceneState>& sc = fx.sc;
   const std::vector<SceneState> before = sc;
-  const auto graphs = project_generated_latents(ms, batch);
+  const auto graphs = project_generated_latents(ms, fx.all());
   REQUIRE(graphs.size() == sc.size());
 
   for (size_t i = 0; i < sc.size(); ++i) {
@@ -89,13 +99,10 @@ TEST_CASE("latent projection: each scene's latents become the encoder's means of
   }
 }
 
-TEST_CASE("latent projection: scenes with an input graph or unknown latents are left alone", "[infer]") {
+TEST_CASE("latent projection: a scene whose latents S3 did not generate is left alone", "[infer]") {
   const ModelSet& ms = testing::tiny_models();
-  TaskInput ti;
-  ti.task = Task::Rearrange;
-  ti.rooms = testing::sample_bedrooms("test", 2);
-  const auto req = make_requests(ti);
-  std::vector<SceneState> sc = scenes_with_latents(ms, req);
+  Scenes fx = scenes_with_latents(ms, 2);
+  std::vector<SceneState>& sc = fx.sc;
   for (Slot& s : sc[1].slots) s.latent_known = false;  // S3 has not run on this one
   std::vector<SceneState*> batch = {&sc[1]};
   const std::vector<SceneState> before = sc;
