@@ -315,7 +315,7 @@ struct Service::Impl {
     c.reject_unknown_keys({"task", "models", "room", "no_floor_plan", "n", "sampler", "steps", "box_sampler",
                            "seed", "batch", "keep_objects", "guidance", "graph", "graph_from_room", "no_complete",
                            "refine_steps", "refine_restarts", "no_symmetry_ties", "keep", "add", "layout_guidance",
-                           "no_clip", "first_stage", "last_stage"});
+                           "no_clip", "first_stage", "last_stage", "project_latents"});
     Prepared p;
     if (!c.has("task")) fail_field("/task", "required: generate, rearrange, complete, graph or edit");
     try {
@@ -371,6 +371,7 @@ struct Service::Impl {
     po.seed = static_cast<uint64_t>(static_cast<uint32_t>(p.seed));
     po.batch = batch;
     po.clip_x0 = !get_bool(c, "no_clip", false);
+    po.project_latents = get_bool(c, "project_latents", false);
     auto parse_stage = [&](const std::string& key, StageId dflt) {
       if (!c.has(key)) return dflt;
       const std::string s = c.at(key).as_string();

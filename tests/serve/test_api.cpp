@@ -208,20 +208,25 @@ TEST_CASE("serve: generate gives what `caslayout sample generate` writes for the
     return;
   }
   const std::string id = first_room_id();
-  // The box stage's own sampler (request key box_sampler, CLI --box-sampler) must reach the pipeline alike.
-  for (const std::string box : {"", "ddpm:3"}) {
+  // The box stage's own sampler (request key box_sampler, CLI --box-sampler) and the latent projection
+  // (project_latents, --project-latents) must reach the pipeline alike.
+  for (const std::string box : {"", "ddpm:3", "project"}) {
     INFO("box_sampler \"" << box << "\"");
     json req = fast_request("generate");
     req["room"] = id;
-    if (!box.empty()) req["box_sampler"] = box;
+    const bool project = box == "project";
+    if (project) req["project_latents"] = true;
+    else if (!box.empty()) req["box_sampler"] = box;
     int st = 0;
     json api = post_json("/api/sample", req, &st);
     REQUIRE(st == 200);
-    if (!box.empty()) CHECK(api["sampler"].get<std::string>().find("box stage ddpm") != std::string::npos);
-    const fs::path out = web_root() / ("cli_out" + std::string(box.empty() ? "" : "_box"));
+    if (!box.empty() && !project) CHECK(api["sampler"].get<std::string>().find("box stage ddpm") != std::string::npos);
+    const fs::path out = web_root() / ("cli_out" + std::string(box.empty() ? "" : "_" + box.substr(0, 4)));
     const std::string cmd = bin + " sample generate --models " + kSrc + "/models/bedroom --room " + kSrc +
                             "/samples/ssr3dfront/bedroom/" + id + " --n 2 --sampler ddim --steps 4 --seed 3" +
-                            (box.empty() ? "" : " --box-sampler " + box) +
+                            (box.empty() ? "" : project ? " --project-latents" : " --box-sampler " + box) +
+                            // all cores, as the service runs: the VAE's reductions round by thread count
+                            " --threads 0" +
                             " --no-png --no-contact-sheet --mesh none --quiet --out " + out.string() + " 2>/dev/null";
     REQUIRE(std::system(cmd.c_str()) == 0);
     for (int k = 0; k < 2; ++k) {
