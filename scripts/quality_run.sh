@@ -107,6 +107,8 @@ if ! skipped gen; then
   [[ -n "$box_sampler" ]] && generate "box_sampler" --box-sampler "$box_sampler"
 fi
 
+n_test=$(awk -F, '$2=="test"' "$data"/*splits*.csv 2>/dev/null | wc -l)
+
 if ! skipped graph; then
   log "graph-conditioned generation on the test rooms"
   "$src/scripts/compliance_run.sh" --bin "$bin" --rooms "$( ((n_test > 0)) && echo "$n_test" || echo 100000)" "$models" "$data" "$room_type" "$out/graph" \
@@ -119,12 +121,13 @@ fi
 real_subset() {  # seed folder: symlinks to n_test random train rooms of the tree
   local seed="$1" dir="$2" id room
   rm -rf "$dir"; mkdir -p "$dir"
-  awk -F, '$2=="train" {print $1}' "$data"/*splits*.csv | shuf -n "$n_test" --random-source=<(yes "$seed") |
+  # awk's seeded rand() gives each seed its own draw (shuf with a repeated --random-source does not)
+  awk -F, -v seed="$seed" 'BEGIN {srand(seed)} $2=="train" {printf "%.12f\t%s\n", rand(), $1}' "$data"/*splits*.csv |
+    sort -n | cut -f2 | head -n "$n_test" |
     while read -r id; do
       for room in "$data"/*_"$id"; do [[ -d "$room" ]] && ln -s "$room" "$dir/$(basename "$room")"; done
     done
 }
-n_test=$(awk -F, '$2=="test"' "$data"/*splits*.csv 2>/dev/null | wc -l)
 if ! skipped tkl; then
   log "TKL at 10 samples per test floor plan"
   rm -rf "$out/tkl"; mkdir -p "$out/tkl"
