@@ -4,9 +4,9 @@
 // category), then encode that graph again and keep the posterior means.
 //
 // Why: the box stage was trained on the encoder's posterior means of real graphs.
-// S3 samples latents for the whole scene jointly, and on the bedrooms (issue #21,
-// session 16) those latents gave the box stage 4.3 % IoU and beds in mid-room, where
-// the encoder's latents of the test rooms' own graphs give 0.6 %. The decoded graph
+// S3 samples latents for the whole scene jointly; on the bedroom test rooms' own objects
+// (issue #21, session 16) an ε S3's latents gave the box stage 1.57 % IoU, where the
+// encoder's latents of the rooms' own graphs give 0.70 % (projected: 1.02 %). The decoded graph
 // is one concrete set of relations between the scene's actual nodes, so its
 // encoding is a latent of the kind the box stage knows. Both halves are trained
 // networks of the cascade; nothing is searched or hand-set.

@@ -23,7 +23,6 @@ namespace {
   throw InputError(SourceLoc{"", 0, 0, "sample " + uid}, what);
 }
 
-
 NodeKind node_kind(data::ElementKind k) {
   switch (k) {
     case data::ElementKind::Wall: return NodeKind::Wall;
@@ -44,6 +43,8 @@ std::string class_list(const data::Vocab& v) {
   for (size_t i = 0; i < v.classes.size(); ++i) s += (i ? ", " : "") + v.classes[i];
   return s;
 }
+
+int kind_index(NodeKind k) { return k == NodeKind::Wall ? 0 : k == NodeKind::Door ? 1 : 2; }
 
 }  // namespace
 
@@ -69,15 +70,8 @@ ElementNodes element_nodes(const SceneState& sc) {
   return en;
 }
 
-namespace {
-
-int kind_index(NodeKind k) { return k == NodeKind::Wall ? 0 : k == NodeKind::Door ? 1 : 2; }
-
-}  // namespace
-
 relation::VaeBatchSpec vae_spec(const ModelSet& ms) {
-  relation::VaeBatchSpec spec = relation::vae_batch_spec(ms.vae().config(), ms.vocab(), ms.normalizer().elements);
-  return spec;
+  return relation::vae_batch_spec(ms.vae().config(), ms.vocab(), ms.normalizer().elements);
 }
 
 namespace {

@@ -131,8 +131,9 @@ real_subset() {  # seed folder: symlinks to n_test random train rooms of the tre
 if ! skipped tkl; then
   log "TKL at 10 samples per test floor plan"
   rm -rf "$out/tkl"; mkdir -p "$out/tkl"
+  # TKL reads the classes only: S1 and S2 (S2 gives the boxes the sizes eval checks) are enough.
   if "$bin" sample generate --models "$models" --room "$data" --split test --n 10 --sampler unipc --steps 15 \
-      --seed 0 --threads "$threads" --mesh none --no-png --out "$out/tkl/samples" \
+      --seed 0 --threads "$threads" --last-stage property --mesh none --no-png --out "$out/tkl/samples" \
       2> "$out/tkl/sample.log"; then
     "$bin" eval --real "$data:train" --gen "$out/tkl/samples" --room-type "$room_type" --metrics tkl \
         --json "$out/tkl/eval_n10.json" --quiet > "$out/tkl/eval_n10.txt" 2>&1 ||

@@ -208,23 +208,30 @@ TEST_CASE("serve: generate gives what `caslayout sample generate` writes for the
     return;
   }
   const std::string id = first_room_id();
-  // The box stage's own sampler (request key box_sampler, CLI --box-sampler) and the latent projection
-  // (project_latents, --project-latents) must reach the pipeline alike.
-  for (const std::string box : {"", "ddpm:3", "project"}) {
-    INFO("box_sampler \"" << box << "\"");
+  // Each request key must reach the pipeline as its CLI flag does.
+  struct Variant {
+    std::string name;
+    json keys;              // added to the request
+    std::string flags;      // added to the command line
+    std::string sampler;    // in the answer's "sampler" ("" = not checked)
+  };
+  const std::vector<Variant> variants = {
+      {"plain", json::object(), "", ""},
+      {"box_sampler", {{"box_sampler", "ddpm:3"}}, " --box-sampler ddpm:3", "box stage ddpm"},
+      {"project_latents", {{"project_latents", true}}, " --project-latents", ""},
+  };
+  for (const Variant& v : variants) {
+    INFO("variant " << v.name);
     json req = fast_request("generate");
     req["room"] = id;
-    const bool project = box == "project";
-    if (project) req["project_latents"] = true;
-    else if (!box.empty()) req["box_sampler"] = box;
+    req.update(v.keys);
     int st = 0;
     json api = post_json("/api/sample", req, &st);
     REQUIRE(st == 200);
-    if (!box.empty() && !project) CHECK(api["sampler"].get<std::string>().find("box stage ddpm") != std::string::npos);
-    const fs::path out = web_root() / ("cli_out" + std::string(box.empty() ? "" : "_" + box.substr(0, 4)));
+    if (!v.sampler.empty()) CHECK(api["sampler"].get<std::string>().find(v.sampler) != std::string::npos);
+    const fs::path out = web_root() / ("cli_out_" + v.name);
     const std::string cmd = bin + " sample generate --models " + kSrc + "/models/bedroom --room " + kSrc +
-                            "/samples/ssr3dfront/bedroom/" + id + " --n 2 --sampler ddim --steps 4 --seed 3" +
-                            (box.empty() ? "" : project ? " --project-latents" : " --box-sampler " + box) +
+                            "/samples/ssr3dfront/bedroom/" + id + " --n 2 --sampler ddim --steps 4 --seed 3" + v.flags +
                             // all cores, as the service runs: the VAE's reductions round by thread count
                             " --threads 0" +
                             " --no-png --no-contact-sheet --mesh none --quiet --out " + out.string() + " 2>/dev/null";
